@@ -1,1 +1,20 @@
-"""catpose.models."""
+"""catpose.models: backbones (timm), DLA-up/IDA-up neck, heads, convGRU, CenterPoseNet."""
+
+from catpose.models.backbones import BACKBONES, Backbone, create_backbone
+from catpose.models.centerpose import CenterPoseNet, build_model
+from catpose.models.checkpoint import CheckpointError, load_checkpoint, read_checkpoint, save_checkpoint
+from catpose.models.heads import HEAD_SPECS, HeadSpec
+
+__all__ = [
+    "BACKBONES",
+    "Backbone",
+    "CenterPoseNet",
+    "CheckpointError",
+    "HEAD_SPECS",
+    "HeadSpec",
+    "build_model",
+    "create_backbone",
+    "load_checkpoint",
+    "read_checkpoint",
+    "save_checkpoint",
+]

@@ -1,0 +1,147 @@
+"""Single-frame latency per stage (preprocess, network, decode, PnP), PyTorch vs onnxruntime.
+
+    .venv/bin/python benchmarks/bench_latency.py             # all backbones, 256 and 512
+    .venv/bin/python benchmarks/bench_latency.py --quick     # resnet18 at 256, few iterations
+    .venv/bin/python benchmarks/bench_latency.py --backbones dla34 --sizes 512 --variants paper
+
+Rows: backbone × input size × model variant × runtime × device. Variants: ``paper`` = DLA-up
+neck with deformable conv, convGRU, 256-wide heads (the seed's network, any backbone);
+``cpu`` = FPN neck, plain conv, no GRU, 64-wide heads. Weights are random (latency does not
+depend on them).
+
+Stages, milliseconds per 480x640 frame (median over iterations):
+- preprocess: letterbox + normalise (``Predictor.preprocess``);
+- network: the backend call (PyTorch eval/inference mode, or an onnxruntime session of the model
+  exported by ``catpose.inference.onnx.export_onnx``);
+- decode and pnp: NMS/top-K/keypoints (``disp_heatmap``) and PnP (``iterative``) on the oracle
+  maps of a fixture frame with 3 objects (``catpose.inference.oracle``), so that the detections
+  and their keypoints are realistic; these two do not depend on the runtime.
+CPU threads default to 2 (the project machine); CUDA rows are added when a GPU is visible.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import torch
+
+from catpose.config import config_from_dict
+from catpose.data.fixtures import make_fixture_samples
+from catpose.data.targets import build_targets
+from catpose.data.transforms import affine_sample, letterbox_affine
+from catpose.inference.config import DecodeConfig
+from catpose.inference.onnx import OnnxBackend, export_onnx
+from catpose.inference.oracle import maps_from_targets
+from catpose.inference.predictor import ModelInfo, Predictor
+from catpose.models import build_model
+
+CATEGORIES = ["cup", "shoe"]
+VARIANTS = {
+    "paper": {"neck": "dla_up", "deform": True, "gru": True, "head_conv": 256},
+    "cpu": {"neck": "fpn", "deform": False, "gru": False, "head_conv": 64},
+}
+
+
+def _median_ms(times: list[float]) -> float:
+    return 1000.0 * statistics.median(times)
+
+
+def _timed(fn, iters: int, warmup: int) -> tuple[float, object]:
+    out = None
+    for _ in range(warmup):
+        out = fn()
+    ts = []
+    for _ in range(iters):
+        t0 = time.perf_counter()
+        out = fn()
+        ts.append(time.perf_counter() - t0)
+    return _median_ms(ts), out
+
+
+def bench_post(cfg, sample, iters: int) -> tuple[float, float, int]:
+    """(decode ms, pnp ms, detections) on the oracle maps of ``sample`` at ``cfg``'s input size."""
+    size = tuple(cfg.model.input_size)
+    A = letterbox_affine(sample.camera.size, size)
+    maps = maps_from_targets(build_targets(affine_sample(sample, A, size), cfg))
+    pred = Predictor(None, ModelInfo.from_config(cfg), decode_cfg=DecodeConfig(), backend=lambda x: maps)
+    t_dec, (dets, corrs) = _timed(lambda: pred.decode_outputs(maps, A), iters, 2)
+    t_pnp, poses = _timed(lambda: pred.poses_from_correspondences(dets, corrs, sample.camera), iters, 2)
+    return t_dec, t_pnp, len(poses)
+
+
+def bench_network(pred: Predictor, sample, iters: int, warmup: int) -> tuple[float, float]:
+    """(preprocess ms, network ms)."""
+    t_pre, prep = _timed(lambda: pred.preprocess(sample.image, sample.camera), iters, 1)
+    t_net, _ = _timed(lambda: pred.backend(prep.x), iters, warmup)
+    return t_pre, t_net
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--backbones", default="resnet18,mobilenetv3_large_100,dla34")
+    ap.add_argument("--sizes", default="256,512", help="square input sizes")
+    ap.add_argument("--variants", default="paper,cpu", help=f"model variants: {', '.join(VARIANTS)}")
+    ap.add_argument("--runtimes", default="torch,onnx")
+    ap.add_argument("--devices", default="auto", help="cpu, cuda or auto (cpu + cuda if available)")
+    ap.add_argument("--iters", type=int, default=10)
+    ap.add_argument("--warmup", type=int, default=2)
+    ap.add_argument("--threads", type=int, default=2, help="CPU threads (torch and onnxruntime)")
+    ap.add_argument("--quick", action="store_true", help="resnet18 at 256, cpu variant, 3 iterations")
+    args = ap.parse_args()
+    logging.basicConfig(level=logging.WARNING)
+    if args.quick:
+        args.backbones, args.sizes, args.variants, args.iters, args.warmup = "resnet18", "256", "cpu", 3, 1
+    torch.set_num_threads(args.threads)
+    devices = ["cpu", "cuda"] if args.devices == "auto" else args.devices.split(",")
+    devices = [d for d in devices if d != "cuda" or torch.cuda.is_available()]
+    sample = make_fixture_samples(1, 3, seed=0, size=(480, 640), categories=CATEGORIES)[0]
+    os.environ.setdefault("CATPOSE_ORT_THREADS", str(args.threads))
+
+    header = ("| backbone | input | variant | runtime | device | preprocess ms | network ms | decode ms "
+              "| pnp ms | total ms | fps |")
+    print(f"threads={args.threads}, torch {torch.__version__}, frame 480x640, 3 objects (oracle maps)")
+    print(header)
+    print("|" + "---|" * 11)
+    for backbone in args.backbones.split(","):
+        for size in (int(s) for s in args.sizes.split(",")):
+            for variant in args.variants.split(","):
+                cfg = config_from_dict({"model": {**VARIANTS[variant], "backbone": backbone,
+                                                  "input_size": [size, size], "categories": CATEGORIES}})
+                torch.manual_seed(0)
+                model = build_model(cfg.model).eval()
+                t_dec, t_pnp, n = bench_post(cfg, sample, max(args.iters, 5))
+                onnx_dir = tempfile.TemporaryDirectory(prefix="bench-onnx-")
+                onnx_path = None
+                for runtime in args.runtimes.split(","):
+                    for device in devices:
+                        if runtime == "torch":
+                            pred = Predictor(model, cfg, device=device)
+                        else:
+                            try:
+                                if onnx_path is None:
+                                    onnx_path = export_onnx(model.cpu(), ModelInfo.from_config(cfg),
+                                                            Path(onnx_dir.name) / "m.onnx")
+                                backend = OnnxBackend(onnx_path, device=device)
+                            except ValueError as exc:
+                                print(f"| {backbone} | {size} | {variant} | onnx | {device} | skipped: {exc} |")
+                                continue
+                            pred = Predictor(None, backend.info, backend=backend)
+                        t_pre, t_net = bench_network(pred, sample, args.iters, args.warmup)
+                        total = t_pre + t_net + t_dec + t_pnp
+                        row = (f"| {backbone} | {size} | {variant} | {runtime} | {device} | {t_pre:.1f} | "
+                               f"{t_net:.1f} | {t_dec:.2f} | {t_pnp:.2f} | {total:.1f} | {1000 / total:.1f} |")
+                        print(row, flush=True)
+                        model.cpu()
+                onnx_dir.cleanup()
+                if n != len(sample.objects):
+                    print(f"(note: {n} of {len(sample.objects)} oracle objects got a pose at {size})")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,107 @@
+"""``catpose eval``: score prediction files against ground truth with the Objectron protocol.
+
+Example::
+
+    catpose eval --gt gt.jsonl --pred pred.jsonl --out runs/eval/exp1
+    catpose eval --rescore runs/eval/exp1/per_frame.jsonl --ap official
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+from pathlib import Path
+
+from catpose.cli import CatposeError
+
+log = logging.getLogger(__name__)
+
+
+def _symmetric(text: str) -> tuple[str, ...]:
+    return tuple(s.strip() for s in text.split(",") if s.strip())
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "eval",
+        help="Objectron metrics (3D IoU, 2D error, viewpoint, ADD) of predictions vs ground truth",
+        description="Score prediction files against ground truth with the Objectron protocol "
+        "(file format and metrics: docs/formats.md).",
+    )
+    p.add_argument("--gt", type=Path, help="ground-truth JSON Lines file")
+    p.add_argument("--pred", type=Path, help="prediction JSON Lines file")
+    p.add_argument(
+        "--rescore",
+        type=Path,
+        metavar="PER_FRAME",
+        help="re-score a previous run's per_frame.jsonl instead of --gt/--pred",
+    )
+    p.add_argument(
+        "--symmetric",
+        type=_symmetric,
+        default=("bottle", "cup"),
+        help="comma-separated symmetric categories (default: bottle,cup; '' for none)",
+    )
+    p.add_argument(
+        "--ap",
+        choices=("ranked", "official"),
+        default="ranked",
+        help="AP variant of the table (default ranked; the other is printed too)",
+    )
+    p.add_argument(
+        "--rescale",
+        choices=("auto", "plane", "none", "gt_height"),
+        default="auto",
+        help="metric scale of predictions (default auto: ground plane unless scale_source says metric)",
+    )
+    p.add_argument(
+        "--num-angles",
+        type=int,
+        default=100,
+        help="rotations tried for symmetric objects (default 100)",
+    )
+    p.add_argument(
+        "--out", type=Path, help="write metrics.md/.csv/.json, per_frame.jsonl, ap_curves.png here"
+    )
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from catpose.evaluation import (
+        ObjectronEvaluator,
+        aggregate,
+        evaluate_records,
+        read_jsonl,
+        read_per_frame,
+        summary_text,
+        write_report,
+    )
+
+    if args.rescore is not None:
+        if args.gt or args.pred:
+            raise CatposeError("--rescore replaces --gt/--pred; give one or the other")
+        frames = read_per_frame(args.rescore)
+        settings = {"rescored_from": str(args.rescore), "symmetric": sorted(args.symmetric)}
+        result = aggregate(frames, symmetric=args.symmetric, settings=settings)
+    else:
+        if args.gt is None or args.pred is None:
+            raise CatposeError("need --gt GT.jsonl and --pred PRED.jsonl (or --rescore PER_FRAME)")
+        gt = read_jsonl(args.gt, kind="gt")
+        pred = read_jsonl(args.pred, kind="pred")
+        if args.rescale == "auto":
+            log.info(
+                "rescale: auto (ground plane where given, unless a prediction's scale_source says metric)"
+            )
+        ev = ObjectronEvaluator(
+            symmetric=args.symmetric, num_angles=args.num_angles, rescale=args.rescale
+        )
+        result = evaluate_records(gt, pred, ev)
+    if not result.categories:
+        raise CatposeError(
+            "no frame has a ground-truth instance that counts (visibility > 0.1, centre inside the image)"
+        )
+    print(summary_text(result, args.ap))
+    if args.out is not None:
+        paths = write_report(result, args.out, args.ap)
+        print(f"wrote {', '.join(p.name for p in paths.values())} to {args.out}")
+    return 0

@@ -1,0 +1,91 @@
+"""``catpose export onnx``: export a checkpoint to a self-describing ONNX model.
+
+Example::
+
+    catpose export onnx --weights runs/train/cup/best.pt --out cup.onnx
+    catpose export onnx --weights best.pt --out cup_256.onnx --input-size 256,256
+    catpose predict clip.mp4 --weights cup.onnx --intrinsics 520,520,240,320 --out out
+
+The ONNX file carries the categories, input size and normalisation in its metadata, so
+``catpose predict`` and ``Predictor.from_checkpoint(path, backend="onnx")`` need nothing else.
+After export the ONNX outputs are compared with PyTorch on a random input (``--no-check`` skips).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import logging
+from pathlib import Path
+
+import numpy as np
+
+from catpose.cli import CatposeError
+
+log = logging.getLogger(__name__)
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("export", help="export a checkpoint (ONNX)", description=__doc__.splitlines()[0])
+    p.add_argument("format", choices=("onnx",), help="export format")
+    p.add_argument("--weights", type=Path, required=True, help="catpose checkpoint (.pt)")
+    p.add_argument("--out", type=Path, required=True, help="output file (.onnx)")
+    p.add_argument("--input-size", metavar="W,H", help="network input size (default: the checkpoint's)")
+    p.add_argument("--opset", type=int, default=None, help="ONNX opset (default 17, 19 with deformable conv)")
+    p.add_argument("--dynamo", action="store_true", help="force the dynamo exporter")
+    p.add_argument("--no-check", action="store_true", help="skip the onnxruntime parity check")
+    p.set_defaults(func=run)
+
+
+def _input_size(text: str | None) -> tuple[int, int] | None:
+    if text is None:
+        return None
+    try:
+        w, h = (int(v) for v in text.split(","))
+    except ValueError:
+        raise CatposeError(f"--input-size: expected W,H (two integers), got {text!r}") from None
+    if w <= 0 or h <= 0 or w % 32 or h % 32:
+        raise CatposeError(f"--input-size: W and H must be positive multiples of 32, got {text!r}")
+    return w, h
+
+
+def parity_check(model, onnx_path: Path, info, seed: int = 0) -> float:
+    """Max abs difference between PyTorch and onnxruntime outputs on a random normalised input."""
+    import torch
+
+    from catpose.inference.onnx import OnnxBackend
+
+    w, h = info.input_size
+    x = np.random.default_rng(seed).standard_normal((1, 3, h, w)).astype(np.float32)
+    with torch.no_grad():
+        ref = model(torch.from_numpy(x))
+    got = OnnxBackend(onnx_path)(x)
+    missing = set(ref) ^ set(got)
+    if missing:
+        raise CatposeError(f"{onnx_path}: ONNX outputs differ from the model's heads: {sorted(missing)}")
+    return max(float((ref[k] - got[k]).abs().max()) for k in ref)
+
+
+def run(args: argparse.Namespace) -> int:
+    from catpose.inference.onnx import export_onnx
+    from catpose.inference.predictor import ModelInfo
+    from catpose.models.checkpoint import load_checkpoint
+
+    if args.out.suffix != ".onnx":
+        raise CatposeError(f"--out {args.out}: expected a .onnx file name")
+    if not args.weights.is_file():
+        raise FileNotFoundError(f"--weights {args.weights}: no such file")
+    model, cfg, _ = load_checkpoint(args.weights)
+    info = ModelInfo.from_config(cfg)
+    size = _input_size(args.input_size)
+    if size is not None:
+        info = dataclasses.replace(info, input_size=size)
+    path = export_onnx(model, info, args.out, opset=args.opset, dynamo=True if args.dynamo else None)
+    print(f"exported {args.weights} → {path} (input {info.input_size[0]}x{info.input_size[1]}, "
+          f"heads {', '.join(info.heads)}, {path.stat().st_size / 1e6:.1f} MB)")
+    if not args.no_check:
+        diff = parity_check(model, path, info)
+        print(f"onnxruntime vs PyTorch: max abs diff {diff:.2e}")
+        if diff > 1e-3:
+            raise CatposeError(f"{path}: onnxruntime outputs differ from PyTorch by {diff:.2e} (> 1e-3)")
+    return 0

@@ -1,0 +1,365 @@
+"""Experiment configuration: frozen dataclasses loaded from YAML plus ``a.b=value`` overrides.
+
+One :class:`ExperimentConfig` composes :class:`DataConfig`, :class:`ModelConfig`,
+:class:`TrainConfig` and :class:`EvalConfig`. A config is validated once when parsed (types
+coerced, unknown keys rejected with the closest known key suggested) and never mutated after;
+use :func:`dataclasses.replace` or :func:`apply_overrides` to derive a new one.
+
+Example:
+    >>> cfg = config_from_dict({"model": {"backbone": "resnet18"}}, ["train.lr=1e-3"])
+    >>> cfg.model.backbone, cfg.train.lr
+    ('resnet18', 0.001)
+
+This module imports only the standard library and PyYAML, so every layer may use it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import types
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+#: ImageNet RGB mean / std (images are normalised as ``(img/255 − mean)/std``).
+IMAGENET_MEAN = (0.485, 0.456, 0.406)
+IMAGENET_STD = (0.229, 0.224, 0.225)
+
+#: Every head the model can have, in the order of the convGRU steps that feed them.
+ALL_HEADS = ("hm", "wh", "reg", "hm_hp", "hp_offset", "hps", "scale")
+
+
+@dataclass(frozen=True)
+class DataConfig:
+    """What to read and how to augment it.
+
+    Attributes:
+        train / val: shard files, directories or globs of Example shards (synthetic or
+            Objectron); directories are searched recursively.
+        max_objects: objects per image kept as targets (K).
+        symmetry_variants: rotated ground truths for symmetric categories (bottle, cup): N at
+            360°/N about the object's y axis; 1 disables the min-over-variants loss.
+        chair_symmetry: treat chairs as 4-fold symmetric (90° steps), as CenterPose does.
+        flip: probability of a horizontal flip (corner pairs swapped).
+        scale_min / scale_max: random zoom of the letterboxed crop (1 = fit the frame).
+        shift: random crop-centre shift as a fraction of the frame size.
+        color_jitter: brightness / contrast / saturation jitter amplitude (±).
+        pca_lighting: std of AlexNet-style PCA lighting noise (0 disables).
+        workers: DataLoader worker processes (0 = in the main process).
+        val_max_frames: at most this many validation frames per validation run.
+    """
+
+    train: tuple[str, ...] = ()
+    val: tuple[str, ...] = ()
+    max_objects: int = 10
+    symmetry_variants: int = 12
+    chair_symmetry: bool = False
+    flip: float = 0.5
+    scale_min: float = 0.6
+    scale_max: float = 1.3
+    shift: float = 0.1
+    color_jitter: float = 0.4
+    pca_lighting: float = 0.1
+    workers: int = 1
+    val_max_frames: int = 200
+
+
+@dataclass(frozen=True)
+class ModelConfig:
+    """Network layout (see :mod:`catpose.models`).
+
+    Attributes:
+        categories: one centre-heatmap channel per category, in this order.
+        backbone: timm backbone name (``catpose.models.backbones.BACKBONES``).
+        pretrained: load ImageNet weights (needs a download; off by default).
+        max_stride: deepest backbone stride used (16 truncates the backbone).
+        neck: ``"dla_up"`` (DLA-up + IDA-up, the paper's) or ``"fpn"`` (a light top-down sum).
+        deform: modulated deformable conv in the neck nodes (else plain 3x3 conv).
+        neck_channels: channels of the stride-4 output map (64 in the paper).
+        head_conv: hidden width of each head (256 in the paper).
+        heads: which heads exist (subset of ``ALL_HEADS``).
+        gru: use the 3-step convGRU feature association (hidden = neck_channels).
+        input_size: network input (W, H) in pixels; both multiples of 32.
+        mean / std: RGB normalisation.
+    """
+
+    categories: tuple[str, ...] = ("cup",)
+    backbone: str = "dla34"
+    pretrained: bool = False
+    max_stride: int = 32
+    neck: str = "dla_up"
+    deform: bool = True
+    neck_channels: int = 64
+    head_conv: int = 256
+    heads: tuple[str, ...] = ALL_HEADS
+    gru: bool = True
+    input_size: tuple[int, int] = (512, 512)
+    mean: tuple[float, float, float] = IMAGENET_MEAN
+    std: tuple[float, float, float] = IMAGENET_STD
+
+    @property
+    def output_stride(self) -> int:
+        return 4
+
+    @property
+    def output_size(self) -> tuple[int, int]:
+        """(w, h) of the output maps."""
+        return self.input_size[0] // 4, self.input_size[1] // 4
+
+
+@dataclass(frozen=True)
+class LossWeights:
+    """Weight of each loss term (the paper: all 1 except wh 0.1)."""
+
+    hm: float = 1.0
+    wh: float = 0.1
+    reg: float = 1.0
+    hm_hp: float = 1.0
+    hp_offset: float = 1.0
+    hps: float = 1.0
+    scale: float = 1.0
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Optimisation and bookkeeping.
+
+    The run stops at whichever comes first of ``epochs``, ``max_steps`` (0 = unlimited) and
+    ``time_budget_min`` (0 = unlimited). ``schedule`` is ``"step"`` (×0.1 at ``lr_steps``
+    epochs, the paper's), ``"cosine"`` (with linear warmup; over ``max_steps`` if set, else
+    over the time budget, else over the epochs) or ``"constant"``.
+    """
+
+    batch_size: int = 32
+    epochs: int = 140
+    max_steps: int = 0
+    time_budget_min: float = 0.0
+    optimizer: str = "adam"
+    lr: float = 1.25e-4
+    weight_decay: float = 0.0
+    schedule: str = "step"
+    lr_steps: tuple[int, ...] = (90, 120)
+    warmup_steps: int = 0
+    grad_clip: float = 100.0
+    amp: bool = True
+    channels_last: bool = True
+    num_threads: int = 0
+    seed: int = 0
+    run_root: str = "runs"
+    checkpoint_every_min: float = 5.0
+    log_every: int = 10
+    tensorboard: bool = True
+    loss_weights: LossWeights = field(default_factory=LossWeights)
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    """Validation during training (AP at 3D IoU ≥ ``iou_threshold`` with the evaluator)."""
+
+    every_min: float = 15.0
+    every_epochs: int = 0
+    iou_threshold: float = 0.5
+    metric: str = "ap_iou50"
+
+
+@dataclass(frozen=True)
+class ExperimentConfig:
+    """Everything one training run needs; saved with the run and in every checkpoint."""
+
+    name: str = "default"
+    data: DataConfig = field(default_factory=DataConfig)
+    model: ModelConfig = field(default_factory=ModelConfig)
+    train: TrainConfig = field(default_factory=TrainConfig)
+    eval: EvalConfig = field(default_factory=EvalConfig)
+
+    @property
+    def run_dir(self) -> Path:
+        return Path(self.train.run_root) / self.name
+
+
+# ---------------------------------------------------------------------------------------------
+# Parsing
+
+
+def _suggest(key: str, known: list[str]) -> str:
+    match = difflib.get_close_matches(key, known, n=1, cutoff=0.5)
+    return f"; did you mean {match[0]!r}?" if match else f"; known keys: {', '.join(known)}"
+
+
+def _coerce(value: Any, tp: Any, where: str) -> Any:
+    """Coerce a YAML value to the annotated type ``tp`` (raises ValueError naming ``where``)."""
+    origin = typing.get_origin(tp)
+    if dataclasses.is_dataclass(tp):
+        if isinstance(value, tp):
+            return value
+        if not isinstance(value, dict):
+            raise ValueError(f"{where}: expected a mapping, got {value!r}")
+        return _build(tp, value, where)
+    if origin is tuple:
+        args = typing.get_args(tp)
+        if isinstance(value, str):
+            value = [v.strip() for v in value.split(",") if v.strip()]
+        if not isinstance(value, (list, tuple)):
+            value = [value]
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_coerce(v, args[0], f"{where}[{i}]") for i, v in enumerate(value))
+        if len(value) != len(args):
+            raise ValueError(f"{where}: expected {len(args)} values, got {list(value)!r}")
+        return tuple(_coerce(v, a, f"{where}[{i}]") for i, (v, a) in enumerate(zip(value, args)))
+    if origin in (typing.Union, types.UnionType):
+        args = [a for a in typing.get_args(tp) if a is not type(None)]
+        if value is None or value == "null":
+            return None
+        return _coerce(value, args[0], where)
+    if tp is bool:
+        if isinstance(value, bool):
+            return value
+        if isinstance(value, str) and value.lower() in ("true", "yes", "1", "on", "false", "no", "0", "off"):
+            return value.lower() in ("true", "yes", "1", "on")
+        if isinstance(value, int) and value in (0, 1):
+            return bool(value)
+        raise ValueError(f"{where}: expected true/false, got {value!r}")
+    if tp is int:
+        try:
+            if isinstance(value, float) and not value.is_integer():
+                raise ValueError
+            return int(float(value)) if isinstance(value, str) else int(value)
+        except (TypeError, ValueError):
+            raise ValueError(f"{where}: expected an integer, got {value!r}") from None
+    if tp is float:
+        try:
+            return float(value)
+        except (TypeError, ValueError):
+            raise ValueError(f"{where}: expected a number, got {value!r}") from None
+    if tp is str:
+        if isinstance(value, (dict, list)):
+            raise ValueError(f"{where}: expected a string, got {value!r}")
+        return str(value)
+    return value
+
+
+def _build(cls: type, data: dict, where: str = "") -> Any:
+    hints = typing.get_type_hints(cls)
+    names = [f.name for f in dataclasses.fields(cls)]
+    kwargs = {}
+    for key, value in data.items():
+        path = f"{where}.{key}" if where else str(key)
+        if key not in names:
+            raise ValueError(f"unknown config key {path!r}{_suggest(str(key), names)}")
+        kwargs[key] = _coerce(value, hints[key], path)
+    obj = cls(**kwargs)
+    _validate(obj, where)
+    return obj
+
+
+def _validate(obj: Any, where: str) -> None:
+    def fail(field_name: str, msg: str) -> None:
+        raise ValueError(f"{where + '.' if where else ''}{field_name}: {msg}")
+
+    if isinstance(obj, ModelConfig):
+        from catpose.structures import CATEGORIES  # structures imports only geometry/numpy
+
+        if not obj.categories:
+            fail("categories", "expected at least one category")
+        for c in obj.categories:
+            if c not in CATEGORIES:
+                fail("categories", f"unknown category {c!r}{_suggest(c, list(CATEGORIES))}")
+        for h in obj.heads:
+            if h not in ALL_HEADS:
+                fail("heads", f"unknown head {h!r}{_suggest(h, list(ALL_HEADS))}")
+        if "hm" not in obj.heads:
+            fail("heads", "the centre heatmap head 'hm' is required")
+        w, h = obj.input_size
+        if w % 32 or h % 32 or w <= 0 or h <= 0:
+            fail("input_size", f"expected (W, H) positive multiples of 32, got {obj.input_size}")
+        if obj.neck not in ("dla_up", "fpn"):
+            fail("neck", f"expected 'dla_up' or 'fpn', got {obj.neck!r}")
+        if obj.max_stride not in (8, 16, 32):
+            fail("max_stride", f"expected 8, 16 or 32, got {obj.max_stride}")
+        if obj.gru and obj.head_conv % 32:
+            fail("head_conv", f"GroupNorm(32) with the convGRU needs a multiple of 32, got {obj.head_conv}")
+    elif isinstance(obj, TrainConfig):
+        if obj.optimizer not in ("adam", "adamw", "sgd"):
+            fail("optimizer", f"expected adam, adamw or sgd, got {obj.optimizer!r}")
+        if obj.schedule not in ("step", "cosine", "constant"):
+            fail("schedule", f"expected step, cosine or constant, got {obj.schedule!r}")
+        if obj.batch_size <= 0 or obj.lr <= 0:
+            fail("batch_size/lr", "must be > 0")
+    elif isinstance(obj, DataConfig):
+        if obj.symmetry_variants < 1:
+            fail("symmetry_variants", f"expected >= 1, got {obj.symmetry_variants}")
+        if not 0 < obj.scale_min <= obj.scale_max:
+            fail("scale_min", f"expected 0 < scale_min <= scale_max, got {obj.scale_min}, {obj.scale_max}")
+        if obj.max_objects < 1:
+            fail("max_objects", f"expected >= 1, got {obj.max_objects}")
+
+
+def _parse_override(text: str) -> tuple[list[str], Any]:
+    if "=" not in text:
+        raise ValueError(f"override {text!r}: expected key.path=value")
+    key, raw = text.split("=", 1)
+    value = yaml.safe_load(raw) if raw.strip() else ""
+    return key.strip().split("."), value
+
+
+def apply_overrides(data: dict, overrides: list[str] | tuple[str, ...]) -> dict:
+    """Apply ``a.b=value`` strings (values parsed as YAML scalars/lists) to a config dict."""
+    data = _deepcopy_dict(data)
+    for text in overrides:
+        keys, value = _parse_override(text)
+        node = data
+        for k in keys[:-1]:
+            node = node.setdefault(k, {})
+            if not isinstance(node, dict):
+                raise ValueError(f"override {text!r}: {k!r} is not a section")
+        node[keys[-1]] = value
+    return data
+
+
+def _deepcopy_dict(d: dict) -> dict:
+    return {k: _deepcopy_dict(v) if isinstance(v, dict) else v for k, v in d.items()}
+
+
+def config_from_dict(data: dict | None, overrides: list[str] | tuple[str, ...] = ()) -> ExperimentConfig:
+    """Validate a (YAML-like) dict plus overrides into an :class:`ExperimentConfig`."""
+    data = apply_overrides(data or {}, overrides)
+    return _build(ExperimentConfig, data)
+
+
+def load_config(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> ExperimentConfig:
+    """Read a YAML config file (see ``configs/``) and apply ``a.b=value`` overrides."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"config file not found: {path}")
+    try:
+        data = yaml.safe_load(path.read_text()) or {}
+    except yaml.YAMLError as exc:
+        raise ValueError(f"{path}: not valid YAML: {exc}") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: expected a mapping at the top level, got {type(data).__name__}")
+    try:
+        return config_from_dict(data, overrides)
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None
+
+
+def config_to_dict(cfg: Any) -> dict:
+    """Plain dict (lists for tuples) suitable for YAML/JSON/torch.save."""
+
+    def conv(v):
+        if dataclasses.is_dataclass(v):
+            return {f.name: conv(getattr(v, f.name)) for f in dataclasses.fields(v)}
+        if isinstance(v, (tuple, list)):
+            return [conv(x) for x in v]
+        return v
+
+    return conv(cfg)
+
+
+def save_config(cfg: ExperimentConfig, path: str | Path) -> None:
+    """Write the resolved config as YAML."""
+    Path(path).write_text(yaml.safe_dump(config_to_dict(cfg), sort_keys=False))

@@ -1,0 +1,94 @@
+"""Training / validation frame sources and the torch Dataset that turns frames into batches.
+
+Frames come from Example shards (synthetic or Objectron) through ``catpose.data.read_samples``
+(files, folders or globs), kept decoded in memory by default (small CPU images: no decoding
+cost per step), or read on demand with ``catpose.data.ObjectronMapDataset``.
+"""
+
+from __future__ import annotations
+
+import glob
+import logging
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch.utils.data import Dataset
+
+from catpose.config import ExperimentConfig
+from catpose.data.targets import build_targets
+from catpose.data.transforms import Augmenter, image_to_tensor
+from catpose.structures import Sample
+
+log = logging.getLogger(__name__)
+
+
+def expand_paths(patterns: Sequence[str]) -> list[str]:
+    """Globs expanded; every pattern must match something (error names it)."""
+    out = []
+    for p in patterns:
+        hits = sorted(glob.glob(str(p), recursive=True)) if any(c in str(p) for c in "*?[") else [str(p)]
+        if not hits or not all(Path(h).exists() for h in hits):
+            raise FileNotFoundError(f"data path not found: {p}")
+        out += hits
+    return out
+
+
+def _iter_path(path: str):
+    try:
+        from catpose.data import read_samples
+    except (ImportError, AttributeError, ModuleNotFoundError):
+        read_samples = None
+    if read_samples is not None:
+        yield from read_samples(path)
+        return
+    from catpose.data.objectron_records import iter_example_shard
+
+    p = Path(path)
+    files = sorted(f for f in p.rglob("*") if f.is_file() and not f.name.endswith((".txt", ".json"))) if p.is_dir() else [p]
+    for f in files:
+        yield from iter_example_shard(f)
+
+
+def load_frames(patterns: Sequence[str], max_frames: int = 0, in_memory: bool = True) -> Sequence[Sample]:
+    """All frames of ``patterns`` (evenly subsampled to ``max_frames`` if > 0)."""
+    paths = expand_paths(patterns)
+    if not paths:
+        return []
+    if in_memory or max_frames:
+        frames = [s for p in paths for s in _iter_path(p)]
+    else:
+        from catpose.data import ObjectronMapDataset
+
+        frames = ObjectronMapDataset(paths)
+    if max_frames and len(frames) > max_frames:
+        idx = np.linspace(0, len(frames) - 1, max_frames).round().astype(int)
+        frames = [frames[i] for i in idx]
+    log.info("%d frames from %s", len(frames), ", ".join(paths))
+    return frames
+
+
+class TrainingDataset(Dataset):
+    """frames[i] → {"image": (3, H, W) float32 normalised, **targets} (targets as tensors).
+
+    Augmentation randomness comes from torch's RNG (seeded per worker and epoch by the
+    DataLoader), so every epoch sees new crops/flips.
+    """
+
+    def __init__(self, frames: Sequence[Sample], cfg: ExperimentConfig, train: bool = True) -> None:
+        self.frames = frames
+        self.cfg = cfg
+        self.augment = Augmenter(cfg.data, tuple(cfg.model.input_size), train=train)
+
+    def __len__(self) -> int:
+        return len(self.frames)
+
+    def __getitem__(self, i: int) -> dict[str, torch.Tensor]:
+        seed = int(torch.randint(0, 2**31 - 1, (1,)).item())
+        rng = np.random.default_rng([seed, i])
+        sample = self.augment(self.frames[i], rng)
+        t = build_targets(sample, self.cfg)
+        out = {k: torch.from_numpy(v) for k, v in t.items()}
+        out["image"] = image_to_tensor(sample.image, self.cfg.model.mean, self.cfg.model.std)
+        return out

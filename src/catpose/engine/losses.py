@@ -1,0 +1,126 @@
+"""CenterPose losses, with the min-over-variants rule for symmetric objects.
+
+- ``hm``, ``hm_hp``: penalty-reduced focal loss on logits (α = 2, β = 4), normalised by the
+  number of positives (peaks equal to 1).
+- ``reg``, ``wh``, ``scale``: L1 at the object centres, normalised by the number of masked
+  values; ``hps``: the same masked L1 over visible corners; ``hp_offset``: L1 at the visible
+  corners' integer cells.
+- Symmetric objects: targets come in V rotated variants (see :mod:`catpose.data.targets`).
+  For each image the variant with the lowest total of the variant-dependent terms
+  (``hm_hp``, ``hps``, ``hp_offset``) is chosen (no gradient through the choice, which equals
+  the gradient of the minimum), then the batch losses are computed on the chosen variants.
+
+Weights default to the paper's (all 1, ``wh`` 0.1).
+"""
+
+from __future__ import annotations
+
+import torch
+import torch.nn.functional as F
+
+from catpose.config import LossWeights
+
+_VARIANT_KEYS = ("hm_hp", "hps", "hps_mask", "hp_ind", "hp_offset", "hp_mask")
+
+
+def focal_loss(logits: torch.Tensor, gt: torch.Tensor, per_image: bool = False,
+               alpha: float = 2.0, beta: float = 4.0) -> torch.Tensor:
+    """Penalty-reduced focal loss.
+
+    Args:
+        logits: (B, C, h, w) raw outputs.
+        gt: (B, C, h, w) Gaussian targets in [0, 1] (peaks exactly 1).
+        per_image: return (B,) per-image losses (each normalised by its own positives)
+            instead of the batch loss (normalised by all positives).
+    """
+    logits = logits.float()
+    logp = F.logsigmoid(logits)
+    log1mp = F.logsigmoid(-logits)
+    p = torch.sigmoid(logits)
+    pos = gt.eq(1).float()
+    neg = 1.0 - pos
+    pos_l = logp * (1 - p).pow(alpha) * pos
+    neg_l = log1mp * p.pow(alpha) * (1 - gt).pow(beta) * neg
+    dims = (1, 2, 3) if per_image else (0, 1, 2, 3)
+    num_pos = pos.sum(dims)
+    total = -(pos_l.sum(dims) + neg_l.sum(dims))
+    return total / num_pos.clamp(min=1.0)
+
+
+def gather_feat(feat: torch.Tensor, ind: torch.Tensor) -> torch.Tensor:
+    """feat (B, C, h, w), ind (B, N) flat indices → (B, N, C)."""
+    B, C = feat.shape[:2]
+    flat = feat.reshape(B, C, -1)
+    return flat.gather(2, ind.unsqueeze(1).expand(B, C, ind.shape[1])).permute(0, 2, 1)
+
+
+def masked_l1(pred: torch.Tensor, target: torch.Tensor, mask: torch.Tensor,
+              per_image: bool = False) -> torch.Tensor:
+    """Σ |pred − target| · mask / (Σ mask + 1e-4); pred/target/mask (B, N, D) (mask broadcast)."""
+    mask = mask.expand_as(target).float()
+    err = (pred.float() - target).abs() * mask
+    dims = (1, 2) if per_image else (0, 1, 2)
+    return err.sum(dims) / (mask.sum(dims) + 1e-4)
+
+
+def _corner_terms(out: dict, t: dict, per_image: bool) -> dict[str, torch.Tensor]:
+    """Variant-dependent terms from targets ``t`` (no variant axis)."""
+    terms = {}
+    if "hm_hp" in out:
+        terms["hm_hp"] = focal_loss(out["hm_hp"], t["hm_hp"], per_image)
+    if "hps" in out:
+        pred = gather_feat(out["hps"], t["ind"])
+        terms["hps"] = masked_l1(pred, t["hps"], t["hps_mask"], per_image)
+    if "hp_offset" in out:
+        B, K = t["hp_ind"].shape[:2]
+        pred = gather_feat(out["hp_offset"], t["hp_ind"].reshape(B, -1))  # (B, K*8, 2)
+        terms["hp_offset"] = masked_l1(
+            pred, t["hp_offset"].reshape(B, -1, 2), t["hp_mask"].reshape(B, -1, 1), per_image
+        )
+    return terms
+
+
+def select_variants(out: dict, t: dict, weights: LossWeights) -> tuple[dict, torch.Tensor]:
+    """Pick, per image, the variant with the lowest weighted corner loss.
+
+    Returns (targets with the chosen variant in place of the unsuffixed corner keys,
+    chosen variant index (B,)).
+    """
+    V = t["hps_v"].shape[1]
+    B = t["hps_v"].shape[0]
+    with torch.no_grad():
+        totals = []
+        for v in range(V):
+            tv = dict(t)
+            for key in _VARIANT_KEYS:
+                tv[key] = t[key + "_v"][:, v]
+            terms = _corner_terms(out, tv, per_image=True)
+            totals.append(sum(getattr(weights, k) * val for k, val in terms.items()))
+        best = torch.stack(totals, dim=1).argmin(dim=1) if totals and torch.is_tensor(totals[0]) \
+            else torch.zeros(B, dtype=torch.long, device=t["hps_v"].device)
+    chosen = dict(t)
+    ar = torch.arange(B, device=best.device)
+    for key in _VARIANT_KEYS:
+        chosen[key] = t[key + "_v"][ar, best]
+    return chosen, best
+
+
+def centerpose_loss(out: dict[str, torch.Tensor], targets: dict[str, torch.Tensor],
+                    weights: LossWeights = LossWeights()) -> tuple[torch.Tensor, dict[str, float]]:
+    """Total weighted loss and its terms (floats, for logging).
+
+    Args:
+        out: model outputs (heads may be missing: their terms are skipped).
+        targets: batched :func:`catpose.data.targets.build_targets` arrays as tensors.
+    """
+    t = targets
+    if "hps_v" in t:
+        t, _ = select_variants(out, t, weights)
+    terms: dict[str, torch.Tensor] = {"hm": focal_loss(out["hm"], t["hm"])}
+    mask = t["mask"].unsqueeze(-1)
+    for name in ("wh", "reg", "scale"):
+        if name in out:
+            terms[name] = masked_l1(gather_feat(out[name], t["ind"]), t[name], mask)
+    terms.update(_corner_terms(out, t, per_image=False))
+    total = sum(getattr(weights, k) * v for k, v in terms.items())
+    return total, {k: float(v.detach()) for k, v in terms.items()}

@@ -1,0 +1,507 @@
+"""The training loop: a plain loop with a few hooks, resumable, logged to CSV/TensorBoard.
+
+``train(cfg, resume=False)`` writes ``runs/<name>/``::
+
+    config.yaml      the resolved config
+    train_log.csv    step, epoch, train_min, wall_min, images, lr, img_per_s, loss and its terms
+    val_log.csv      validation AP (3D IoU ≥ 0.5 etc.) at every validation
+    last.pt / best.pt  checkpoints (atomic; last.pt every ``checkpoint_every_min`` and at the end)
+    tb/              TensorBoard events (if tensorboard is installed and enabled)
+
+Time is counted as *training time* (validation and checkpointing excluded), saved in the
+checkpoint, so the time budget, the cosine schedule and the validation interval survive a
+kill + ``--resume``; at most the last checkpoint interval is lost.
+"""
+
+from __future__ import annotations
+
+import csv
+import logging
+import math
+import signal
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+import torch
+from torch.utils.data import DataLoader
+
+from catpose.config import ExperimentConfig, save_config
+from catpose.engine.checkpoint import BEST, LAST, load_training_state, save_training_state
+from catpose.engine.datasets import TrainingDataset, load_frames
+from catpose.engine.distributed import DistInfo, all_reduce_mean, init_distributed, shutdown
+from catpose.engine.losses import centerpose_loss
+from catpose.models import build_model
+from catpose.models.checkpoint import _unwrap
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class LoopState:
+    """Mutable state of one run (what hooks see)."""
+
+    cfg: ExperimentConfig
+    model: torch.nn.Module
+    optimizer: torch.optim.Optimizer
+    scaler: Any
+    device: torch.device
+    dist: DistInfo
+    run_dir: Path
+    steps_per_epoch: int
+    step: int = 0
+    epoch: int = 0
+    images: int = 0
+    train_time_s: float = 0.0
+    wall_time_s: float = 0.0
+    best_metric: float = -math.inf
+    last_metrics: dict = field(default_factory=dict)
+    stop: bool = False
+
+    def snapshot(self) -> dict:
+        return {
+            "step": self.step, "epoch": self.epoch, "images": self.images,
+            "train_time_s": self.train_time_s, "wall_time_s": self.wall_time_s,
+            "best_metric": self.best_metric, "metrics": dict(self.last_metrics),
+        }  # fmt: skip
+
+
+class Hook(Protocol):
+    def after_step(self, state: LoopState) -> None: ...
+    def after_epoch(self, state: LoopState) -> None: ...
+
+
+# ------------------------------------------------------------------------------------------
+# Logging
+
+
+class CsvLog:
+    """Append rows to a CSV whose header is fixed by the first row written (or the file)."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.fields: list[str] | None = None
+        if path.exists() and path.stat().st_size > 0:
+            with path.open() as f:
+                self.fields = next(csv.reader(f), None)
+
+    def write(self, row: dict) -> None:
+        new = self.fields is None
+        if new:
+            self.fields = list(row)
+        with self.path.open("a", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=self.fields, extrasaction="ignore")
+            if new:
+                w.writeheader()
+            w.writerow({k: _fmt(row.get(k, "")) for k in self.fields})
+
+
+def _fmt(v):
+    return f"{v:.6g}" if isinstance(v, float) else v
+
+
+class _TensorBoard:
+    def __init__(self, path: Path, enabled: bool) -> None:
+        self.writer = None
+        if enabled:
+            try:
+                from torch.utils.tensorboard import SummaryWriter
+
+                self.writer = SummaryWriter(str(path))
+            except Exception as exc:  # tensorboard missing or broken
+                log.warning("TensorBoard disabled (%s)", exc)
+
+    def scalars(self, prefix: str, values: dict, step: int) -> None:
+        if self.writer is None:
+            return
+        for k, v in values.items():
+            if isinstance(v, (int, float)) and math.isfinite(v):
+                self.writer.add_scalar(f"{prefix}/{k}", v, step)
+        self.writer.flush()
+
+    def close(self) -> None:
+        if self.writer is not None:
+            self.writer.close()
+
+
+# ------------------------------------------------------------------------------------------
+# Optimisation
+
+
+def make_optimizer(cfg: ExperimentConfig, model: torch.nn.Module) -> torch.optim.Optimizer:
+    t = cfg.train
+    decay, no_decay = [], []
+    for n, p in model.named_parameters():
+        if p.requires_grad:
+            (no_decay if p.ndim <= 1 else decay).append(p)
+    groups = [{"params": decay, "weight_decay": t.weight_decay}, {"params": no_decay, "weight_decay": 0.0}]
+    if t.optimizer == "adam":
+        return torch.optim.Adam(groups, lr=t.lr)
+    if t.optimizer == "adamw":
+        return torch.optim.AdamW(groups, lr=t.lr)
+    return torch.optim.SGD(groups, lr=t.lr, momentum=0.9, nesterov=True)
+
+
+def lr_factor(cfg: ExperimentConfig, state: LoopState) -> float:
+    """Learning-rate multiplier for the current step (warmup × schedule)."""
+    t = cfg.train
+    f = 1.0
+    if t.warmup_steps > 0:
+        f *= min(1.0, (state.step + 1) / t.warmup_steps)
+    if t.schedule == "step":
+        f *= 0.1 ** sum(state.epoch >= e for e in t.lr_steps)
+    elif t.schedule == "cosine":
+        if t.max_steps > 0:
+            p = state.step / t.max_steps
+        elif t.time_budget_min > 0:
+            p = state.train_time_s / (60.0 * t.time_budget_min)
+        else:
+            p = (state.step / max(state.steps_per_epoch, 1)) / max(t.epochs, 1)
+        p = min(max(p, 0.0), 1.0)
+        f *= 0.01 + 0.99 * 0.5 * (1.0 + math.cos(math.pi * p))
+    return f
+
+
+def _to_device(batch: dict, device: torch.device, channels_last: bool) -> dict:
+    out = {k: v.to(device, non_blocking=True) for k, v in batch.items()}
+    if channels_last:
+        out["image"] = out["image"].contiguous(memory_format=torch.channels_last)
+    return out
+
+
+# ------------------------------------------------------------------------------------------
+# Hooks
+
+
+class CheckpointHook:
+    """Writes ``last.pt`` every ``checkpoint_every_min`` minutes of wall time (main rank)."""
+
+    def __init__(self, every_min: float) -> None:
+        self.every_s = 60.0 * every_min
+        self.last = time.monotonic()
+
+    def save(self, s: LoopState) -> None:
+        if s.dist.is_main:
+            save_training_state(s.run_dir, LAST, s.model, s.cfg, s.optimizer, s.scaler, **s.snapshot())
+        self.last = time.monotonic()
+
+    def after_step(self, s: LoopState) -> None:
+        if self.every_s > 0 and time.monotonic() - self.last >= self.every_s:
+            self.save(s)
+
+    def after_epoch(self, s: LoopState) -> None:
+        pass
+
+
+class ValidationHook:
+    """AP at 3D IoU ≥ 0.5 on validation frames with the project's predictor and evaluator.
+
+    Runs every ``eval.every_min`` minutes of training time and/or every ``eval.every_epochs``
+    epochs; skipped with a warning if ``catpose.inference`` / ``catpose.evaluation`` are not
+    importable. Writes ``val_log.csv`` and ``best.pt`` (highest ``eval.metric``).
+    """
+
+    def __init__(self, frames, csv_log: CsvLog, tb: _TensorBoard) -> None:
+        self.frames = frames
+        self.csv = csv_log
+        self.tb = tb
+        self.next_at_s: float | None = None
+        self.disabled = False
+        self.last_step = -1
+
+    def _due_time(self, s: LoopState) -> bool:
+        every = 60.0 * s.cfg.eval.every_min
+        if every <= 0:
+            return False
+        if self.next_at_s is None:
+            self.next_at_s = (math.floor(s.train_time_s / every) + 1) * every
+        if s.train_time_s >= self.next_at_s:
+            self.next_at_s += every
+            return True
+        return False
+
+    def after_step(self, s: LoopState) -> None:
+        if self._due_time(s):
+            self.run(s)
+
+    def after_epoch(self, s: LoopState) -> None:
+        e = s.cfg.eval.every_epochs
+        if e > 0 and s.epoch % e == 0:
+            self.run(s)
+
+    def run(self, s: LoopState) -> dict | None:
+        if self.disabled or not self.frames or not s.dist.is_main:
+            return None
+        self.last_step = s.step
+        try:
+            metrics = evaluate_model(_unwrap(s.model), s.cfg, self.frames, s.device)
+        except ImportError as exc:
+            log.warning("validation skipped: %s", exc)
+            self.disabled = True
+            return None
+        finally:
+            s.model.train()
+        row = {"step": s.step, "epoch": s.epoch, "train_min": s.train_time_s / 60,
+               "wall_min": s.wall_time_s / 60, "images": s.images, **metrics}
+        self.csv.write(row)
+        self.tb.scalars("val", metrics, s.step)
+        s.last_metrics = metrics
+        value = metrics.get(s.cfg.eval.metric, math.nan)
+        log.info("validation at step %d (%.1f train min): %s", s.step, s.train_time_s / 60,
+                 ", ".join(f"{k}={v:.4g}" for k, v in metrics.items() if isinstance(v, float)))
+        if math.isfinite(value) and value > s.best_metric:
+            s.best_metric = value
+            save_training_state(s.run_dir, BEST, s.model, s.cfg, s.optimizer, s.scaler, **s.snapshot())
+        return metrics
+
+
+def evaluate_model(model: torch.nn.Module, cfg: ExperimentConfig, frames, device) -> dict[str, float]:
+    """Predict every frame and score with the Objectron evaluator.
+
+    Returns ``ap_iou50`` (mean over categories), ``ap_iou50_<cat>``, ``ap_2d`` (2D error AP,
+    CenterPose thresholds), ``ap_azimuth``, ``num_frames`` and ``mean_dets``.
+    """
+    from catpose.evaluation import formats
+    from catpose.evaluation.evaluator import ObjectronEvaluator
+    from catpose.inference.predictor import Predictor
+
+    predictor = Predictor(model, cfg, device=device)
+    ev = ObjectronEvaluator(symmetric=_symmetric_categories(cfg))
+    ev.reset()
+    n_det = 0
+    for sample in frames:
+        poses = predictor.predict(sample.image, sample.camera, plane=sample.plane)
+        n_det += len(poses)
+        ev.process(formats.frame_record_from_sample(sample), formats.frame_record_from_poses(sample, poses))
+    res = ev.evaluate()
+    ap = res.ap("iou3d")
+    out = {"ap_iou50": float(ap.get("mean", math.nan))}
+    for c in cfg.model.categories:
+        if c in ap:
+            out[f"ap_iou50_{c}"] = float(ap[c])
+    for key, metric in (("ap_2d", "error_2d"), ("ap_azimuth", "azimuth")):
+        try:
+            out[key] = float(res.ap(metric).get("mean", math.nan))
+        except (KeyError, ValueError):
+            pass
+    out["num_frames"] = float(len(frames))
+    out["mean_dets"] = n_det / max(len(frames), 1)
+    return out
+
+
+def _symmetric_categories(cfg: ExperimentConfig) -> tuple[str, ...]:
+    from catpose.structures import SYMMETRIC_CATEGORIES
+
+    return tuple(sorted(SYMMETRIC_CATEGORIES))
+
+
+# ------------------------------------------------------------------------------------------
+# The loop
+
+
+@dataclass(frozen=True)
+class TrainResult:
+    run_dir: Path
+    steps: int
+    epochs: int
+    train_time_s: float
+    images_per_s: float
+    final_loss: float
+    metrics: dict
+
+
+def _setup_device(cfg: ExperimentConfig, info: DistInfo) -> torch.device:
+    if torch.cuda.is_available():
+        return torch.device("cuda", info.local_rank)
+    return torch.device("cpu")
+
+
+def train(cfg: ExperimentConfig, resume: bool = False, hooks: list[Hook] | None = None,
+          train_frames=None, val_frames=None) -> TrainResult:
+    """Train ``cfg`` into ``cfg.run_dir`` (see module docstring).
+
+    Args:
+        resume: continue from ``run_dir/last.pt`` (weights, optimizer, step, time).
+        hooks: extra hooks called after every step / epoch.
+        train_frames / val_frames: frames to use instead of reading ``cfg.data.train/val``.
+    """
+    info = init_distributed()
+    device = _setup_device(cfg, info)
+    t = cfg.train
+    if t.num_threads > 0:
+        torch.set_num_threads(t.num_threads)
+    torch.manual_seed(t.seed + info.rank)
+    np.random.seed(t.seed + info.rank)
+    run_dir = cfg.run_dir
+    last_path = run_dir / LAST
+    if info.is_main:
+        run_dir.mkdir(parents=True, exist_ok=True)
+        if not resume and last_path.exists():
+            raise ValueError(f"{last_path} exists: pass --resume to continue it, or choose another name=")
+        save_config(cfg, run_dir / "config.yaml")
+
+    if train_frames is None:
+        if not cfg.data.train:
+            raise ValueError("data.train: no training data given (set data.train=[path, ...])")
+        train_frames = load_frames(cfg.data.train)
+    if val_frames is None and cfg.data.val and info.is_main:
+        val_frames = load_frames(cfg.data.val, max_frames=cfg.data.val_max_frames)
+    if len(train_frames) < t.batch_size:
+        raise ValueError(f"only {len(train_frames)} training frames for batch size {t.batch_size}")
+    dataset = TrainingDataset(train_frames, cfg, train=True)
+    sampler = None
+    if info.enabled:
+        from torch.utils.data.distributed import DistributedSampler
+
+        sampler = DistributedSampler(dataset, info.world_size, info.rank, shuffle=True, seed=t.seed)
+    loader = DataLoader(
+        dataset, batch_size=t.batch_size, shuffle=sampler is None, sampler=sampler,
+        num_workers=cfg.data.workers, drop_last=True, pin_memory=device.type == "cuda",
+        persistent_workers=cfg.data.workers > 0,
+    )  # fmt: skip
+
+    cuda = device.type == "cuda"
+    channels_last = cuda and t.channels_last
+    model = build_model(cfg.model).to(device)
+    if channels_last:
+        model = model.to(memory_format=torch.channels_last)
+    optimizer = make_optimizer(cfg, model)
+    amp_dtype = torch.bfloat16 if cuda and torch.cuda.is_bf16_supported() else torch.float16
+    use_amp = cuda and t.amp
+    scaler = torch.amp.GradScaler("cuda", enabled=use_amp and amp_dtype == torch.float16)
+
+    state = LoopState(cfg, model, optimizer, scaler, device, info, run_dir, len(loader))
+    if resume:
+        if not last_path.exists():
+            raise FileNotFoundError(f"--resume: no checkpoint {last_path}")
+        saved = load_training_state(last_path, model, optimizer, scaler, map_location=device)
+        for k in ("step", "epoch", "images", "train_time_s", "wall_time_s", "best_metric"):
+            setattr(state, k, saved.get(k, getattr(state, k)))
+        state.last_metrics = saved.get("metrics") or {}
+        log.info("resumed %s at step %d, epoch %d, %.1f training minutes", last_path, state.step,
+                 state.epoch, state.train_time_s / 60)
+    if info.enabled:
+        model = torch.nn.parallel.DistributedDataParallel(
+            model, device_ids=[info.local_rank] if cuda else None
+        )
+        state.model = model
+
+    train_csv = CsvLog(run_dir / "train_log.csv") if info.is_main else None
+    tb = _TensorBoard(run_dir / "tb", t.tensorboard and info.is_main)
+    ckpt_hook = CheckpointHook(t.checkpoint_every_min)
+    val_hook = ValidationHook(val_frames or [], CsvLog(run_dir / "val_log.csv"), tb)
+    all_hooks: list[Hook] = [ckpt_hook, val_hook, *(hooks or [])]
+
+    total_steps = t.max_steps if t.max_steps > 0 else t.epochs * len(loader)
+    budget_s = 60.0 * t.time_budget_min
+    progress = _progress(total_steps, state.step, info.is_main)
+    log.info("training %s: %d frames, %d steps/epoch, batch %d, device %s, run folder %s",
+             cfg.name, len(train_frames), len(loader), t.batch_size, device, run_dir)
+
+    def done() -> bool:
+        return (
+            state.stop or state.epoch >= t.epochs
+            or (t.max_steps > 0 and state.step >= t.max_steps)
+            or (budget_s > 0 and state.train_time_s >= budget_s)
+        )  # fmt: skip
+
+    def on_sigterm(signum, frame):  # graceful stop: finish the step, checkpoint, exit
+        log.warning("SIGTERM: stopping after this step (checkpoint will be written)")
+        state.stop = True
+
+    old_handler = signal.signal(signal.SIGTERM, on_sigterm) if _main_thread() else signal.getsignal(signal.SIGTERM)
+    model.train()
+    window_imgs, window_t, loss_val = 0, 0.0, math.nan
+    wall0 = time.monotonic() - state.wall_time_s
+    try:
+        while not done():
+            if sampler is not None:
+                sampler.set_epoch(state.epoch)
+            for batch in loader:
+                t0 = time.monotonic()
+                factor = lr_factor(cfg, state)
+                for g in optimizer.param_groups:
+                    g["lr"] = t.lr * factor
+                batch = _to_device(batch, device, channels_last)
+                with torch.autocast(device.type, dtype=amp_dtype, enabled=use_amp):
+                    out = model(batch["image"])
+                loss, terms = centerpose_loss(out, batch, t.loss_weights)
+                optimizer.zero_grad(set_to_none=True)
+                scaler.scale(loss).backward()
+                if t.grad_clip > 0:
+                    scaler.unscale_(optimizer)
+                    torch.nn.utils.clip_grad_norm_(model.parameters(), t.grad_clip)
+                scaler.step(optimizer)
+                scaler.update()
+                if not math.isfinite(float(loss.detach())):
+                    raise FloatingPointError(f"loss is {float(loss)} at step {state.step}: {terms}")
+                dt = time.monotonic() - t0
+                n = batch["image"].shape[0] * info.world_size
+                state.step += 1
+                state.images += n
+                state.train_time_s += dt
+                state.wall_time_s = time.monotonic() - wall0
+                window_imgs += n
+                window_t += dt
+                loss_val = float(loss.detach())
+                if state.step % t.log_every == 0 or state.step == 1:
+                    loss_val = all_reduce_mean(loss_val, info, device)
+                    row = {"step": state.step, "epoch": state.epoch,
+                           "train_min": state.train_time_s / 60, "wall_min": state.wall_time_s / 60,
+                           "images": state.images, "lr": t.lr * factor,
+                           "img_per_s": window_imgs / max(window_t, 1e-9), "loss": loss_val, **terms}
+                    if train_csv is not None:
+                        train_csv.write(row)
+                    tb.scalars("train", {k: v for k, v in row.items() if k not in ("step",)}, state.step)
+                    window_imgs, window_t = 0, 0.0
+                if progress is not None:
+                    progress.update(1)
+                    post = {"loss": f"{loss_val:.3f}", "ep": state.epoch}
+                    if budget_s > 0:
+                        post["budget_left_min"] = f"{max(budget_s - state.train_time_s, 0) / 60:.1f}"
+                    progress.set_postfix(post, refresh=False)
+                for h in all_hooks:
+                    h.after_step(state)
+                if done():
+                    break
+            else:
+                state.epoch += 1
+                for h in all_hooks:
+                    h.after_epoch(state)
+        if progress is not None:
+            progress.close()
+            progress = None
+        if val_hook.last_step != state.step:
+            val_hook.run(state)
+    finally:
+        if progress is not None:
+            progress.close()
+        if _main_thread():
+            signal.signal(signal.SIGTERM, old_handler)
+        state.wall_time_s = time.monotonic() - wall0
+        if info.is_main and state.step > 0:
+            ckpt_hook.save(state)
+        tb.close()
+    shutdown(info)
+    ips = state.images / max(state.train_time_s, 1e-9)
+    log.info("done: %d steps, %.1f training min, %.2f img/s, checkpoint %s", state.step,
+             state.train_time_s / 60, ips, last_path)
+    return TrainResult(run_dir, state.step, state.epoch, state.train_time_s, ips, loss_val,
+                       dict(state.last_metrics))
+
+
+def _progress(total: int, initial: int, enabled: bool):
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, initial=initial, desc="train", unit="step", dynamic_ncols=True,
+                mininterval=5.0)
+
+
+def _main_thread() -> bool:
+    import threading
+
+    return threading.current_thread() is threading.main_thread()

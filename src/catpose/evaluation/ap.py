@@ -1,0 +1,111 @@
+"""Average precision, two ways: the official Objectron accumulation and CenterPose's ranking.
+
+Both end in the same Pascal-VOC integration (:func:`voc_ap`); they differ in what is
+accumulated and in which order.
+
+**Official** (``objectron/dataset/metrics.py``, :func:`official_ap`):
+
+- One entry *per image* (not per prediction): the image's number of hits and misses at each
+  threshold. Entries are cumulated **in image order** — there is no confidence ranking, so the
+  same predictions give a different AP if the images come in a different order.
+- ``recall = cumTP / #instances``, ``precision = cumTP / (cumTP + cumFP)``; precision and recall
+  change only at image boundaries.
+- A hit is ``metric >= thr`` (IoU) or ``error <= thr``: **ties count as hits**.
+- Recall is **not capped**: there is no one-to-one matching, so when several predictions hit the
+  same instance ``cumTP`` can exceed ``#instances``; recall then goes over 1 and AP can exceed 1.
+
+**Ranked** (CenterPose's ``metrics_nvidia.py``, :func:`ranked_ap`): one entry per prediction
+(hit or miss, with its confidence); all predictions of all images are sorted by decreasing
+confidence (stable sort here, so ties keep image order; CenterPose's ``argsort`` is not
+stable), then the same cumulation and VOC integration.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def voc_ap(recall: np.ndarray, precision: np.ndarray) -> np.ndarray:
+    """Pascal-VOC AP of one or several precision/recall curves.
+
+    The curve is padded with (recall 0, precision 0) in front and (recall 1, precision 0) at the
+    end; precision is made monotonically non-increasing from the right; then
+    ``AP = Σ_i (r_i − r_{i−1}) · p̂_i`` over the points where recall changes. (When the last
+    recall exceeds 1 the closing step has negative Δrecall but zero precision, so it adds 0 —
+    exactly as in the official code.)
+
+    Args:
+        recall: (K,) or (T, K) recall after each of K entries (one row per threshold).
+        precision: same shape, precision after each entry.
+
+    Returns:
+        () or (T,) average precision.
+
+    Example:
+        >>> float(voc_ap(np.array([0.5, 1.0]), np.array([1.0, 0.5])))
+        0.75
+    """
+    r = np.asarray(recall, dtype=np.float64)
+    p = np.asarray(precision, dtype=np.float64)
+    if r.shape != p.shape:
+        raise ValueError(f"recall {r.shape} and precision {p.shape} must have the same shape")
+    squeeze = r.ndim == 1
+    r2, p2 = np.atleast_2d(r), np.atleast_2d(p)
+    t = r2.shape[0]
+    r_pad = np.concatenate([np.zeros((t, 1)), r2, np.ones((t, 1))], axis=1)
+    p_pad = np.concatenate([np.zeros((t, 1)), p2, np.zeros((t, 1))], axis=1)
+    mono = np.flip(np.maximum.accumulate(np.flip(p_pad, axis=1), axis=1), axis=1)
+    ap = np.sum(np.diff(r_pad, axis=1) * mono[:, 1:], axis=1)
+    return ap[0] if squeeze else ap
+
+
+def _curve(tp: np.ndarray, fp: np.ndarray, num_instances: float) -> np.ndarray:
+    """AP per threshold from per-entry TP/FP counts (K, T) cumulated in row order."""
+    if num_instances <= 0:
+        return np.full(tp.shape[1], np.nan)
+    ctp = np.cumsum(tp, axis=0).T  # (T, K)
+    cfp = np.cumsum(fp, axis=0).T
+    tot = ctp + cfp
+    precision = np.divide(ctp, tot, out=np.zeros_like(ctp), where=tot != 0)
+    return voc_ap(ctp / num_instances, precision)
+
+
+def official_ap(
+    hits_per_image: np.ndarray, misses_per_image: np.ndarray, num_instances: float
+) -> np.ndarray:
+    """AP as the official Objectron code computes it (image order, no ranking).
+
+    Args:
+        hits_per_image: (M, T) number of hits of each of M images (in evaluation order) at
+            each of T thresholds.
+        misses_per_image: (M, T) number of misses (matched predictions that failed).
+        num_instances: total ground-truth instances of the M images.
+
+    Returns:
+        (T,) AP per threshold (NaN if ``num_instances`` is 0; the official code raises).
+    """
+    tp = np.asarray(hits_per_image, dtype=np.float64)
+    fp = np.asarray(misses_per_image, dtype=np.float64)
+    if tp.ndim != 2 or tp.shape != fp.shape:
+        raise ValueError(f"hits {tp.shape} and misses {fp.shape}: expected equal (M, T) shapes")
+    return _curve(tp, fp, num_instances)
+
+
+def ranked_ap(hits: np.ndarray, scores: np.ndarray, num_instances: float) -> np.ndarray:
+    """AP with predictions ranked by confidence (CenterPose's variant).
+
+    Args:
+        hits: (P, T) bool, whether each of P predictions (all images) hits at each threshold.
+        scores: (P,) confidences; sorted decreasingly with a stable sort.
+        num_instances: total ground-truth instances.
+
+    Returns:
+        (T,) AP per threshold (NaN if ``num_instances`` is 0).
+    """
+    h = np.asarray(hits, dtype=bool)
+    s = np.asarray(scores, dtype=np.float64)
+    if h.ndim != 2 or s.shape != (h.shape[0],):
+        raise ValueError(f"hits {h.shape} and scores {s.shape}: expected (P, T) and (P,)")
+    order = np.argsort(-s, kind="stable")
+    h = h[order].astype(np.float64)
+    return _curve(h, 1.0 - h, num_instances)

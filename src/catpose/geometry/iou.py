@@ -1,0 +1,469 @@
+"""Exact 3D IoU of two oriented boxes, as the Objectron evaluation defines it.
+
+Both implementations follow ``shared/spec/evaluation.md``: each box is replaced by the box fitted
+to its keypoints (:func:`~catpose.geometry.box.fit_box_parameters`); for the ordered pairs (A, B)
+and (B, A) the template box is expressed in the source box's frame (the inverse of the source's
+fitted 4x4 ``[R | t]``), each of its 6 faces is clipped against the source's 6 slab planes with
+Sutherland–Hodgman (plane thickness ``EPS = 1e-6``; intersection ``p = α·prev + (1-α)·cur`` with
+``α = (cur_a − plane_a) / (cur_a − prev_a)``) and mapped back. The intersection volume is the
+volume of the convex polytope bounded by the clipped faces; the box volumes in the union are
+``|det(v2 − v1, v3 − v1, v5 − v1)|`` of the *given* keypoints. Boxes that only touch (a flat
+intersection) have IoU 0.
+
+- :func:`iou3d_reference` is the straightforward per-pair version (Python loops; Qhull for the
+  hull volume of all collected points, plus the template corners inside the source box). It is
+  the oracle of the tests and the benchmark baseline.
+- :func:`iou3d_batch` vectorises everything over pairs with numpy. Clipping runs for all faces of
+  all pairs at once on fixed-size polygon arrays (padding slots repeat the polygon's first
+  vertex, so cyclic sums stay exact). The intersection of two convex boxes is convex, and its
+  boundary is exactly the union of the clipped faces of both boxes, so its volume is the sum over
+  all clipped face polygons of the signed fan volume ``p0 · Σ_k (p_k × p_{k+1}) / 6`` about a
+  common origin (divergence theorem) — no Qhull. A face of A lying in a face plane of B with the
+  same outward side is counted once (B's copy). Pairs where any vertex falls *near* a clipping
+  plane but not on it (``1e-9 < |d| ≤ EPS``: there the ε-rule makes the official point set
+  differ from the exact polytope) are recomputed with :func:`iou3d_reference`, so the batch
+  agrees with the reference to rounding in every case.
+
+Frames: all keypoints of a pair must be in one common frame (any frame; Objectron evaluates in
+its camera frame). IoU is invariant to a common rigid motion.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+from scipy.spatial import ConvexHull, QhullError
+
+from catpose.geometry.box import EDGES, FACES, NUM_KEYPOINTS, UNIT_KEYPOINTS, fit_box_parameters
+
+logger = logging.getLogger(__name__)
+
+#: Objectron's plane thickness: |signed distance| ≤ EPS counts as "on the plane".
+EPS = 1e-6
+#: Below this |distance| a vertex is treated as exactly on a plane by the batched path; between
+#: this and EPS the pair is recomputed with the reference (official ε semantics).
+_EXACT_ON = 1e-9
+#: Intersections smaller than this fraction of V_A + V_B are flat (touching boxes) → 0.
+_FLAT_REL = 1e-12
+#: A fitted rotation with |det| below this is singular (a degenerate box) → IoU 0.
+_SINGULAR_DET = 1e-12
+_DEFAULT_CHUNK = 512
+
+_FACE_INDEX = np.array(list(FACES.values()))  # (6, 4) corner indices, Objectron face order
+_EDGE_INDEX = np.asarray(EDGES).reshape(3, 4, 2)
+_FRONT, _ON, _BEHIND = 1, 0, -1
+
+
+def _check_keypoints(x, name: str) -> np.ndarray:
+    arr = np.asarray(x, dtype=np.float64)
+    if arr.shape != (NUM_KEYPOINTS, 3):
+        raise ValueError(f"{name}: expected box keypoints of shape (9, 3), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name}: keypoints contain non-finite values")
+    return arr
+
+
+def _check_batch(x, name: str) -> np.ndarray:
+    arr = np.asarray(x, dtype=np.float64)
+    if arr.ndim != 3 or arr.shape[1:] != (NUM_KEYPOINTS, 3):
+        raise ValueError(f"{name}: expected box keypoints of shape (N, 9, 3), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name}: keypoints contain non-finite values")
+    return arr
+
+
+def keypoint_volume(keypoints: np.ndarray) -> np.ndarray:
+    """Objectron's box volume ``|det(v2 − v1, v3 − v1, v5 − v1)|`` of keypoints (..., 9, 3).
+
+    Example:
+        >>> float(keypoint_volume(UNIT_KEYPOINTS * [1.0, 2.0, 3.0]))
+        6.0
+    """
+    kp = np.asarray(keypoints, dtype=np.float64)
+    if kp.shape[-2:] != (NUM_KEYPOINTS, 3):
+        raise ValueError(f"keypoints: expected shape (..., 9, 3), got {kp.shape}")
+    m = np.stack([kp[..., 2, :] - kp[..., 1, :], kp[..., 3, :] - kp[..., 1, :],
+                  kp[..., 5, :] - kp[..., 1, :]], axis=-2)  # fmt: skip
+    return np.abs(np.linalg.det(m))
+
+
+# ----------------------------------------------------------------------------------------------
+# Reference: one pair at a time, Python loops + Qhull.
+# ----------------------------------------------------------------------------------------------
+
+
+def _classify(value: float, plane: float, normal: float) -> int:
+    d = normal * (value - plane)
+    if d > EPS:
+        return _FRONT
+    if d < -EPS:
+        return _BEHIND
+    return _ON
+
+
+def _clip_polygon(poly: list[np.ndarray], plane: float, normal: float, axis: int) -> list:
+    """Sutherland–Hodgman clip of a 3D polygon against ``normal · (x[axis] − plane) ≥ −EPS``.
+
+    Vertices within EPS of the plane are kept unmoved; a polygon lying entirely on the plane is
+    returned unchanged; a polygon of ≤ 1 vertex clips to nothing (Objectron's rules).
+    """
+    if len(poly) <= 1:
+        return []
+    out: list[np.ndarray] = []
+    all_on = True
+    for i, cur in enumerate(poly):
+        prev = poly[i - 1]
+        c_prev = _classify(prev[axis], plane, normal)
+        c_cur = _classify(cur[axis], plane, normal)
+        if c_cur != _ON:
+            all_on = False
+        if c_cur == _ON:
+            if c_prev != _ON:
+                out.append(cur)
+            continue
+        if c_prev == -c_cur:  # strictly crossing edge
+            alpha = (cur[axis] - plane) / (cur[axis] - prev[axis])
+            out.append(alpha * prev + (1.0 - alpha) * cur)
+        elif c_prev == _ON and not (out and np.array_equal(out[-1], prev)):
+            out.append(prev)
+        if c_cur == _FRONT:
+            out.append(cur)
+    return poly if all_on else out
+
+
+def _box_vertices(rotation: np.ndarray, translation: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    """(9, 3) keypoints ``rotation · (scale ⊙ unit) + translation``."""
+    return (UNIT_KEYPOINTS * scale) @ rotation.T + translation
+
+
+def _collect_pass(src: np.ndarray, tmpl: np.ndarray, points: list[np.ndarray]) -> None:
+    """Append the points of ``tmpl ∩ src`` found from ``tmpl``'s faces and corners (world frame)."""
+    R_s, t_s, s_s = fit_box_parameters(src)
+    R_t, t_t, s_t = fit_box_parameters(tmpl)
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = R_s, t_s
+    inv = np.linalg.inv(T)
+    iR, it = inv[:3, :3], inv[:3, 3]
+    src_local = _box_vertices(iR @ R_s, it + iR @ t_s, s_s)  # axis-aligned at the origin
+    tmpl_local = _box_vertices(iR @ R_t, it + iR @ t_t, s_t)
+    lo, hi = src_local[1], src_local[8]
+    for face in _FACE_INDEX:
+        poly = [tmpl_local[i] for i in face]
+        for axis in range(3):
+            poly = _clip_polygon(poly, lo[axis], 1.0, axis)
+            poly = _clip_polygon(poly, hi[axis], -1.0, axis)
+        points.extend(R_s @ p + t_s for p in poly)
+    # Template keypoints inside the (refitted) axis-aligned source box, inclusive.
+    R_l, t_l, s_l = fit_box_parameters(src_local)
+    T_l = np.eye(4)
+    T_l[:3, :3], T_l[:3, 3] = R_l, t_l
+    inv_l = np.linalg.inv(T_l)
+    for v in tmpl_local:
+        local = inv_l[:3, :3] @ v + inv_l[:3, 3]
+        if np.all(np.abs(local) <= s_l / 2.0):
+            points.append(R_s @ v + t_s)
+
+
+def iou3d_reference(box_a: np.ndarray, box_b: np.ndarray) -> float:
+    """Exact 3D IoU of two boxes, per pair, with Python loops and Qhull (the test oracle).
+
+    Args:
+        box_a, box_b: (9, 3) keypoints (Objectron order) in one common frame.
+
+    Returns:
+        IoU in [0, 1]; 0 for disjoint or touching boxes and for degenerate (singular) boxes.
+
+    Example:
+        >>> a = UNIT_KEYPOINTS * 2.0
+        >>> round(iou3d_reference(a, a + [1.0, 0.0, 0.0]), 12)
+        0.333333333333
+    """
+    a = _check_keypoints(box_a, "box_a")
+    b = _check_keypoints(box_b, "box_b")
+    points: list[np.ndarray] = []
+    try:
+        _collect_pass(a, b, points)
+        _collect_pass(b, a, points)
+    except np.linalg.LinAlgError:
+        logger.debug("iou3d_reference: singular fitted box transform, IoU = 0")
+        return 0.0
+    if len(points) < 4:
+        return 0.0
+    try:
+        inter = ConvexHull(np.asarray(points)).volume
+    except QhullError:  # flat intersection: the boxes only touch
+        return 0.0
+    union = float(keypoint_volume(a) + keypoint_volume(b)) - inter
+    return float(inter / union) if union > 0 else 0.0
+
+
+# ----------------------------------------------------------------------------------------------
+# Batched, vectorised path.
+# ----------------------------------------------------------------------------------------------
+
+
+def fit_box_parameters_batch(keypoints: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Vectorised :func:`fit_box_parameters`: keypoints (N, 9, 3) → R (N,3,3), t (N,3), scale (N,3).
+
+    The least-squares system ``[unit ⊙ scale | 1] X = keypoints`` has orthogonal columns, so its
+    solution is closed-form: ``t`` = mean of the 9 keypoints and
+    ``R[:, a] = Σ_i unit_ia · kp_i / (2 · scale_a)`` (identical to lstsq up to rounding).
+    A zero scale component gives a zero column of R (lstsq's minimum-norm answer).
+
+    Example:
+        >>> R, t, s = fit_box_parameters_batch(UNIT_KEYPOINTS[None] * [1.0, 2.0, 3.0])
+        >>> np.allclose(s, [[1, 2, 3]]) and np.allclose(R, np.eye(3))
+        True
+    """
+    kp = _check_batch(keypoints, "keypoints")
+    lengths = np.linalg.norm(kp[:, _EDGE_INDEX[..., 0]] - kp[:, _EDGE_INDEX[..., 1]], axis=-1)
+    scale = lengths.mean(axis=-1)  # (N, 3)
+    translation = kp.mean(axis=1)
+    moments = np.einsum("ia,nij->nja", UNIT_KEYPOINTS, kp)  # (N, 3 rows j, 3 columns a)
+    safe = np.where(scale > 0, scale, 1.0)
+    rotation = np.where(scale[:, None, :] > 0, moments / (2.0 * safe[:, None, :]), 0.0)
+    return rotation, translation, scale
+
+
+def _unit_face_orientation() -> float:
+    """Sign of the fan volume of the unit box with FACES' vertex order (+1 outward, −1 inward)."""
+    faces = UNIT_KEYPOINTS[_FACE_INDEX]  # (6, 4, 3)
+    cross = np.cross(faces, np.roll(faces, -1, axis=1)).sum(axis=1)
+    return float(np.sign(np.einsum("fj,fj->", faces[:, 0], cross)))
+
+
+_FACE_SIGN = _unit_face_orientation()
+
+
+def _lerp(prev: np.ndarray, cur: np.ndarray, plane: np.ndarray, axis: int) -> np.ndarray:
+    """Objectron's edge/plane intersection ``α·prev + (1−α)·cur``, ``α = (cur_a − plane)/(cur_a − prev_a)``."""
+    alpha = ((cur[:, axis] - plane) / (cur[:, axis] - prev[:, axis]))[:, None]
+    return alpha * prev + (1.0 - alpha) * cur
+
+
+def _clip_step(poly, count, plane, axis, normal):
+    """One Sutherland–Hodgman step for M convex polygons at once.
+
+    A convex polygon meets a half-space in one cyclic run of kept vertices (in front of or on
+    the plane); the clipped polygon is [entry intersection] + run + [exit intersection], where an
+    intersection exists iff the run's end vertex is strictly in front (Objectron's ε rules), so
+    a step adds at most one vertex.
+
+    Args:
+        poly: (M, W, 3) vertices; slots at or past a polygon's ``count`` are ignored.
+        count: (M,) number of real vertices (≥ 1).
+        plane: (M,) plane coordinate on ``axis``; ``normal`` is +1 (keep ≥) or −1 (keep ≤).
+
+    Returns:
+        poly (M, W + 1, 3), count (M,), and a (M,) flag: some |d| in (_EXACT_ON, EPS] or more
+        than one kept run (not convex) — the reference must redo that pair.
+    """
+    m, width = poly.shape[:2]
+    rows = np.arange(m)
+    slots = np.arange(width)[None, :]
+    valid = slots < count[:, None]
+    d = normal * (poly[:, :, axis] - plane[:, None])
+    front = (d > EPS) & valid
+    behind = (d < -EPS) & valid
+    ones = np.ones(width, dtype=np.uint8)
+    flag = (valid & ~front & ~behind & (np.abs(d) > _EXACT_ON)).view(np.uint8) @ ones > 0
+    kept = valid & ~behind
+    run = (kept.view(np.uint8) @ ones).astype(np.intp)
+    prev_behind = np.roll(behind, 1, axis=1)
+    prev_behind[:, 0] = behind[rows, count - 1]
+    starts = kept & prev_behind
+    n_runs = starts.view(np.uint8) @ ones
+    flag |= n_runs > 1
+    cut = n_runs > 0
+    start = np.where(cut, np.argmax(starts, axis=1), 0)
+    end = (start + run - 1) % count
+    has_in = front[rows, start] & cut
+    has_out = front[rows, end] & cut
+    new_count = np.where(cut, run + has_in + has_out, np.where(run > 0, count, 0))
+    out_slots = np.arange(width + 1)[None, :]
+    src = (start[:, None] + np.maximum(out_slots - has_in[:, None], 0)) % count[:, None]
+    out = np.take_along_axis(poly, src[..., None], axis=1)
+    r_in = np.nonzero(has_in)[0]
+    if len(r_in):
+        prev = poly[r_in, (start[r_in] - 1) % count[r_in]]
+        out[r_in, 0] = _lerp(prev, poly[r_in, start[r_in]], plane[r_in], axis)
+    r_out = np.nonzero(has_out)[0]
+    if len(r_out):
+        nxt = poly[r_out, (end[r_out] + 1) % count[r_out]]
+        at = has_in[r_out] + run[r_out]
+        out[r_out, at] = _lerp(poly[r_out, end[r_out]], nxt, plane[r_out], axis)
+    return out, new_count, flag
+
+
+def _clip_polygons(poly, planes, needs):
+    """Clip M quads (M, 4, 3) by their 6 slab planes (M, 6) in Objectron's order.
+
+    ``needs`` (M, 6) says which planes can cut a quad at all (some vertex not strictly in front);
+    the others leave it unchanged and are skipped.
+
+    Returns (M, 10, 3) polygons padded with their first vertex, and a (M,) flag for rows that
+    need the reference (see :func:`_clip_step`).
+    """
+    m = len(poly)
+    out = np.zeros((m, 10, 3))
+    out[:, :4] = poly
+    count = np.full(m, 4)
+    flag = np.zeros(m, dtype=bool)
+    for step in range(6):
+        rows = np.nonzero(needs[:, step] & (count > 0))[0]
+        if len(rows) == 0:
+            continue
+        width = 4 + step
+        axis, normal = _PLANE_AXES[step], _PLANE_NORMALS[step]
+        p, c, f = _clip_step(out[rows, :width], count[rows], planes[rows, step], axis, normal)
+        out[rows, : width + 1], count[rows] = p, c
+        flag[rows] |= f
+    pad = np.arange(10)[None, :] >= count[:, None]
+    out[pad] = np.broadcast_to(out[:, :1], out.shape)[pad]
+    return out, flag
+
+
+_PLANE_AXES = (0, 0, 1, 1, 2, 2)  # Objectron's clipping order: x min, x max, y min, ...
+_PLANE_NORMALS = np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
+
+
+def _fan_volumes(pts: np.ndarray, origin: np.ndarray) -> np.ndarray:
+    """6 × signed volume of the fan from ``origin`` (M, 3) over polygons (M, K, 3) (padded)."""
+    q = pts - origin[:, None, :]
+    qn = np.roll(q, -1, axis=1)
+    x, y, z = q[..., 0], q[..., 1], q[..., 2]
+    xn, yn, zn = qn[..., 0], qn[..., 1], qn[..., 2]
+    sx = (y * zn - z * yn).sum(axis=1)
+    sy = (z * xn - x * zn).sum(axis=1)
+    sz = (x * yn - y * xn).sum(axis=1)
+    return q[:, 0, 0] * sx + q[:, 0, 1] * sy + q[:, 0, 2] * sz
+
+
+def _pass_geometry(R, t, s, n):
+    """Per pass p (p < n: source A_p, template B_p; p ≥ n: the reverse), in the source's frame.
+
+    Returns the template faces (2n, 6, 4, 3), the source slab planes (2n, 6), the template
+    centre (2n, 3) and A's centre (2n, 3), all in the source frame (Objectron's inverse fit).
+    """
+    src = np.concatenate([np.arange(n), np.arange(n, 2 * n)])
+    tmpl = np.concatenate([np.arange(n, 2 * n), np.arange(n)])
+    iR = np.linalg.inv(R[src])
+    it = -np.einsum("pij,pj->pi", iR, t[src])
+    M_s = iR @ R[src]
+    tt_s = it + np.einsum("pij,pj->pi", iR, t[src])
+    lo = np.einsum("pij,pj->pi", M_s, -0.5 * s[src]) + tt_s  # source corner 1 (−,−,−)
+    hi = np.einsum("pij,pj->pi", M_s, 0.5 * s[src]) + tt_s  # source corner 8 (+,+,+)
+    M_t = iR @ R[tmpl]
+    tt_t = it + np.einsum("pij,pj->pi", iR, t[tmpl])
+    corners = UNIT_KEYPOINTS[None, _FACE_INDEX.ravel()] * s[tmpl][:, None, :]  # (2n, 24, 3)
+    faces = (corners @ M_t.transpose(0, 2, 1) + tt_t[:, None, :]).reshape(-1, 6, 4, 3)
+    planes = np.stack([lo[:, 0], hi[:, 0], lo[:, 1], hi[:, 1], lo[:, 2], hi[:, 2]], axis=1)
+    origin = np.concatenate([tt_s[:n], tt_t[n:]])  # A's centre in the source frame
+    return faces, planes, tt_t, origin
+
+
+def _chunk_iou(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """IoU of pairs (n, 9, 3) × (n, 9, 3) and a mask of pairs the reference must redo."""
+    n = len(a)
+    vol = keypoint_volume(np.concatenate([a, b]))
+    R, t, s = fit_box_parameters_batch(np.concatenate([a, b]))
+    det = np.linalg.det(R)
+    bad = np.abs(det) < _SINGULAR_DET
+    R = np.where(bad[:, None, None], np.eye(3), R)
+    det = np.where(bad, 1.0, det)
+    faces, planes, centre, origin = _pass_geometry(R, t, s, n)
+    P = 2 * n
+    poly = faces.reshape(P * 6, 4, 3)
+    owner = np.repeat(np.arange(P), 6)
+    planes = planes[owner]  # (M, 6)
+
+    # Classify the original 4 vertices against all 6 planes: cull and detect coplanar faces.
+    d = _PLANE_NORMALS * (poly[:, :, _PLANE_AXES] - planes[:, None, :])  # (M, 4, 6)
+    d_min = np.minimum(np.minimum(d[:, 0], d[:, 1]), np.minimum(d[:, 2], d[:, 3]))  # (M, 6)
+    d_max = np.maximum(np.maximum(d[:, 0], d[:, 1]), np.maximum(d[:, 2], d[:, 3]))
+    outside = (d_max < -EPS).any(axis=1)
+    needs = d_min <= EPS  # (M, 6) planes that may cut the quad
+    on = np.maximum(d_max, -d_min)  # max |d| over the quad's vertices
+    # A face of the second pass (A's face in B's frame) lying on a B plane with the same outward
+    # side as B's face there duplicates B's clipped face: count it once (drop A's copy).
+    same_side = _PLANE_NORMALS * (centre[owner][:, _PLANE_AXES] - planes) > 0
+    coplanar = (on <= EPS) & same_side & (owner >= n)[:, None]
+    duplicate = coplanar.any(axis=1)
+    near_dup = (coplanar & (on > _EXACT_ON)).any(axis=1)
+    keep = ~(outside | duplicate)
+    any_cut = needs.any(axis=1)
+    full = np.nonzero(keep & ~any_cut)[0]
+    cut = np.nonzero(keep & any_cut)[0]
+    clipped, flag = _clip_polygons(poly[cut], planes[cut], needs[cut])
+    need_ref = np.bincount(owner, weights=near_dup, minlength=P) > 0
+    need_ref |= np.bincount(owner[cut], weights=flag, minlength=P) > 0
+
+    # Σ fan volumes about A's centre; a local fan scales by det(R_src) into the common frame and
+    # the template's faces are outward iff det(R_tmpl) · (unit face orientation) > 0.
+    det_src = np.concatenate([det[:n], det[n:]])
+    det_tmpl = np.concatenate([det[n:], det[:n]])
+    weight = det_src * np.sign(det_tmpl) * _FACE_SIGN / 6.0
+    vol6 = np.zeros(P)
+    for sel, pts in ((full, poly[full]), (cut, clipped)):
+        o = owner[sel]
+        vol6 += np.bincount(o, weights=_fan_volumes(pts, origin[o]) * weight[o], minlength=P)
+    inter = vol6[:n] + vol6[n:]
+    vol_a, vol_b = vol[:n], vol[n:]
+    inter = np.where(inter <= _FLAT_REL * (vol_a + vol_b), 0.0, inter)
+    union = vol_a + vol_b - inter
+    iou = np.where(union > 0, inter / np.where(union > 0, union, 1.0), 0.0)
+    singular = bad[:n] | bad[n:]
+    iou = np.where(singular, 0.0, iou)
+    redo = (need_ref[:n] | need_ref[n:]) & ~singular
+    return iou, redo
+
+
+def iou3d_batch(boxes_a: np.ndarray, boxes_b: np.ndarray, chunk_size: int = _DEFAULT_CHUNK) -> np.ndarray:
+    """Exact 3D IoU of N box pairs, vectorised over the batch.
+
+    Args:
+        boxes_a, boxes_b: (N, 9, 3) keypoints (Objectron order); pair i is in one common frame.
+        chunk_size: pairs processed per vectorised chunk (memory/speed trade-off only).
+
+    Returns:
+        (N,) IoU in [0, 1], equal to :func:`iou3d_reference` pair by pair up to rounding.
+
+    Example:
+        >>> a = UNIT_KEYPOINTS[None] * 2.0
+        >>> np.round(iou3d_batch(a, a + [1.0, 0.0, 0.0]), 12).tolist()
+        [0.333333333333]
+    """
+    a = _check_batch(boxes_a, "boxes_a")
+    b = _check_batch(boxes_b, "boxes_b")
+    if a.shape != b.shape:
+        raise ValueError(f"boxes_a and boxes_b: expected equal shapes, got {a.shape} and {b.shape}")
+    if chunk_size < 1:
+        raise ValueError(f"chunk_size: expected a positive integer, got {chunk_size}")
+    out = np.empty(len(a))
+    for start in range(0, len(a), chunk_size):
+        sl = slice(start, start + chunk_size)
+        iou, redo = _chunk_iou(a[sl], b[sl])
+        for i in np.nonzero(redo)[0]:
+            iou[i] = iou3d_reference(a[sl][i], b[sl][i])
+        out[sl] = iou
+    return out
+
+
+def iou3d(box_a: np.ndarray, box_b: np.ndarray) -> float:
+    """Exact 3D IoU of two boxes (Objectron's definition; see the module docstring).
+
+    Args:
+        box_a, box_b: (9, 3) keypoints (Objectron order) in one common frame.
+
+    Returns:
+        IoU in [0, 1].
+
+    Example:
+        >>> a = UNIT_KEYPOINTS * 2.0
+        >>> round(iou3d(a, a), 12)
+        1.0
+    """
+    a = _check_keypoints(box_a, "box_a")
+    b = _check_keypoints(box_b, "box_b")
+    return float(iou3d_batch(a[None], b[None])[0])

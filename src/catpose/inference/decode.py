@@ -1,0 +1,206 @@
+"""Decode CenterPose head maps into per-image detections (torch ops, numpy results).
+
+Every coordinate here is in **output-map pixels** (input pixels / stride), x along columns.
+The centre of a detection is the integer peak of the centre heatmap plus the ``reg`` offset;
+displacement keypoints are ``integer centre + hps`` (``hps`` = corner − integer centre, see
+``shared/spec/conventions.md``); heatmap keypoints are the integer peaks of the corner heatmaps
+plus the shared ``hp_offset``.
+
+Heads (``outputs`` keys): ``hm`` (B, C, h, w) centre logits and ``hps`` (B, 16, h, w) are
+required; ``reg`` (B, 2), ``wh`` (B, 2), ``hm_hp`` (B, 8) logits, ``hp_offset`` (B, 2) and
+``scale`` (B, 3) are optional (ablation configs drop some of them).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from catpose.inference.config import DecodeConfig
+
+NUM_CORNERS = 8
+
+
+@dataclass(frozen=True, eq=False)
+class CornerPeaks:
+    """Top peaks of the 8 corner heatmaps of one image.
+
+    Attributes:
+        points: (8, P, 2) peak positions (integer peak + ``hp_offset``), output px.
+        scores: (8, P) sigmoid scores, descending per corner.
+        valid: (8, P) ``scores > hp_threshold``.
+    """
+
+    points: np.ndarray
+    scores: np.ndarray
+    valid: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class Detections:
+    """The detections of one image, sorted by descending score.
+
+    Attributes:
+        scores: (N,) centre-heatmap scores in (0, 1).
+        categories: (N,) category indices (channel of ``hm``).
+        centers_int: (N, 2) integer peak positions (x, y), output px.
+        centers: (N, 2) sub-pixel centres (peak + ``reg``), output px.
+        sizes: (N, 2) 2D box (w, h), output px: the ``wh`` head, or the extent of the
+            displacement keypoints when the model has no ``wh`` head.
+        keypoints_disp: (N, 8, 2) displacement keypoints (corners 1..8), output px.
+        dims: (N, 3) relative dims [sx/sy, 1, sz/sy] from the ``scale`` head, or None.
+        corner_peaks: corner-heatmap peaks of the image, or None without a ``hm_hp`` head.
+        output_size: (w, h) of the output maps.
+    """
+
+    scores: np.ndarray
+    categories: np.ndarray
+    centers_int: np.ndarray
+    centers: np.ndarray
+    sizes: np.ndarray
+    keypoints_disp: np.ndarray
+    dims: np.ndarray | None
+    corner_peaks: CornerPeaks | None
+    output_size: tuple[int, int]
+
+    def __len__(self) -> int:
+        return int(self.scores.shape[0])
+
+    @property
+    def boxes(self) -> np.ndarray:
+        """(N, 4) 2D boxes [x0, y0, x1, y1] around ``centers``, output px."""
+        half = self.sizes / 2.0
+        return np.concatenate([self.centers - half, self.centers + half], axis=1)
+
+
+def peak_nms(heat: torch.Tensor, kernel: int = 3) -> torch.Tensor:
+    """Zero every value of ``heat`` (B, C, h, w) that is not the maximum of its ``kernel`` window."""
+    hmax = F.max_pool2d(heat, kernel, stride=1, padding=kernel // 2)
+    return heat * (hmax == heat).to(heat.dtype)
+
+
+def topk_peaks(heat: torch.Tensor, k: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """Top ``k`` values over all channels and pixels of ``heat`` (B, C, h, w).
+
+    Returns:
+        scores (B, k), channel indices (B, k), flat pixel indices y·w + x (B, k).
+    """
+    b, c, h, w = heat.shape
+    k = min(k, c * h * w)
+    scores, flat = torch.topk(heat.reshape(b, -1), k)
+    return scores, flat // (h * w), flat % (h * w)
+
+
+def gather_features(feat: torch.Tensor, pix: torch.Tensor) -> torch.Tensor:
+    """Values of ``feat`` (B, D, h, w) at flat pixel indices ``pix`` (B, ...) → (B, ..., D)."""
+    b, d = feat.shape[:2]
+    flat = feat.reshape(b, d, -1)
+    idx = pix.reshape(b, 1, -1).expand(b, d, -1)
+    out = torch.gather(flat, 2, idx)  # (B, D, n)
+    return out.permute(0, 2, 1).reshape(*pix.shape, d)
+
+
+def _require(outputs: Mapping[str, torch.Tensor], name: str, channels: int | None) -> torch.Tensor:
+    if name not in outputs:
+        raise ValueError(
+            f"decode: the network outputs have no {name!r} head (got {sorted(outputs)}); "
+            f"it is required for decoding"
+        )
+    t = torch.as_tensor(outputs[name])
+    if t.ndim != 4 or (channels is not None and t.shape[1] != channels):
+        want = f"(B, {channels}, h, w)" if channels else "(B, C, h, w)"
+        raise ValueError(f"decode: head {name!r}: expected shape {want}, got {tuple(t.shape)}")
+    return t.float()
+
+
+def _optional(outputs: Mapping[str, torch.Tensor], name: str, channels: int) -> torch.Tensor | None:
+    if name not in outputs or outputs[name] is None:
+        return None
+    return _require(outputs, name, channels)
+
+
+def decode(outputs: Mapping[str, torch.Tensor], cfg: DecodeConfig | None = None) -> list[Detections]:
+    """Decode a batch of head maps into one :class:`Detections` per image.
+
+    Steps: sigmoid of ``hm``, 3x3 max-pool NMS, top-K over categories and pixels, keep
+    ``score > hm_threshold``, gather ``reg``, ``wh``, ``hps``, ``scale`` at the peaks. Corner
+    heatmaps (``hm_hp``) get their own NMS and per-channel top-K, plus ``hp_offset``.
+
+    Args:
+        outputs: head maps, each (B, D, h, w) (torch tensors or numpy arrays).
+        cfg: decoding options (defaults when None).
+
+    Returns:
+        B :class:`Detections`, in output-map pixels.
+    """
+    cfg = cfg or DecodeConfig()
+    with torch.no_grad():
+        hm = _require(outputs, "hm", None)
+        hps = _require(outputs, "hps", 2 * NUM_CORNERS)
+        b, _, h, w = hm.shape
+        for name, t in outputs.items():
+            if t is not None and tuple(t.shape[-2:]) != (h, w):
+                raise ValueError(f"decode: head {name!r} is {tuple(t.shape)}, expected maps of {h}x{w}")
+        reg = _optional(outputs, "reg", 2)
+        wh = _optional(outputs, "wh", 2)
+        scale = _optional(outputs, "scale", 3)
+
+        heat = peak_nms(torch.sigmoid(hm), cfg.nms_kernel)
+        scores, cats, pix = topk_peaks(heat, cfg.max_objects)
+        xs = (pix % w).float()
+        ys = (pix // w).float()
+        centers_int = torch.stack([xs, ys], dim=-1)  # (B, K, 2)
+        centers = centers_int + gather_features(reg, pix) if reg is not None else centers_int
+        kps = centers_int[:, :, None, :] + gather_features(hps, pix).reshape(b, -1, NUM_CORNERS, 2)
+        if wh is not None:
+            sizes = gather_features(wh, pix).clamp(min=0.0)
+        else:
+            sizes = kps.amax(dim=2) - kps.amin(dim=2)
+        dims = gather_features(scale, pix) if scale is not None else None
+        peaks = _corner_peaks(outputs, cfg)
+
+    results = []
+    for i in range(b):
+        keep = (scores[i] > cfg.hm_threshold).numpy()
+        results.append(
+            Detections(
+                scores=scores[i].numpy()[keep].astype(np.float64),
+                categories=cats[i].numpy()[keep].astype(np.int64),
+                centers_int=centers_int[i].numpy()[keep].astype(np.int64),
+                centers=centers[i].numpy()[keep].astype(np.float64),
+                sizes=sizes[i].numpy()[keep].astype(np.float64),
+                keypoints_disp=kps[i].numpy()[keep].astype(np.float64),
+                dims=None if dims is None else dims[i].numpy()[keep].astype(np.float64),
+                corner_peaks=None if peaks is None else _slice_peaks(peaks, i),
+                output_size=(w, h),
+            )
+        )
+    return results
+
+
+def _corner_peaks(outputs: Mapping[str, torch.Tensor], cfg: DecodeConfig):
+    hm_hp = _optional(outputs, "hm_hp", NUM_CORNERS)
+    if hm_hp is None:
+        return None
+    b, _, h, w = hm_hp.shape
+    heat = peak_nms(torch.sigmoid(hm_hp), cfg.nms_kernel)
+    k = min(cfg.hp_topk, h * w)
+    scores, pix = torch.topk(heat.reshape(b, NUM_CORNERS, -1), k)  # (B, 8, P)
+    points = torch.stack([(pix % w).float(), (pix // w).float()], dim=-1)  # (B, 8, P, 2)
+    offset = _optional(outputs, "hp_offset", 2)
+    if offset is not None:
+        points = points + gather_features(offset, pix)
+    return scores, points, scores > cfg.hp_threshold
+
+
+def _slice_peaks(peaks, i: int) -> CornerPeaks:
+    scores, points, valid = peaks
+    return CornerPeaks(
+        points=points[i].numpy().astype(np.float64),
+        scores=scores[i].numpy().astype(np.float64),
+        valid=valid[i].numpy(),
+    )

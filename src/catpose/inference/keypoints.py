@@ -1,0 +1,153 @@
+"""Turn one detection into 2D–3D correspondences: the five keypoint strategies of the ablation.
+
+All points are in output-map pixels (the same frame as :class:`~catpose.inference.decode.Detections`).
+Corner ids are 1..8 (index into the 9 Objectron keypoints).
+
+Strategies (``DecodeConfig.strategy``):
+
+- ``"displacement"``: the 8 displacement keypoints (integer centre + ``hps``).
+- ``"heatmap"``: per corner, the corner-heatmap peak matched to the detection (see
+  :func:`match_heatmap_keypoints`); the displacement keypoint where no peak matches.
+- ``"disp_heatmap"`` (default, the paper's best): both sets as up to 16 correspondences: the 8
+  displacement keypoints plus every matched heatmap keypoint.
+- ``"distance"`` (distance-based fusion): one keypoint per corner,
+  ``p = (1 − a)·p_disp + a·p_hm`` with ``a = s_hm · exp(−d² / (2 (σ·S)²))``, where ``d`` is the
+  distance between the two keypoints, ``s_hm`` the heatmap score, ``S = max(box w, h)`` and
+  ``σ = distance_sigma``: a confident heatmap keypoint close to the displacement keypoint pulls it
+  towards itself; a far or weak one is ignored.
+- ``"sampling"``: all 16 candidates with a weight each (displacement 0.5, heatmap its score);
+  the pose solver then samples corner hypotheses (one candidate per corner, drawn with probability
+  proportional to its weight), solves PnP per hypothesis, keeps the one with the most inliers
+  among all candidates and refines it on its inliers (RANSAC-style; see
+  :func:`catpose.inference.pose.solve_pose_sampling`).
+
+The heatmap strategies need the ``hm_hp`` head; asking for them without it raises.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from catpose.inference.config import DecodeConfig
+from catpose.inference.decode import NUM_CORNERS, CornerPeaks, Detections
+
+CORNER_IDS = np.arange(1, NUM_CORNERS + 1)
+
+#: Weight of a displacement candidate in the ``sampling`` strategy.
+DISPLACEMENT_WEIGHT = 0.5
+
+
+@dataclass(frozen=True, eq=False)
+class Correspondences:
+    """2D keypoints of one detection, each tied to a box keypoint.
+
+    Attributes:
+        points_2d: (M, 2) keypoints, output px.
+        corner_ids: (M,) box keypoint index in 1..8 of each point.
+        weights: (M,) confidence of each point (used by the ``sampling`` solver).
+        keypoints_2d: (8, 2) one keypoint per corner (best single estimate), output px.
+        strategy: the strategy that produced them.
+    """
+
+    points_2d: np.ndarray
+    corner_ids: np.ndarray
+    weights: np.ndarray
+    keypoints_2d: np.ndarray
+    strategy: str
+
+    def __post_init__(self) -> None:
+        m = self.points_2d.shape[0]
+        if self.points_2d.shape != (m, 2) or self.corner_ids.shape != (m,) or self.weights.shape != (m,):
+            raise ValueError(
+                f"Correspondences: inconsistent shapes {self.points_2d.shape}, "
+                f"{self.corner_ids.shape}, {self.weights.shape}"
+            )
+
+    def mapped(self, fn) -> Correspondences:
+        """The same correspondences with every (…, 2) point array passed through ``fn``."""
+        return Correspondences(
+            fn(self.points_2d), self.corner_ids, self.weights, fn(self.keypoints_2d), self.strategy
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class HeatmapMatch:
+    """Heatmap keypoints matched to one detection.
+
+    Attributes:
+        points: (8, 2) matched peak per corner (NaN where none matched), output px.
+        scores: (8,) its heatmap score (0 where none matched).
+        found: (8,) whether a peak matched.
+    """
+
+    points: np.ndarray
+    scores: np.ndarray
+    found: np.ndarray
+
+
+def match_heatmap_keypoints(
+    keypoints_disp: np.ndarray, box: np.ndarray, peaks: CornerPeaks, cfg: DecodeConfig
+) -> HeatmapMatch:
+    """For each corner, the nearest valid heatmap peak to the displacement keypoint.
+
+    A peak is a candidate for corner j if its score is above ``hp_threshold``, it lies inside the
+    detection's 2D box enlarged by ``box_margin`` of its size on each side, and it is within
+    ``max_hp_distance · max(box w, h)`` of the displacement keypoint j.
+
+    Args:
+        keypoints_disp: (8, 2) displacement keypoints.
+        box: (4,) [x0, y0, x1, y1] 2D box of the detection.
+        peaks: the image's corner-heatmap peaks.
+        cfg: thresholds.
+    """
+    x0, y0, x1, y1 = box
+    bw, bh = x1 - x0, y1 - y0
+    size = max(bw, bh, 1e-6)
+    mx, my = cfg.box_margin * bw, cfg.box_margin * bh
+    pts = peaks.points  # (8, P, 2)
+    inside = (
+        (pts[..., 0] >= x0 - mx) & (pts[..., 0] <= x1 + mx) & (pts[..., 1] >= y0 - my) & (pts[..., 1] <= y1 + my)
+    )
+    dist = np.linalg.norm(pts - keypoints_disp[:, None, :], axis=-1)  # (8, P)
+    ok = peaks.valid & inside & (dist <= cfg.max_hp_distance * size)
+    dist = np.where(ok, dist, np.inf)
+    best = np.argmin(dist, axis=1)
+    found = np.isfinite(dist[np.arange(NUM_CORNERS), best])
+    points = np.where(found[:, None], pts[np.arange(NUM_CORNERS), best], np.nan)
+    scores = np.where(found, peaks.scores[np.arange(NUM_CORNERS), best], 0.0)
+    return HeatmapMatch(points=points, scores=scores, found=found)
+
+
+def select_keypoints(dets: Detections, index: int, cfg: DecodeConfig) -> Correspondences:
+    """The correspondences of detection ``index`` under ``cfg.strategy`` (output px)."""
+    disp = dets.keypoints_disp[index]
+    strategy = cfg.strategy
+    if strategy == "displacement":
+        return Correspondences(disp.copy(), CORNER_IDS.copy(), np.ones(NUM_CORNERS), disp.copy(), strategy)
+    if dets.corner_peaks is None:
+        raise ValueError(
+            f"keypoint strategy {strategy!r} needs the corner heatmap head 'hm_hp', which this model "
+            f"does not have; use strategy='displacement'"
+        )
+    match = match_heatmap_keypoints(disp, dets.boxes[index], dets.corner_peaks, cfg)
+    found = match.found
+    if strategy == "heatmap":
+        kps = np.where(found[:, None], match.points, disp)
+        weights = np.where(found, match.scores, DISPLACEMENT_WEIGHT)
+        return Correspondences(kps, CORNER_IDS.copy(), weights, kps.copy(), strategy)
+    if strategy == "distance":
+        size = max(float(dets.sizes[index].max()), 1e-6)
+        sigma = max(cfg.distance_sigma * size, 1e-6)
+        d = np.linalg.norm(np.where(found[:, None], match.points, disp) - disp, axis=1)
+        a = np.where(found, match.scores * np.exp(-(d**2) / (2 * sigma**2)), 0.0)
+        kps = (1.0 - a)[:, None] * disp + a[:, None] * np.where(found[:, None], match.points, disp)
+        return Correspondences(kps, CORNER_IDS.copy(), np.ones(NUM_CORNERS), kps.copy(), strategy)
+    if strategy in ("disp_heatmap", "sampling"):
+        pts = np.concatenate([disp, match.points[found]], axis=0)
+        ids = np.concatenate([CORNER_IDS, CORNER_IDS[found]])
+        weights = np.concatenate([np.full(NUM_CORNERS, DISPLACEMENT_WEIGHT), match.scores[found]])
+        best = np.where(found[:, None], (disp + np.nan_to_num(match.points)) / 2.0, disp)
+        return Correspondences(pts, ids, weights, best, strategy)
+    raise ValueError(f"unknown keypoint strategy {strategy!r}")

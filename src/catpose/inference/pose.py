@@ -1,0 +1,325 @@
+"""From 2D keypoints to a 6-DoF pose: PnP against the predicted cuboid, keypoint lifting, metric scale.
+
+Frames: 2D points are pixels of the image whose intrinsics ``camera`` describes; 3D results are
+in the OpenCV camera frame (``*_cv``). A monocular pose is only known up to scale: the solvers
+work with a cuboid of **height 1** (relative dims ``[sx/sy, 1, sz/sy]``), so ``t`` comes out in
+units of the object's height; :func:`metric_scale` then says how to make it metric and which cue
+it used (a known object height, a ground plane, or none).
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from catpose.geometry.box import NUM_KEYPOINTS, UNIT_KEYPOINTS, fit_box_parameters
+from catpose.geometry.camera import Camera, cv_to_gl
+from catpose.structures import Plane, ScaleSource
+
+log = logging.getLogger(__name__)
+
+_CV_FLAGS = {"iterative": cv2.SOLVEPNP_ITERATIVE, "epnp": cv2.SOLVEPNP_EPNP, "sqpnp": cv2.SOLVEPNP_SQPNP}
+
+#: Below this many correspondences the ``iterative`` solver uses EPnP alone.
+MIN_POINTS_ITERATIVE = 6
+#: Keypoint lifting solves 11 unknowns (12 up to scale): it needs at least 6 points.
+MIN_POINTS_LIFTING = 6
+#: Corners per random hypothesis of the ``sampling`` solver.
+SAMPLING_SUBSET = 5
+
+
+@dataclass(frozen=True, eq=False)
+class PoseSolution:
+    """A pose of a height-1 cuboid.
+
+    Attributes:
+        rotation_cv: (3, 3) R_cam_from_obj.
+        translation_cv: (3,) box centre, in units of the object's height.
+        dims: (3,) relative dims [sx/sy, 1, sz/sy] of the cuboid used.
+        reprojection_error_px: mean reprojection error of the correspondences used.
+        num_points: number of correspondences used.
+        method: solver name (``"iterative"``, ``"epnp"``, ``"sqpnp"``, ``"lifting+..."``).
+    """
+
+    rotation_cv: np.ndarray
+    translation_cv: np.ndarray
+    dims: np.ndarray
+    reprojection_error_px: float
+    num_points: int
+    method: str
+
+    @property
+    def keypoints_3d_cv(self) -> np.ndarray:
+        """(9, 3) keypoints of the height-1 cuboid in the OpenCV camera frame."""
+        return (UNIT_KEYPOINTS * self.dims) @ self.rotation_cv.T + self.translation_cv
+
+
+def cuboid_keypoints(dims: np.ndarray) -> np.ndarray:
+    """(9, 3) object-frame keypoints of a cuboid with side lengths ``dims`` (height = dims[1])."""
+    return UNIT_KEYPOINTS * np.asarray(dims, dtype=np.float64)
+
+
+def _check_inputs(points_2d: np.ndarray, corner_ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    pts = np.asarray(points_2d, dtype=np.float64)
+    ids = np.asarray(corner_ids, dtype=np.int64)
+    if pts.ndim != 2 or pts.shape[1] != 2 or ids.shape != (pts.shape[0],):
+        raise ValueError(
+            f"PnP: expected points_2d (M, 2) and corner_ids (M,), got {pts.shape} and {ids.shape}"
+        )
+    if ids.size and (ids.min() < 0 or ids.max() >= NUM_KEYPOINTS):
+        raise ValueError(f"PnP: corner ids must be in 0..8, got {ids.tolist()}")
+    finite = np.all(np.isfinite(pts), axis=1)
+    return pts[finite], ids[finite]
+
+
+def reprojection_errors(
+    rotation_cv: np.ndarray, translation_cv: np.ndarray, object_points: np.ndarray,
+    points_2d: np.ndarray, camera: Camera,
+) -> np.ndarray:
+    """(M,) pixel distances between ``points_2d`` and the projections of ``object_points`` (M, 3)."""
+    cam_pts = object_points @ rotation_cv.T + translation_cv
+    z = cam_pts[:, 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        proj = camera.project(cam_pts)
+    err = np.linalg.norm(proj - points_2d, axis=1)
+    return np.where(z > 0, err, np.inf)
+
+
+def solve_pnp(
+    points_2d: np.ndarray,
+    corner_ids: np.ndarray,
+    dims: np.ndarray,
+    camera: Camera,
+    method: str = "iterative",
+) -> PoseSolution | None:
+    """Pose of the height-1 cuboid with relative ``dims`` from 2D keypoints (OpenCV ``solvePnP``).
+
+    ``iterative``: EPnP for the initial pose, then Levenberg–Marquardt refinement
+    (``SOLVEPNP_ITERATIVE`` with the EPnP guess); EPnP alone below 6 points. ``epnp`` and
+    ``sqpnp`` call those solvers directly.
+
+    Args:
+        points_2d: (M, 2) keypoints, pixels of ``camera``'s image (non-finite rows are dropped).
+        corner_ids: (M,) box keypoint index (0..8) of each point.
+        dims: (3,) relative dims [sx/sy, 1, sz/sy].
+        camera: intrinsics of the image.
+        method: ``"iterative"``, ``"epnp"`` or ``"sqpnp"``.
+
+    Returns:
+        The pose, or None when there are fewer than 4 points, the solver fails, or the object
+        would be behind the camera (t_z ≤ 0).
+    """
+    if method not in _CV_FLAGS:
+        raise ValueError(f"PnP: unknown method {method!r}; expected one of {', '.join(_CV_FLAGS)}")
+    pts, ids = _check_inputs(points_2d, corner_ids)
+    dims = np.asarray(dims, dtype=np.float64).reshape(3)
+    if pts.shape[0] < 4:
+        log.debug("PnP: %d points, need at least 4", pts.shape[0])
+        return None
+    if not np.all(np.isfinite(dims)) or np.any(dims <= 0):
+        log.debug("PnP: invalid dims %s", dims.tolist())
+        return None
+    obj = cuboid_keypoints(dims)[ids]
+    K = camera.K
+    used = method
+    try:
+        if method == "sqpnp":
+            ok, rvec, tvec = cv2.solvePnP(obj, pts, K, None, flags=cv2.SOLVEPNP_SQPNP)
+        else:
+            ok, rvec, tvec = cv2.solvePnP(obj, pts, K, None, flags=cv2.SOLVEPNP_EPNP)
+            if method == "iterative" and ok:
+                if pts.shape[0] >= MIN_POINTS_ITERATIVE:
+                    ok, rvec, tvec = cv2.solvePnP(
+                        obj, pts, K, None, rvec, tvec, useExtrinsicGuess=True,
+                        flags=cv2.SOLVEPNP_ITERATIVE,
+                    )
+                else:
+                    used = "epnp"
+    except cv2.error as exc:
+        log.debug("PnP (%s) failed: %s", method, exc)
+        return None
+    if not ok:
+        return None
+    R, _ = cv2.Rodrigues(rvec)
+    t = np.asarray(tvec, dtype=np.float64).reshape(3)
+    if not (np.all(np.isfinite(R)) and np.all(np.isfinite(t))) or t[2] <= 0:
+        log.debug("PnP (%s): rejected pose with t_z = %.4g", method, t[2])
+        return None
+    err = reprojection_errors(R, t, obj, pts, camera)
+    return PoseSolution(R, t, dims.copy(), float(np.mean(err)), int(pts.shape[0]), used)
+
+
+def solve_pose_sampling(
+    points_2d: np.ndarray,
+    corner_ids: np.ndarray,
+    weights: np.ndarray,
+    dims: np.ndarray,
+    camera: Camera,
+    *,
+    num_samples: int = 32,
+    inlier_px: float = 4.0,
+    method: str = "iterative",
+    seed: int = 0,
+    sample_size: int = SAMPLING_SUBSET,
+) -> PoseSolution | None:
+    """The ``sampling`` strategy: RANSAC-style PnP over candidate keypoints.
+
+    Hypothesis 0 takes the highest-weight candidate of every corner. Each further hypothesis
+    draws ``sample_size`` distinct corners and one candidate per drawn corner (probability ∝
+    weight) and solves it with SQPnP. A hypothesis scores the number of candidates whose
+    reprojection error is below ``inlier_px`` (ties: lower summed clipped error). The best one
+    is refined with ``method`` on its inliers (on all candidates if it has fewer than 4).
+
+    Args:
+        points_2d: (M, 2) candidate keypoints, pixels; corner_ids: (M,) in 0..8; weights: (M,) > 0.
+        dims: (3,) relative dims; camera: intrinsics.
+        num_samples: number of hypotheses (including the deterministic first one).
+        inlier_px: inlier threshold, pixels.
+        method: final refinement solver; seed: random seed.
+        sample_size: corners per random hypothesis (≥ 4; 5 avoids EPnP's coplanar 4-corner faces).
+    """
+    pts, ids = _check_inputs(points_2d, corner_ids)
+    w = np.clip(np.asarray(weights, dtype=np.float64)[np.isfinite(np.asarray(points_2d)).all(axis=1)], 1e-6, None)
+    obj = cuboid_keypoints(dims)[ids]
+    groups = [np.flatnonzero(ids == c) for c in np.unique(ids)]
+    if len(groups) < 4:
+        return None
+    k = min(max(int(sample_size), 4), len(groups))
+    rng = np.random.default_rng(seed)
+    seen: set[tuple[int, ...]] = set()
+    best_key, best_inliers = None, None
+    for s in range(num_samples):
+        if s == 0:
+            choice = tuple(int(g[np.argmax(w[g])]) for g in groups)
+        else:
+            corners = rng.choice(len(groups), size=k, replace=False)
+            choice = tuple(sorted(int(rng.choice(groups[c], p=w[groups[c]] / w[groups[c]].sum())) for c in corners))
+        if choice in seen:
+            continue
+        seen.add(choice)
+        sel = np.asarray(choice)
+        sol = solve_pnp(pts[sel], ids[sel], dims, camera, method="sqpnp")
+        if sol is None:
+            continue
+        err = reprojection_errors(sol.rotation_cv, sol.translation_cv, obj, pts, camera)
+        inl = err < inlier_px
+        key = (int(inl.sum()), -float(np.minimum(err, inlier_px).sum()))
+        if best_key is None or key > best_key:
+            best_key, best_inliers = key, inl
+    if best_inliers is None or best_inliers.sum() < 4:
+        return solve_pnp(pts, ids, dims, camera, method=method)
+    return solve_pnp(pts[best_inliers], ids[best_inliers], dims, camera, method=method)
+
+
+def lift_keypoints(
+    points_2d: np.ndarray, corner_ids: np.ndarray, camera: Camera, method: str = "iterative"
+) -> PoseSolution | None:
+    """Keypoint lifting without a dims prediction (MobilePose-style EPnP with the dims free).
+
+    Any box is an affine image of the unit box, and affine maps keep barycentric coordinates:
+    each keypoint is ``Σ_j α_ij c_j`` with fixed ``α`` (from the unit box and 4 control points:
+    centre and the three unit axis points) and 4 unknown camera-frame control points ``c_j``.
+    Each 2D point gives two linear equations in the 12 unknowns (normalised coordinates
+    ``x = (u − cx)/fx``: ``Σ α (X_j − x Z_j) = 0`` and likewise for y); the solution is the
+    null vector of this system (SVD), defined up to scale. The 9 lifted keypoints are fitted with
+    :func:`~catpose.geometry.box.fit_box_parameters`, the dims normalised to height 1, and the
+    pose refined by :func:`solve_pnp` against a cuboid with these dims.
+
+    Args:
+        points_2d: (M, 2) keypoints (pixels), M ≥ 6; corner_ids: (M,) in 0..8.
+        camera: intrinsics; method: solver for the final refinement.
+
+    Returns:
+        A pose whose ``dims`` are the lifted relative dims, or None if lifting fails.
+    """
+    pts, ids = _check_inputs(points_2d, corner_ids)
+    if pts.shape[0] < MIN_POINTS_LIFTING or np.unique(ids).size < MIN_POINTS_LIFTING:
+        log.debug("lifting: %d points on %d corners, need 6", pts.shape[0], np.unique(ids).size)
+        return None
+    alphas = _barycentric(UNIT_KEYPOINTS)  # (9, 4)
+    xy = (pts - [camera.cx, camera.cy]) / [camera.fx, camera.fy]
+    a = alphas[ids]  # (M, 4)
+    rows = np.zeros((2 * pts.shape[0], 12))
+    # unknown vector: [X0, Y0, Z0, X1, Y1, Z1, ...]
+    rows[0::2, 0::3] = a
+    rows[0::2, 2::3] = -a * xy[:, :1]
+    rows[1::2, 1::3] = a
+    rows[1::2, 2::3] = -a * xy[:, 1:]
+    _, sv, vt = np.linalg.svd(rows)
+    control = vt[-1].reshape(4, 3)
+    kps = alphas @ control  # (9, 3)
+    if np.mean(kps[:, 2]) < 0:
+        kps = -kps
+    if not np.all(np.isfinite(kps)) or np.any(kps[:, 2] <= 0):
+        log.debug("lifting: lifted box is not in front of the camera")
+        return None
+    _, _, scale = fit_box_parameters(kps)
+    if scale[1] <= 1e-12 or np.any(scale <= 1e-12):
+        return None
+    dims = scale / scale[1]
+    sol = solve_pnp(pts, ids, dims, camera, method=method)
+    if sol is None:
+        return None
+    return PoseSolution(
+        sol.rotation_cv, sol.translation_cv, sol.dims, sol.reprojection_error_px, sol.num_points,
+        f"lifting+{sol.method}",
+    )
+
+
+def _barycentric(points: np.ndarray) -> np.ndarray:
+    """(N, 4) coordinates of unit-box ``points`` (N, 3) w.r.t. control points 0, e_x, e_y, e_z."""
+    p = np.asarray(points, dtype=np.float64)
+    return np.concatenate([1.0 - p.sum(axis=1, keepdims=True), p], axis=1)
+
+
+def ground_plane_scale(keypoints_3d_gl: np.ndarray, plane: Plane) -> float:
+    """Factor that puts a box on the ground plane (evaluation.md), Objectron camera frame.
+
+    ``d_i = v_i · n`` for the 8 corners; with the 4 smallest, ``s = mean((c · n) / d_i)``.
+
+    Args:
+        keypoints_3d_gl: (9, 3) box keypoints in the Objectron camera frame.
+        plane: the ground plane (Objectron camera frame).
+    """
+    kp = np.asarray(keypoints_3d_gl, dtype=np.float64)
+    if kp.shape != (NUM_KEYPOINTS, 3):
+        raise ValueError(f"ground_plane_scale: expected keypoints (9, 3), got {kp.shape}")
+    d = kp[1:] @ plane.normal_gl
+    lowest = np.sort(d)[:4]
+    if np.any(np.abs(lowest) < 1e-12):
+        raise ValueError("ground_plane_scale: box corner lies on the plane normal's null direction")
+    return float(np.mean(plane.center_gl @ plane.normal_gl / lowest))
+
+
+def metric_scale(
+    keypoints_3d_cv: np.ndarray, object_height: float | None = None, plane: Plane | None = None
+) -> tuple[float, ScaleSource]:
+    """The factor that makes a height-1 box metric, and the cue it came from.
+
+    A known object height wins over a ground plane; with neither the box stays relative.
+
+    Args:
+        keypoints_3d_cv: (9, 3) height-1 box keypoints, OpenCV camera frame.
+        object_height: the object's height in metres, or None.
+        plane: ground plane in the Objectron camera frame, or None.
+
+    Returns:
+        (factor, scale_source) with scale_source in ``"object_height"``, ``"ground_plane"``, ``"none"``.
+    """
+    if object_height is not None:
+        h = float(object_height)
+        if not np.isfinite(h) or h <= 0:
+            raise ValueError(f"object_height: expected a positive number of metres, got {object_height!r}")
+        return h, "object_height"
+    if plane is not None:
+        if not isinstance(plane, Plane):
+            raise ValueError(f"plane: expected a catpose.structures.Plane, got {type(plane).__name__}")
+        s = ground_plane_scale(cv_to_gl(keypoints_3d_cv), plane)
+        if not np.isfinite(s) or s <= 0:
+            log.warning("ground-plane scale %.4g is not positive; keeping relative scale", s)
+            return 1.0, "none"
+        return s, "ground_plane"
+    return 1.0, "none"

@@ -1,0 +1,421 @@
+"""The single-frame predictor: image + intrinsics → list of :class:`~catpose.structures.ObjectPose`.
+
+Stages (each timed by :meth:`Predictor.predict_timed`): ``preprocess`` (letterbox to the network
+input, normalise), ``network`` (PyTorch or onnxruntime), ``decode`` (NMS, top-K, keypoint
+strategy) and ``pnp`` (pose per detection, metric scale).
+
+Example:
+    >>> predictor = Predictor.from_checkpoint("runs/train/cup/best.pt")          # doctest: +SKIP
+    >>> camera = Camera(fx=520, fy=520, cx=240, cy=320, width=480, height=640)  # doctest: +SKIP
+    >>> poses = predictor.predict(image_rgb, camera, object_height=0.12)         # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import logging
+import tempfile
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Protocol
+
+import numpy as np
+import torch
+
+from catpose.geometry.camera import Camera
+from catpose.inference.config import DecodeConfig
+from catpose.inference.decode import Detections, decode
+from catpose.inference.keypoints import Correspondences, select_keypoints
+from catpose.inference.pose import (
+    PoseSolution,
+    lift_keypoints,
+    metric_scale,
+    solve_pnp,
+    solve_pose_sampling,
+)
+from catpose.structures import ObjectPose, Plane
+
+log = logging.getLogger(__name__)
+
+STAGES = ("preprocess", "network", "decode", "pnp")
+
+
+@dataclass(frozen=True)
+class ModelInfo:
+    """What the predictor needs to know about a network besides its weights.
+
+    Attributes:
+        input_size: network input (W, H) in pixels.
+        categories: category name of each centre-heatmap channel.
+        mean / std: RGB normalisation ``(img/255 − mean)/std``.
+        heads: names of the heads the network outputs.
+        output_stride: input pixels per output-map pixel (4).
+    """
+
+    input_size: tuple[int, int]
+    categories: tuple[str, ...]
+    mean: tuple[float, float, float]
+    std: tuple[float, float, float]
+    heads: tuple[str, ...]
+    output_stride: int = 4
+
+    @classmethod
+    def from_config(cls, cfg) -> ModelInfo:
+        """From an ``ExperimentConfig`` (or its ``ModelConfig``)."""
+        m = getattr(cfg, "model", cfg)
+        return cls(
+            input_size=(int(m.input_size[0]), int(m.input_size[1])),
+            categories=tuple(m.categories),
+            mean=tuple(float(v) for v in m.mean),
+            std=tuple(float(v) for v in m.std),
+            heads=tuple(m.heads),
+            output_stride=int(getattr(m, "output_stride", 4)),
+        )
+
+    def to_dict(self) -> dict:
+        return {
+            "input_size": list(self.input_size),
+            "categories": list(self.categories),
+            "mean": list(self.mean),
+            "std": list(self.std),
+            "heads": list(self.heads),
+            "output_stride": self.output_stride,
+        }
+
+    @classmethod
+    def from_dict(cls, d: Mapping) -> ModelInfo:
+        try:
+            return cls(
+                input_size=(int(d["input_size"][0]), int(d["input_size"][1])),
+                categories=tuple(str(c) for c in d["categories"]),
+                mean=tuple(float(v) for v in d["mean"]),
+                std=tuple(float(v) for v in d["std"]),
+                heads=tuple(str(h) for h in d["heads"]),
+                output_stride=int(d.get("output_stride", 4)),
+            )
+        except (KeyError, TypeError, IndexError, ValueError) as exc:
+            raise ValueError(f"model info: missing or malformed field ({type(exc).__name__}: {exc})") from None
+
+
+class Backend(Protocol):
+    """Runs the network: x (1, 3, H, W) float32 normalised → head maps (torch tensors, CPU)."""
+
+    name: str
+
+    def __call__(self, x: np.ndarray) -> dict[str, torch.Tensor]: ...
+
+
+class TorchBackend:
+    """PyTorch backend (eval mode, no grad)."""
+
+    name = "torch"
+
+    def __init__(self, model: torch.nn.Module, device: str | torch.device = "cpu") -> None:
+        self.device = torch.device(device)
+        self.model = model.to(self.device).eval()
+
+    def __call__(self, x: np.ndarray) -> dict[str, torch.Tensor]:
+        with torch.inference_mode():
+            out = self.model(torch.from_numpy(x).to(self.device))
+            if self.device.type == "cuda":
+                torch.cuda.synchronize(self.device)
+        return {k: v.float().cpu() for k, v in out.items()}
+
+
+@dataclass(frozen=True)
+class _Prepared:
+    x: np.ndarray  # (1, 3, H, W) float32
+    affine: np.ndarray  # (2, 3) image px → network input px
+
+
+class Predictor:
+    """Single-frame CenterPose predictor.
+
+    Args:
+        model: the network (``catpose.models.CenterPoseNet``), or None with ``backend`` given.
+        cfg: the experiment config (or ``ModelConfig``) the model was built from, or a
+            :class:`ModelInfo`.
+        device: torch device of the PyTorch backend (``"cpu"``, ``"cuda"``).
+        decode_cfg: decoding / PnP options (defaults when None).
+        backend: a ready backend (e.g. :class:`catpose.inference.onnx.OnnxBackend`).
+    """
+
+    def __init__(
+        self,
+        model: torch.nn.Module | None,
+        cfg,
+        device: str | torch.device = "cpu",
+        decode_cfg: DecodeConfig | None = None,
+        *,
+        backend: Backend | None = None,
+    ) -> None:
+        self.info = cfg if isinstance(cfg, ModelInfo) else ModelInfo.from_config(cfg)
+        if backend is None:
+            if model is None:
+                raise ValueError("Predictor: give a model or a backend")
+            backend = TorchBackend(model, device)
+        self.backend = backend
+        self.decode_cfg = decode_cfg or DecodeConfig()
+        if not isinstance(self.decode_cfg, DecodeConfig):
+            raise ValueError(f"Predictor: decode_cfg must be a DecodeConfig, got {type(decode_cfg).__name__}")
+        self._check_heads()
+
+    def _check_heads(self) -> None:
+        heads = set(self.info.heads)
+        missing = {"hm", "hps"} - heads
+        if missing:
+            raise ValueError(f"Predictor: the model lacks the required heads {sorted(missing)}")
+        if self.decode_cfg.strategy != "displacement" and "hm_hp" not in heads:
+            raise ValueError(
+                f"Predictor: keypoint strategy {self.decode_cfg.strategy!r} needs the corner "
+                f"heatmap head 'hm_hp', which this model does not have; use strategy='displacement'"
+            )
+        if self.decode_cfg.dims_mode == "predicted" and "scale" not in heads:
+            log.info("model has no 'scale' head: using keypoint lifting (dims_mode='lifting')")
+            self.decode_cfg = self.decode_cfg.replace(dims_mode="lifting")
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_checkpoint(
+        cls,
+        path: str | Path,
+        backend: str = "torch",
+        device: str = "cpu",
+        decode_cfg: DecodeConfig | None = None,
+    ) -> Predictor:
+        """Load a predictor from a catpose checkpoint (``.pt``) or an exported ``.onnx`` file.
+
+        Args:
+            path: checkpoint written by training, or an ONNX file written by
+                ``catpose export onnx`` (its model info is stored in the ONNX metadata).
+            backend: ``"torch"`` or ``"onnx"``. ``"onnx"`` with a ``.pt`` checkpoint exports it
+                to a temporary ONNX file first.
+            device: torch device / onnxruntime device (``"cpu"`` or ``"cuda"``).
+            decode_cfg: decoding options.
+
+        Raises:
+            FileNotFoundError: no such file.
+            ValueError: not a readable checkpoint / ONNX model, or an unknown backend.
+        """
+        path = Path(path)
+        if backend not in ("torch", "onnx"):
+            raise ValueError(f"Predictor: unknown backend {backend!r}; expected 'torch' or 'onnx'")
+        if not path.is_file():
+            raise FileNotFoundError(f"{path}: no such checkpoint file")
+        if path.suffix == ".onnx":
+            if backend != "onnx":
+                raise ValueError(f"{path}: an ONNX model needs backend='onnx'")
+            from catpose.inference.onnx import OnnxBackend
+
+            onnx_backend = OnnxBackend(path, device=device)
+            return cls(None, onnx_backend.info, decode_cfg=decode_cfg, backend=onnx_backend)
+        from catpose.models.checkpoint import load_checkpoint
+
+        try:
+            model, cfg, _ = load_checkpoint(path, map_location="cpu")
+        except (ValueError, FileNotFoundError):
+            raise
+        except Exception as exc:  # anything torch raises on a damaged file
+            raise ValueError(f"{path}: not a readable catpose checkpoint ({type(exc).__name__}: {exc})") from None
+        if backend == "torch":
+            return cls(model, cfg, device=device, decode_cfg=decode_cfg)
+        from catpose.inference.onnx import OnnxBackend, export_onnx
+
+        with tempfile.TemporaryDirectory(prefix="catpose-onnx-") as tmp:
+            onnx_path = export_onnx(model, ModelInfo.from_config(cfg), Path(tmp) / (path.stem + ".onnx"))
+            onnx_backend = OnnxBackend(onnx_path, device=device)  # the session holds the graph
+        return cls(None, onnx_backend.info, decode_cfg=decode_cfg, backend=onnx_backend)
+
+    # ------------------------------------------------------------------ inference
+    def predict(
+        self,
+        image_rgb: np.ndarray,
+        camera: Camera,
+        object_height: float | None = None,
+        plane: Plane | None = None,
+    ) -> list[ObjectPose]:
+        """Detect objects and estimate their 6-DoF poses.
+
+        Args:
+            image_rgb: (H, W, 3) uint8 RGB image.
+            camera: OpenCV intrinsics in pixels of ``image_rgb`` (its size must match).
+            object_height: known object height in metres (metric output, ``scale_source =
+                "object_height"``), or None.
+            plane: ground plane in the Objectron camera frame (metric output by putting the
+                box on it, ``scale_source = "ground_plane"``), or None. ``object_height`` wins.
+
+        Returns:
+            Poses sorted by descending score; without a scale cue they are relative
+            (height 1, ``scale_source = "none"``).
+        """
+        poses, _ = self.predict_timed(image_rgb, camera, object_height, plane)
+        return poses
+
+    def predict_timed(
+        self,
+        image_rgb: np.ndarray,
+        camera: Camera,
+        object_height: float | None = None,
+        plane: Plane | None = None,
+    ) -> tuple[list[ObjectPose], dict[str, float]]:
+        """:meth:`predict` plus the seconds spent in each stage (:data:`STAGES`)."""
+        self._check_input(image_rgb, camera, object_height, plane)
+        times: dict[str, float] = {}
+        t0 = time.perf_counter()
+        prep = self.preprocess(image_rgb, camera)
+        t1 = time.perf_counter()
+        outputs = self.backend(prep.x)
+        t2 = time.perf_counter()
+        dets, corrs = self.decode_outputs(outputs, prep.affine)
+        t3 = time.perf_counter()
+        poses = self.poses_from_correspondences(dets, corrs, camera, object_height, plane)
+        t4 = time.perf_counter()
+        times.update(preprocess=t1 - t0, network=t2 - t1, decode=t3 - t2, pnp=t4 - t3)
+        return poses, times
+
+    def preprocess(self, image_rgb: np.ndarray, camera: Camera) -> _Prepared:
+        """Letterbox ``image_rgb`` to the network input and normalise it."""
+        from catpose.data.transforms import preprocess
+
+        tensor, affine, _ = preprocess(
+            image_rgb, camera, self.info.input_size, mean=self.info.mean, std=self.info.std
+        )
+        x = torch.as_tensor(tensor, dtype=torch.float32)
+        if x.ndim == 3:
+            x = x[None]
+        x = x.numpy()
+        return _Prepared(np.ascontiguousarray(x, dtype=np.float32), np.asarray(affine, dtype=np.float64))
+
+    def decode_outputs(
+        self, outputs: Mapping[str, torch.Tensor], affine: np.ndarray
+    ) -> tuple[Detections, list[Correspondences]]:
+        """Detections (output px) of one image and their correspondences in image pixels.
+
+        Args:
+            outputs: head maps of one image (batch size 1).
+            affine: (2, 3) image px → network input px (from :meth:`preprocess`).
+        """
+        dets = decode(outputs, self.decode_cfg)[0]
+        stride = self._stride(outputs)
+        corrs = [
+            select_keypoints(dets, i, self.decode_cfg).mapped(lambda p: output_to_image(p, affine, stride))
+            for i in range(len(dets))
+        ]
+        return dets, corrs
+
+    def _stride(self, outputs: Mapping[str, torch.Tensor]) -> float:
+        h_out = outputs["hm"].shape[-2]
+        return self.info.input_size[1] / h_out
+
+    def poses_from_correspondences(
+        self,
+        dets: Detections,
+        corrs: list[Correspondences],
+        camera: Camera,
+        object_height: float | None = None,
+        plane: Plane | None = None,
+    ) -> list[ObjectPose]:
+        """PnP (or lifting) and metric scale for each detection; keypoints in image pixels."""
+        poses = []
+        for i, corr in enumerate(corrs):
+            sol = self._solve(dets, i, corr, camera)
+            if sol is None:
+                log.debug("detection %d (score %.3f): no valid pose", i, dets.scores[i])
+                continue
+            factor, source = metric_scale(sol.keypoints_3d_cv, object_height, plane)
+            scale = sol.dims * factor
+            t = sol.translation_cv * factor
+            kp3 = sol.keypoints_3d_cv * factor
+            cat = int(dets.categories[i])
+            poses.append(
+                ObjectPose(
+                    category=self.info.categories[cat] if cat < len(self.info.categories) else str(cat),
+                    score=float(dets.scores[i]),
+                    rotation_cv=sol.rotation_cv,
+                    translation_cv=t,
+                    dims=sol.dims,
+                    scale=scale,
+                    keypoints_2d=camera.project(kp3),
+                    keypoints_3d_cv=kp3,
+                    scale_source=source,
+                )
+            )
+        return poses
+
+    def _solve(self, dets: Detections, i: int, corr: Correspondences, camera: Camera) -> PoseSolution | None:
+        cfg = self.decode_cfg
+        if corr.points_2d.shape[0] < cfg.min_points:
+            return None
+        if cfg.dims_mode == "lifting" or dets.dims is None:
+            return lift_keypoints(corr.points_2d, corr.corner_ids, camera, method=cfg.pnp_method)
+        dims = sanitize_dims(dets.dims[i])
+        if cfg.strategy == "sampling":
+            span = corr.keypoints_2d.max(axis=0) - corr.keypoints_2d.min(axis=0)
+            return solve_pose_sampling(
+                corr.points_2d, corr.corner_ids, corr.weights, dims, camera,
+                num_samples=cfg.num_samples,
+                inlier_px=max(cfg.inlier_fraction * float(span.max()), 1.0),
+                method=cfg.pnp_method,
+                seed=cfg.seed,
+            )
+        return solve_pnp(corr.points_2d, corr.corner_ids, dims, camera, method=cfg.pnp_method)
+
+    def _check_input(self, image_rgb, camera, object_height, plane) -> None:
+        check_image(image_rgb)
+        if camera is None:
+            raise ValueError(
+                "Predictor.predict: camera intrinsics are required (a catpose.geometry.Camera with "
+                "fx, fy, cx, cy in pixels of the image); without them no 3D pose can be computed"
+            )
+        if not isinstance(camera, Camera):
+            raise ValueError(
+                f"Predictor.predict: camera must be a catpose.geometry.Camera, got {type(camera).__name__}"
+            )
+        h, w = image_rgb.shape[:2]
+        if (camera.width, camera.height) != (w, h):
+            raise ValueError(
+                f"Predictor.predict: camera is for a {camera.width}x{camera.height} image but the "
+                f"image is {w}x{h}; use camera.resized({w}, {h}) if the image was resized"
+            )
+        if plane is not None and not isinstance(plane, Plane):
+            raise ValueError(f"Predictor.predict: plane must be a catpose.structures.Plane, got {type(plane).__name__}")
+        if object_height is not None:
+            try:
+                ok = float(object_height) > 0 and np.isfinite(float(object_height))
+            except (TypeError, ValueError):
+                ok = False
+            if not ok:
+                raise ValueError(f"Predictor.predict: object_height must be a positive number of metres, got {object_height!r}")
+
+
+def check_image(image_rgb) -> None:
+    """Raise a clear ValueError unless ``image_rgb`` is an (H, W, 3) uint8 numpy array."""
+    if not isinstance(image_rgb, np.ndarray):
+        raise ValueError(
+            f"Predictor.predict: image must be a numpy array (H, W, 3) uint8 RGB, got {type(image_rgb).__name__}"
+        )
+    if image_rgb.ndim != 3 or image_rgb.shape[2] != 3:
+        raise ValueError(f"Predictor.predict: image must have shape (H, W, 3) (RGB), got {image_rgb.shape}")
+    if image_rgb.dtype != np.uint8:
+        raise ValueError(f"Predictor.predict: image must be uint8 (0..255), got dtype {image_rgb.dtype}")
+    if min(image_rgb.shape[:2]) < 1:
+        raise ValueError(f"Predictor.predict: empty image {image_rgb.shape}")
+
+
+def sanitize_dims(dims: np.ndarray, floor: float = 1e-3) -> np.ndarray:
+    """Relative dims from the ``scale`` head, clamped positive and renormalised to height 1."""
+    d = np.maximum(np.asarray(dims, dtype=np.float64).reshape(3), floor)
+    return d / d[1]
+
+
+def output_to_image(points: np.ndarray, affine: np.ndarray, stride: float) -> np.ndarray:
+    """Output-map pixels (..., 2) → pixels of the original image.
+
+    ``affine`` (2, 3) maps image pixels to network-input pixels; output pixel ``o`` is input
+    pixel ``o · stride``.
+    """
+    A = np.vstack([np.asarray(affine, dtype=np.float64), [0.0, 0.0, 1.0]])
+    inv = np.linalg.inv(A)
+    p = np.asarray(points, dtype=np.float64) * stride
+    return p @ inv[:2, :2].T + inv[:2, 2]

@@ -1,0 +1,100 @@
+"""The five keypoint strategies on constructed detections."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from inference_helpers import empty_maps, put_corner_peak, put_object
+
+from catpose.inference.config import DecodeConfig
+from catpose.inference.decode import decode
+from catpose.inference.keypoints import match_heatmap_keypoints, select_keypoints
+
+# corners of a 12x12 box around the centre (20, 20) (output px, relative to the centre)
+KPS = np.array([[-6, -6], [-6, 6], [6, -6], [6, 6], [-4, -4], [-4, 4], [4, -4], [4, 4]], dtype=float)
+CX, CY = 20, 20
+
+
+def _dets(heads=("hm", "reg", "wh", "hps", "hm_hp", "hp_offset", "scale"), peaks=()):
+    maps = empty_maps(h=48, w=48, heads=heads)
+    put_object(maps, CX, CY, 0.9, KPS, wh=(12, 12))
+    for corner, x, y, s in peaks:
+        put_corner_peak(maps, corner, x, y, s)
+    (dets,) = decode(maps, DecodeConfig())
+    return dets
+
+
+def test_displacement_strategy_returns_the_8_displacement_keypoints():
+    corr = select_keypoints(_dets(), 0, DecodeConfig(strategy="displacement"))
+    np.testing.assert_allclose(corr.points_2d, KPS + [CX, CY])
+    assert corr.corner_ids.tolist() == list(range(1, 9))
+
+
+def test_heatmap_snaps_to_the_nearest_peak_inside_the_box():
+    # corner 1 sits at (14, 14): a near peak (15, 15), a farther one (17, 17) and a stronger one
+    # outside the enlarged box (-> ignored)
+    dets = _dets(peaks=[(1, 15, 15, 0.5), (1, 17, 17, 0.9), (1, 2, 2, 0.95)])
+    corr = select_keypoints(dets, 0, DecodeConfig(strategy="heatmap"))
+    np.testing.assert_allclose(corr.points_2d[0], [15, 15])
+    # every other corner has no peak: falls back to displacement
+    np.testing.assert_allclose(corr.points_2d[1:], KPS[1:] + [CX, CY])
+
+
+def test_heatmap_rejects_weak_and_far_peaks():
+    dets = _dets(peaks=[(2, 15, 26, 0.05)])  # below hp_threshold
+    corr = select_keypoints(dets, 0, DecodeConfig(strategy="heatmap"))
+    np.testing.assert_allclose(corr.points_2d[1], [14, 26])
+    # a peak inside the box but farther than max_hp_distance·max(w, h) = 0.1·12 from corner 3
+    dets = _dets(peaks=[(3, 24, 16, 0.9)])  # corner 3 at (26, 14), distance 2.83
+    tight = select_keypoints(dets, 0, DecodeConfig(strategy="heatmap", max_hp_distance=0.1))
+    np.testing.assert_allclose(tight.points_2d[2], [26, 14])
+    loose = select_keypoints(dets, 0, DecodeConfig(strategy="heatmap"))
+    np.testing.assert_allclose(loose.points_2d[2], [24, 16])
+
+
+def test_disp_heatmap_gives_16_correspondences_when_all_peaks_match():
+    shift = np.array([1.0, -1.0])
+    peaks = [(j + 1, int(CX + KPS[j, 0] + shift[0]), int(CY + KPS[j, 1] + shift[1]), 0.8) for j in range(8)]
+    corr = select_keypoints(_dets(peaks=peaks), 0, DecodeConfig(strategy="disp_heatmap"))
+    assert corr.points_2d.shape == (16, 2)
+    assert corr.corner_ids.tolist() == list(range(1, 9)) * 2
+    np.testing.assert_allclose(corr.points_2d[:8], KPS + [CX, CY])
+    np.testing.assert_allclose(corr.points_2d[8:], KPS + [CX, CY] + shift)
+    np.testing.assert_allclose(corr.keypoints_2d, KPS + [CX, CY] + shift / 2)
+
+
+def test_disp_heatmap_only_adds_matched_peaks():
+    corr = select_keypoints(_dets(peaks=[(5, 16, 16, 0.7)]), 0, DecodeConfig())
+    assert corr.points_2d.shape == (9, 2) and corr.corner_ids[-1] == 5
+
+
+def test_distance_fusion_weights_by_score_and_distance():
+    # corner 1 displacement (14, 14), heatmap peak (15, 14) with score 0.8, sigma = 0.1·12 = 1.2
+    corr = select_keypoints(_dets(peaks=[(1, 15, 14, 0.8)]), 0, DecodeConfig(strategy="distance"))
+    a = 0.8 * np.exp(-1.0 / (2 * 1.2**2))
+    np.testing.assert_allclose(corr.points_2d[0], [14 + a, 14], atol=1e-6)
+    assert corr.points_2d.shape == (8, 2)
+    np.testing.assert_allclose(corr.points_2d[1:], KPS[1:] + [CX, CY])  # nothing to fuse
+
+
+def test_sampling_candidates_carry_weights():
+    corr = select_keypoints(_dets(peaks=[(1, 15, 14, 0.8)]), 0, DecodeConfig(strategy="sampling"))
+    assert corr.points_2d.shape == (9, 2)
+    np.testing.assert_allclose(corr.weights, [0.5] * 8 + [0.8], atol=1e-6)
+
+
+@pytest.mark.parametrize("strategy", ["heatmap", "disp_heatmap", "distance", "sampling"])
+def test_heatmap_strategies_without_hm_hp_head_are_clear(strategy):
+    dets = _dets(heads=("hm", "reg", "wh", "hps", "scale"))
+    with pytest.raises(ValueError, match="needs the corner heatmap head 'hm_hp'"):
+        select_keypoints(dets, 0, DecodeConfig(strategy=strategy))
+
+
+def test_match_respects_box_margin():
+    dets = _dets(peaks=[(1, 13, 13, 0.9)])  # box [14, 26]; margin 0.1·12 = 1.2 → 13 inside
+    m = match_heatmap_keypoints(dets.keypoints_disp[0], dets.boxes[0], dets.corner_peaks, DecodeConfig())
+    assert m.found[0]
+    m = match_heatmap_keypoints(
+        dets.keypoints_disp[0], dets.boxes[0], dets.corner_peaks, DecodeConfig(box_margin=0.0)
+    )
+    assert not m.found[0]

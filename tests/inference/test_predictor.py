@@ -1,0 +1,119 @@
+"""Predictor end to end on a tiny random-init model, and its errors on bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from inference_helpers import tiny_config
+
+from catpose.geometry.camera import Camera
+from catpose.inference.config import DecodeConfig
+from catpose.inference.predictor import STAGES, Predictor, output_to_image
+from catpose.structures import ObjectPose, Plane
+
+CAM = Camera(150.0, 150.0, 80.0, 60.0, 160, 120)
+IMG = np.random.default_rng(0).integers(0, 256, (120, 160, 3), dtype=np.uint8)
+LOW = DecodeConfig(hm_threshold=0.0, max_objects=4)  # a random net: keep whatever it finds
+
+
+@pytest.fixture(scope="module")
+def predictor(tiny_model):
+    model, cfg = tiny_model
+    return Predictor(model, cfg, decode_cfg=LOW)
+
+
+def test_predict_returns_object_poses(predictor):
+    poses, times = predictor.predict_timed(IMG, CAM)
+    assert set(times) == set(STAGES) and all(v >= 0 for v in times.values())
+    assert 1 <= len(poses) <= 4
+    for p in poses:
+        assert isinstance(p, ObjectPose)
+        assert p.category in ("cup", "shoe") and 0 <= p.score <= 1
+        assert p.rotation_cv.shape == (3, 3) and p.translation_cv.shape == (3,)
+        np.testing.assert_allclose(p.rotation_cv @ p.rotation_cv.T, np.eye(3), atol=1e-9)
+        assert p.keypoints_2d.shape == (9, 2) and p.keypoints_3d_cv.shape == (9, 3)
+        assert p.translation_cv[2] > 0 and p.frame == "opencv_camera" and p.scale_source == "none"
+        assert p.dims[1] == pytest.approx(1.0)
+        np.testing.assert_allclose(CAM.project(p.keypoints_3d_cv), p.keypoints_2d)
+    assert [p.score for p in poses] == sorted((p.score for p in poses), reverse=True)
+
+
+def test_predict_metric_scale_sources(predictor):
+    rel = predictor.predict(IMG, CAM)
+    metric = predictor.predict(IMG, CAM, object_height=0.2)
+    assert all(p.scale_source == "object_height" for p in metric)
+    np.testing.assert_allclose(metric[0].translation_cv, rel[0].translation_cv * 0.2)
+    np.testing.assert_allclose(metric[0].scale[1], 0.2)
+    # a plane 1 m below the camera (Objectron frame: portrait +x points down the rows)
+    plane = Plane([1.0, 0.0, -2.0], [-1.0, 0.0, 0.0])
+    on_plane = predictor.predict(IMG, CAM, plane=plane)
+    assert {p.scale_source for p in on_plane} <= {"ground_plane", "none"}
+
+
+def test_from_checkpoint_matches_in_memory_model(predictor, tiny_checkpoint):
+    loaded = Predictor.from_checkpoint(tiny_checkpoint, decode_cfg=LOW)
+    a, b = predictor.predict(IMG, CAM), loaded.predict(IMG, CAM)
+    assert len(a) == len(b)
+    np.testing.assert_allclose(a[0].keypoints_2d, b[0].keypoints_2d, atol=1e-6)
+
+
+@pytest.mark.parametrize(
+    ("image", "match"),
+    [
+        ("image.png", "must be a numpy array"),
+        (IMG[..., 0], r"shape \(H, W, 3\)"),
+        (np.zeros((120, 160, 4), np.uint8), r"shape \(H, W, 3\)"),
+        (IMG.astype(np.float32) / 255, "must be uint8"),
+    ],
+)
+def test_bad_image_is_a_clear_error(predictor, image, match):
+    with pytest.raises(ValueError, match=match):
+        predictor.predict(image, CAM)
+
+
+def test_missing_or_wrong_camera_is_a_clear_error(predictor):
+    with pytest.raises(ValueError, match="camera intrinsics are required"):
+        predictor.predict(IMG, None)
+    with pytest.raises(ValueError, match="must be a catpose.geometry.Camera"):
+        predictor.predict(IMG, (150, 150, 80, 60))
+    with pytest.raises(ValueError, match=r"camera is for a 320x240 image but the image is 160x120"):
+        predictor.predict(IMG, CAM.resized(320, 240))
+    with pytest.raises(ValueError, match="object_height must be a positive"):
+        predictor.predict(IMG, CAM, object_height=0)
+
+
+def test_corrupt_or_missing_checkpoint_is_a_clear_error(tmp_path, tiny_checkpoint):
+    with pytest.raises(FileNotFoundError, match="no such checkpoint"):
+        Predictor.from_checkpoint(tmp_path / "missing.pt")
+    bad = tmp_path / "corrupt.pt"
+    bad.write_bytes(tiny_checkpoint.read_bytes()[:5000])
+    with pytest.raises(ValueError, match="corrupt.pt: not a readable"):
+        Predictor.from_checkpoint(bad)
+    text = tmp_path / "notes.pt"
+    text.write_text("hello")
+    with pytest.raises(ValueError, match="notes.pt"):
+        Predictor.from_checkpoint(text)
+    with pytest.raises(ValueError, match="unknown backend 'tensorrt'"):
+        Predictor.from_checkpoint(tiny_checkpoint, backend="tensorrt")
+
+
+def test_missing_heads_heatmap_strategy_error_and_lifting_fallback():
+    from catpose.models.centerpose import build_model
+
+    cfg = tiny_config(heads=["hm", "wh", "reg", "hps"])
+    model = build_model(cfg.model).eval()
+    with pytest.raises(ValueError, match="needs the corner heatmap head 'hm_hp'"):
+        Predictor(model, cfg)
+    pred = Predictor(model, cfg, decode_cfg=LOW.replace(strategy="displacement"))
+    assert pred.decode_cfg.dims_mode == "lifting"  # no 'scale' head
+    for p in pred.predict(IMG, CAM):
+        assert p.dims[1] == pytest.approx(1.0)
+
+
+def test_output_to_image_inverts_the_letterbox():
+    from catpose.data.transforms import apply_affine, letterbox_affine
+
+    A = letterbox_affine((160, 120), (96, 64))
+    pts = np.array([[0.0, 0.0], [160.0, 120.0], [33.3, 71.0]])
+    out = apply_affine(A, pts) / 4
+    np.testing.assert_allclose(output_to_image(out, A, 4), pts, atol=1e-9)
