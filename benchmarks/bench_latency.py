@@ -29,6 +29,7 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
 import torch
 
 from catpose.config import config_from_dict
@@ -75,6 +76,25 @@ def bench_post(cfg, sample, iters: int) -> tuple[float, float, int]:
     return t_dec, t_pnp, len(poses)
 
 
+def bench_solvers(sample, iters: int) -> list[tuple[str, float]]:
+    """(label, µs per object) of each PnP solver / strategy: oracle maps at 256, 1 px keypoint noise."""
+    cfg = config_from_dict({"model": {"input_size": [256, 256], "categories": CATEGORIES}})
+    A = letterbox_affine(sample.camera.size, (256, 256))
+    maps = maps_from_targets(build_targets(affine_sample(sample, A, (256, 256)), cfg))
+    out = []
+    for strategy, pnp, dims in [("disp_heatmap", "iterative", "predicted"), ("disp_heatmap", "epnp", "predicted"),
+                                ("disp_heatmap", "sqpnp", "predicted"), ("displacement", "iterative", "predicted"),
+                                ("sampling", "iterative", "predicted"), ("disp_heatmap", "iterative", "lifting")]:
+        dc = DecodeConfig(strategy=strategy, pnp_method=pnp, dims_mode=dims)
+        pred = Predictor(None, ModelInfo.from_config(cfg), decode_cfg=dc, backend=lambda x: maps)
+        dets, corrs = pred.decode_outputs(maps, A)
+        rng = np.random.default_rng(0)  # 1 px keypoint noise, so that no solver has it too easy
+        corrs = [c.mapped(lambda p, r=rng: p + r.normal(0.0, 1.0, p.shape)) for c in corrs]
+        t, poses = _timed(lambda p=pred, d=dets, c=corrs: p.poses_from_correspondences(d, c, sample.camera), iters, 2)
+        out.append((f"{strategy} / {pnp} / dims {dims}", 1000.0 * t / max(len(poses), 1)))
+    return out
+
+
 def bench_network(pred: Predictor, sample, iters: int, warmup: int) -> tuple[float, float]:
     """(preprocess ms, network ms)."""
     t_pre, prep = _timed(lambda: pred.preprocess(sample.image, sample.camera), iters, 1)
@@ -105,6 +125,11 @@ def main() -> None:
 
     header = ("| backbone | input | variant | runtime | device | preprocess ms | network ms | decode ms "
               "| pnp ms | total ms | fps |")
+    print("PnP per object (oracle keypoints + 1 px noise, 256 input):")
+    print("| strategy / solver / dims | µs per object |\n|---|---|")
+    for label, us in bench_solvers(sample, max(args.iters, 20)):
+        print(f"| {label} | {us:.0f} |")
+    print()
     print(f"threads={args.threads}, torch {torch.__version__}, frame 480x640, 3 objects (oracle maps)")
     print(header)
     print("|" + "---|" * 11)

@@ -69,7 +69,9 @@ def mixed_pairs(rng: np.random.Generator, n_per_kind: int = 50) -> tuple[np.ndar
     for kp in random_boxes(rng, n_per_kind):
         R, t, s = fit_box_parameters(kp)
         a_list.append(kp[None])
-        b_list.append(Box(Rotation.random(random_state=rng).as_matrix(), t, s[::-1]).keypoints[None])
+        b_list.append(
+            Box(Rotation.random(random_state=rng).as_matrix(), t, s[::-1]).keypoints[None]
+        )
     # Disjoint: far apart.
     a = random_boxes(rng, n_per_kind)
     a_list.append(a)
@@ -151,14 +153,26 @@ def test_touching_boxes_give_zero(shift):
         assert iou3d_reference(x, y) == 0.0
 
 
-def test_axis_aligned_boxes_match_the_analytic_value():
-    """Coordinates on a coarse grid, so shared planes, nesting and touching happen often."""
+@pytest.mark.parametrize("quarter_turns", [False, True])
+def test_axis_aligned_boxes_match_the_analytic_value(quarter_turns):
+    """Coordinates on a coarse grid, so shared planes, nesting and touching happen often.
+
+    With ``quarter_turns`` each box frame is turned by multiples of 90° (its keypoint order
+    changes, the occupied region does not), and both boxes get a common random rotation.
+    """
     rng = np.random.default_rng(6)
     n = 300
     lo = rng.integers(0, 4, size=(2, n, 3)) * 0.5
     size = rng.integers(1, 5, size=(2, n, 3)) * 0.5
     centre = lo + size / 2
-    boxes = (UNIT_KEYPOINTS[None, None] * size[:, :, None]) + centre[:, :, None]
+    if quarter_turns:
+        turns = Rotation.from_euler("xyz", rng.integers(0, 4, size=(2 * n, 3)) * 90, degrees=True)
+        R = np.round(turns.as_matrix()).reshape(2, n, 3, 3)  # signed permutations
+        local = np.einsum("knji,knj->kni", np.abs(R), size)  # own-frame extents: |R|ᵀ · size
+        boxes = np.einsum("knij,knpj->knpi", R, UNIT_KEYPOINTS[None, None] * local[:, :, None])
+        boxes = (boxes + centre[:, :, None]) @ Rotation.random(random_state=rng).as_matrix().T
+    else:
+        boxes = (UNIT_KEYPOINTS[None, None] * size[:, :, None]) + centre[:, :, None]
     inter = np.prod(interval_overlap(lo[0], lo[0] + size[0], lo[1], lo[1] + size[1]), axis=1)
     vol = np.prod(size, axis=2)
     expected = inter / (vol[0] + vol[1] - inter)

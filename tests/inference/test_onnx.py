@@ -75,3 +75,24 @@ def test_checkpoint_with_onnx_backend_exports_on_the_fly(tiny_checkpoint):
     pred = Predictor.from_checkpoint(tiny_checkpoint, backend="onnx", decode_cfg=LOW)
     assert pred.backend.name == "onnx"
     assert len(pred.predict(IMG, CAM)) >= 1
+
+
+@pytest.mark.slow
+def test_onnx_parity_with_deformable_conv_and_gru(tmp_path):
+    """The paper's layout (DLA-up neck with deformable conv, convGRU) through the dynamo exporter."""
+    from inference_helpers import tiny_config
+
+    from catpose.inference.onnx import has_deformable_conv
+    from catpose.models.centerpose import build_model
+
+    cfg = tiny_config(input_size=(64, 64), neck="dla_up", deform=True, gru=True)
+    torch.manual_seed(0)
+    model = build_model(cfg.model).eval()
+    assert has_deformable_conv(model)
+    path = export_onnx(model, ModelInfo.from_config(cfg), tmp_path / "dcn.onnx")
+    x = np.random.default_rng(0).standard_normal((1, 3, 64, 64)).astype(np.float32)
+    with torch.no_grad():
+        ref = model(torch.from_numpy(x))
+    got = OnnxBackend(path, threads=1)(x)
+    for k in ref:
+        assert float((got[k] - ref[k]).abs().max()) < 1e-4, k

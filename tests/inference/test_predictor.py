@@ -117,3 +117,13 @@ def test_output_to_image_inverts_the_letterbox():
     pts = np.array([[0.0, 0.0], [160.0, 120.0], [33.3, 71.0]])
     out = apply_affine(A, pts) / 4
     np.testing.assert_allclose(output_to_image(out, A, 4), pts, atol=1e-9)
+
+
+def test_preprocess_matches_the_training_pipeline(predictor):
+    from catpose.data.transforms import preprocess
+
+    prep = predictor.preprocess(IMG, CAM)
+    ref, A, _ = preprocess(IMG, CAM, predictor.info.input_size, predictor.info.mean, predictor.info.std)
+    assert prep.x.shape == (1, 3, 64, 96) and prep.x.dtype == np.float32
+    np.testing.assert_allclose(prep.x[0], ref.numpy(), atol=1e-5)
+    np.testing.assert_allclose(prep.affine, A)

@@ -80,26 +80,42 @@ def _corner_terms(out: dict, t: dict, per_image: bool) -> dict[str, torch.Tensor
     return terms
 
 
+def variant_totals(out: dict, t: dict, weights: LossWeights) -> torch.Tensor:
+    """(B, V) weighted per-image corner loss of every variant (vectorised over V)."""
+    B, V, K = t["hps_v"].shape[:3]
+    total = torch.zeros(B, V, device=t["hps_v"].device)
+    if "hm_hp" in out:
+        x = out["hm_hp"].float().unsqueeze(1)  # (B, 1, 8, h, w)
+        gt = t["hm_hp_v"]  # (B, V, 8, h, w)
+        p = torch.sigmoid(x)
+        pos = gt.eq(1).float()
+        pos_term = F.logsigmoid(x) * (1 - p).pow(2)
+        neg_term = F.logsigmoid(-x) * p.pow(2)
+        s = (pos_term * pos + neg_term * (1 - gt).pow(4) * (1 - pos)).sum((2, 3, 4))
+        total += weights.hm_hp * (-s / pos.sum((2, 3, 4)).clamp(min=1.0))
+    if "hps" in out:
+        pred = gather_feat(out["hps"], t["ind"]).float().unsqueeze(1)  # (B, 1, K, 16)
+        m = t["hps_mask_v"]
+        total += weights.hps * ((pred - t["hps_v"]).abs() * m).sum((2, 3)) / (m.sum((2, 3)) + 1e-4)
+    if "hp_offset" in out:
+        pred = gather_feat(out["hp_offset"], t["hp_ind_v"].reshape(B, -1)).float()
+        pred = pred.reshape(B, V, K * 8, 2)
+        m = t["hp_mask_v"].reshape(B, V, K * 8, 1)
+        err = ((pred - t["hp_offset_v"].reshape(B, V, K * 8, 2)).abs() * m).sum((2, 3))
+        total += weights.hp_offset * err / (2 * m.sum((2, 3)) + 1e-4)
+    return total
+
+
 def select_variants(out: dict, t: dict, weights: LossWeights) -> tuple[dict, torch.Tensor]:
     """Pick, per image, the variant with the lowest weighted corner loss.
 
     Returns (targets with the chosen variant in place of the unsuffixed corner keys,
     chosen variant index (B,)).
     """
-    V = t["hps_v"].shape[1]
-    B = t["hps_v"].shape[0]
     with torch.no_grad():
-        totals = []
-        for v in range(V):
-            tv = dict(t)
-            for key in _VARIANT_KEYS:
-                tv[key] = t[key + "_v"][:, v]
-            terms = _corner_terms(out, tv, per_image=True)
-            totals.append(sum(getattr(weights, k) * val for k, val in terms.items()))
-        best = torch.stack(totals, dim=1).argmin(dim=1) if totals and torch.is_tensor(totals[0]) \
-            else torch.zeros(B, dtype=torch.long, device=t["hps_v"].device)
+        best = variant_totals(out, t, weights).argmin(dim=1)
     chosen = dict(t)
-    ar = torch.arange(B, device=best.device)
+    ar = torch.arange(best.shape[0], device=best.device)
     for key in _VARIANT_KEYS:
         chosen[key] = t[key + "_v"][ar, best]
     return chosen, best

@@ -13,6 +13,15 @@ from catpose.geometry.box import (
     fit_box_parameters,
     rotation_y,
 )
+from catpose.geometry.camera import (
+    M_CV_TO_GL,
+    Camera,
+    cv_to_gl,
+    gl_to_cv,
+    portrait_resize_factor,
+    rotation_cv_to_gl,
+    rotation_gl_to_cv,
+)
 from catpose.geometry.iou import (
     fit_box_parameters_batch,
     iou3d,
@@ -37,15 +46,6 @@ from catpose.geometry.metrics import (
     viewpoint,
     viewpoint_batch,
     viewpoint_error,
-)
-from catpose.geometry.camera import (
-    M_CV_TO_GL,
-    Camera,
-    cv_to_gl,
-    gl_to_cv,
-    portrait_resize_factor,
-    rotation_cv_to_gl,
-    rotation_gl_to_cv,
 )
 
 __all__ = [

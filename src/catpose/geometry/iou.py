@@ -15,14 +15,17 @@ intersection) have IoU 0.
   the oracle of the tests and the benchmark baseline.
 - :func:`iou3d_batch` vectorises everything over pairs with numpy. Clipping runs for all faces of
   all pairs at once on fixed-size polygon arrays (padding slots repeat the polygon's first
-  vertex, so cyclic sums stay exact). The intersection of two convex boxes is convex, and its
-  boundary is exactly the union of the clipped faces of both boxes, so its volume is the sum over
-  all clipped face polygons of the signed fan volume ``p0 · Σ_k (p_k × p_{k+1}) / 6`` about a
-  common origin (divergence theorem) — no Qhull. A face of A lying in a face plane of B with the
-  same outward side is counted once (B's copy). Pairs where any vertex falls *near* a clipping
-  plane but not on it (``1e-9 < |d| ≤ EPS``: there the ε-rule makes the official point set
-  differ from the exact polytope) are recomputed with :func:`iou3d_reference`, so the batch
-  agrees with the reference to rounding in every case.
+  vertex, so cyclic sums stay exact), with the same ε classification and intersection formula.
+  The intersection of two convex boxes is a convex polytope whose boundary is made of B's faces
+  clipped to A and A's faces clipped to B, so no hull is needed: by the divergence theorem with
+  ``F = (x − hi_x) e_x`` in A's frame (div F = 1, F·n = 0 on five of A's faces),
+  ``I = Σ_{B's clipped faces} ∫ F·n + (hi_x − lo_x) · area(A's −x face clipped to B)``, exact
+  for polygons (fan triangles) — 7 clipped faces per pair. A's −x face lying in a face plane
+  of B with the same outward side is counted once (B's copy). Pairs where a vertex falls *near*
+  a clipping plane but not on it (``1e-9 < |d| ≤ EPS``: there the ε rule makes the official
+  point set differ from the exact polytope by up to ε·area) are recomputed with
+  :func:`iou3d_reference`, so the batch matches the reference to rounding in practice (checked
+  for B's clipped faces and every corner of A; ε-effects elsewhere are O(ε²)).
 
 Frames: all keypoints of a pair must be in one common frame (any frame; Objectron evaluates in
 its camera frame). IoU is invariant to a common rigid motion.
@@ -141,6 +144,8 @@ def _collect_pass(src: np.ndarray, tmpl: np.ndarray, points: list[np.ndarray]) -
     """Append the points of ``tmpl ∩ src`` found from ``tmpl``'s faces and corners (world frame)."""
     R_s, t_s, s_s = fit_box_parameters(src)
     R_t, t_t, s_t = fit_box_parameters(tmpl)
+    if min(abs(np.linalg.det(R_s)), abs(np.linalg.det(R_t))) < _SINGULAR_DET:
+        raise np.linalg.LinAlgError("singular fitted box rotation")
     T = np.eye(4)
     T[:3, :3], T[:3, 3] = R_s, t_s
     inv = np.linalg.inv(T)
@@ -263,41 +268,51 @@ def _clip_step(poly, count, plane, axis, normal):
     rows = np.arange(m)
     slots = np.arange(width)[None, :]
     valid = slots < count[:, None]
-    d = normal * (poly[:, :, axis] - plane[:, None])
+    d = poly[:, :, axis] - plane[:, None]
+    if normal < 0:
+        d = -d
     front = (d > EPS) & valid
     behind = (d < -EPS) & valid
+    ad = np.abs(d)
     ones = np.ones(width, dtype=np.uint8)
-    flag = (valid & ~front & ~behind & (np.abs(d) > _EXACT_ON)).view(np.uint8) @ ones > 0
+    flag = ((ad <= EPS) & (ad > _EXACT_ON) & valid).view(np.uint8) @ ones > 0
     kept = valid & ~behind
     run = (kept.view(np.uint8) @ ones).astype(np.intp)
-    prev_behind = np.roll(behind, 1, axis=1)
+    prev_behind = np.empty_like(behind)
+    prev_behind[:, 1:] = behind[:, :-1]
     prev_behind[:, 0] = behind[rows, count - 1]
     starts = kept & prev_behind
     n_runs = starts.view(np.uint8) @ ones
     flag |= n_runs > 1
     cut = n_runs > 0
     start = np.where(cut, np.argmax(starts, axis=1), 0)
-    end = (start + run - 1) % count
+    end = start + run - 1
+    end = np.where(end >= count, end - count, end)
     has_in = front[rows, start] & cut
     has_out = front[rows, end] & cut
     new_count = np.where(cut, run + has_in + has_out, np.where(run > 0, count, 0))
-    out_slots = np.arange(width + 1)[None, :]
-    src = (start[:, None] + np.maximum(out_slots - has_in[:, None], 0)) % count[:, None]
-    out = np.take_along_axis(poly, src[..., None], axis=1)
+    # Output slot j takes run vertex j − has_in (cyclic from ``start``); slots past the new
+    # count get any in-range index (they are padded later).
+    src = start[:, None] + np.maximum(np.arange(width + 1)[None, :] - has_in[:, None], 0)
+    src = np.where(src >= count[:, None], src - count[:, None], src)
+    src = np.minimum(src, width - 1)
+    out = poly.reshape(-1, 3)[(rows * width)[:, None] + src]
     r_in = np.nonzero(has_in)[0]
     if len(r_in):
-        prev = poly[r_in, (start[r_in] - 1) % count[r_in]]
-        out[r_in, 0] = _lerp(prev, poly[r_in, start[r_in]], plane[r_in], axis)
+        s_in = start[r_in]
+        prev = poly[r_in, np.where(s_in == 0, count[r_in], s_in) - 1]
+        out[r_in, 0] = _lerp(prev, poly[r_in, s_in], plane[r_in], axis)
     r_out = np.nonzero(has_out)[0]
     if len(r_out):
-        nxt = poly[r_out, (end[r_out] + 1) % count[r_out]]
+        e_out = end[r_out] + 1
+        nxt = poly[r_out, np.where(e_out == count[r_out], 0, e_out)]
         at = has_in[r_out] + run[r_out]
         out[r_out, at] = _lerp(poly[r_out, end[r_out]], nxt, plane[r_out], axis)
     return out, new_count, flag
 
 
 def _clip_polygons(poly, planes, needs):
-    """Clip M quads (M, 4, 3) by their 6 slab planes (M, 6) in Objectron's order.
+    """Clip M convex quads (M, 4, 3) by their 6 slab planes (M, 6) in Objectron's order.
 
     ``needs`` (M, 6) says which planes can cut a quad at all (some vertex not strictly in front);
     the others leave it unchanged and are skipped.
@@ -314,57 +329,90 @@ def _clip_polygons(poly, planes, needs):
         rows = np.nonzero(needs[:, step] & (count > 0))[0]
         if len(rows) == 0:
             continue
-        width = 4 + step
+        width = int(count[rows].max())
         axis, normal = _PLANE_AXES[step], _PLANE_NORMALS[step]
         p, c, f = _clip_step(out[rows, :width], count[rows], planes[rows, step], axis, normal)
         out[rows, : width + 1], count[rows] = p, c
         flag[rows] |= f
-    pad = np.arange(10)[None, :] >= count[:, None]
-    out[pad] = np.broadcast_to(out[:, :1], out.shape)[pad]
-    return out, flag
+    pad = np.arange(10)[None, :, None] >= count[:, None, None]
+    return np.where(pad, out[:, :1], out), flag
 
 
 _PLANE_AXES = (0, 0, 1, 1, 2, 2)  # Objectron's clipping order: x min, x max, y min, ...
 _PLANE_NORMALS = np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
 
 
-def _fan_volumes(pts: np.ndarray, origin: np.ndarray) -> np.ndarray:
-    """6 × signed volume of the fan from ``origin`` (M, 3) over polygons (M, K, 3) (padded)."""
-    q = pts - origin[:, None, :]
-    qn = np.roll(q, -1, axis=1)
-    x, y, z = q[..., 0], q[..., 1], q[..., 2]
-    xn, yn, zn = qn[..., 0], qn[..., 1], qn[..., 2]
-    sx = (y * zn - z * yn).sum(axis=1)
-    sy = (z * xn - x * zn).sum(axis=1)
-    sz = (x * yn - y * xn).sum(axis=1)
-    return q[:, 0, 0] * sx + q[:, 0, 1] * sy + q[:, 0, 2] * sz
+def _flux_x(pts: np.ndarray, plane_x: np.ndarray) -> np.ndarray:
+    """Flux of ``F = (x − plane_x) e_x`` through polygons (M, K, 3) (padded), by fan triangles.
 
-
-def _pass_geometry(R, t, s, n):
-    """Per pass p (p < n: source A_p, template B_p; p ≥ n: the reverse), in the source's frame.
-
-    Returns the template faces (2n, 6, 4, 3), the source slab planes (2n, 6), the template
-    centre (2n, 3) and A's centre (2n, 3), all in the source frame (Objectron's inverse fit).
+    For triangle (p0, pk, pk+1) the flux of a linear field is its vector area's x component
+    times F at the centroid; the sum is exact for any planar polygon.
     """
-    src = np.concatenate([np.arange(n), np.arange(n, 2 * n)])
-    tmpl = np.concatenate([np.arange(n, 2 * n), np.arange(n)])
-    iR = np.linalg.inv(R[src])
-    it = -np.einsum("pij,pj->pi", iR, t[src])
-    M_s = iR @ R[src]
-    tt_s = it + np.einsum("pij,pj->pi", iR, t[src])
-    lo = np.einsum("pij,pj->pi", M_s, -0.5 * s[src]) + tt_s  # source corner 1 (−,−,−)
-    hi = np.einsum("pij,pj->pi", M_s, 0.5 * s[src]) + tt_s  # source corner 8 (+,+,+)
-    M_t = iR @ R[tmpl]
-    tt_t = it + np.einsum("pij,pj->pi", iR, t[tmpl])
-    corners = UNIT_KEYPOINTS[None, _FACE_INDEX.ravel()] * s[tmpl][:, None, :]  # (2n, 24, 3)
-    faces = (corners @ M_t.transpose(0, 2, 1) + tt_t[:, None, :]).reshape(-1, 6, 4, 3)
+    q = pts - pts[:, :1]
+    y, z = q[:, :-1, 1], q[:, :-1, 2]
+    yn, zn = q[:, 1:, 1], q[:, 1:, 2]
+    area_x = 0.5 * (y * zn - z * yn)  # (M, K − 1) fan triangles (p0, pk, pk+1)
+    x = pts[..., 0]
+    centroid_x = (x[:, :1] + x[:, :-1] + x[:, 1:]) / 3.0
+    return np.einsum("mk,mk->m", area_x, centroid_x - plane_x[:, None])
+
+
+def _area_x(pts: np.ndarray) -> np.ndarray:
+    """|x component of the vector area| of polygons (M, K, 3) (padded): the area if x = const."""
+    q = pts - pts[:, :1]
+    y, z = q[:, :-1, 1], q[:, :-1, 2]
+    yn, zn = q[:, 1:, 1], q[:, 1:, 2]
+    return np.abs(0.5 * (y * zn - z * yn).sum(axis=1))
+
+
+def _in_frame(R_src, t_src, s_src, R_tmpl, t_tmpl):
+    """Objectron's change of frame: the source box's slab planes and the template's linear map
+    and centre, both in the source's frame (the inverse of the source's fitted ``[R | t]``).
+
+    Returns planes (n, 6) [x lo, x hi, y lo, y hi, z lo, z hi], M (n, 3, 3), centre (n, 3).
+    """
+    iR = np.linalg.inv(R_src)
+    it = -np.einsum("pij,pj->pi", iR, t_src)
+    M_s = iR @ R_src
+    tt_s = it + np.einsum("pij,pj->pi", iR, t_src)
+    lo = np.einsum("pij,pj->pi", M_s, -0.5 * s_src) + tt_s  # source corner 1 (−,−,−)
+    hi = np.einsum("pij,pj->pi", M_s, 0.5 * s_src) + tt_s  # source corner 8 (+,+,+)
     planes = np.stack([lo[:, 0], hi[:, 0], lo[:, 1], hi[:, 1], lo[:, 2], hi[:, 2]], axis=1)
-    origin = np.concatenate([tt_s[:n], tt_t[n:]])  # A's centre in the source frame
-    return faces, planes, tt_t, origin
+    return planes, iR @ R_tmpl, it + np.einsum("pij,pj->pi", iR, t_tmpl)
+
+
+def _transform(corners: np.ndarray, M: np.ndarray, centre: np.ndarray) -> np.ndarray:
+    """Unit-box points scaled (n, k, 3) → ``M · p + centre`` (n, k, 3)."""
+    return corners @ M.transpose(0, 2, 1) + centre[:, None, :]
+
+
+def _classify_quads(poly: np.ndarray, planes: np.ndarray):
+    """Signed distances of quads (M, 4, 3) to their 6 planes, reduced over the 4 vertices.
+
+    Returns d_min, d_max (M, 6) (positive = inside the slab).
+    """
+    d = _PLANE_NORMALS * (poly[:, :, _PLANE_AXES] - planes[:, None, :])  # (M, 4, 6)
+    d_min = np.minimum(np.minimum(d[:, 0], d[:, 1]), np.minimum(d[:, 2], d[:, 3]))
+    d_max = np.maximum(np.maximum(d[:, 0], d[:, 1]), np.maximum(d[:, 2], d[:, 3]))
+    return d_min, d_max
+
+
+_MINUS_X_FACE = np.array(FACES["-x"])
+
+
+def _sum_by(index: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
+    """(n,) float sums of ``values`` grouped by ``index``."""
+    return np.bincount(index, weights=values, minlength=n).astype(np.float64, copy=False)
 
 
 def _chunk_iou(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """IoU of pairs (n, 9, 3) × (n, 9, 3) and a mask of pairs the reference must redo."""
+    """IoU of pairs (n, 9, 3) × (n, 9, 3) and a mask of pairs the reference must redo.
+
+    The intersection volume comes from the divergence theorem with ``F = (x − hi_x) e_x`` in
+    A's frame (div F = 1): its flux through A's +y, −y, +z, −z faces (n_x = 0) and +x face
+    (F = 0 there) vanishes, so ``I = Σ_{B's faces clipped to A} flux + (hi_x − lo_x) ·
+    area(A's −x face clipped to B)`` — 7 clipped faces per pair, not 12.
+    """
     n = len(a)
     vol = keypoint_volume(np.concatenate([a, b]))
     R, t, s = fit_box_parameters_batch(np.concatenate([a, b]))
@@ -372,54 +420,69 @@ def _chunk_iou(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     bad = np.abs(det) < _SINGULAR_DET
     R = np.where(bad[:, None, None], np.eye(3), R)
     det = np.where(bad, 1.0, det)
-    faces, planes, centre, origin = _pass_geometry(R, t, s, n)
-    P = 2 * n
-    poly = faces.reshape(P * 6, 4, 3)
-    owner = np.repeat(np.arange(P), 6)
-    planes = planes[owner]  # (M, 6)
+    (R_a, R_b), (t_a, t_b), (s_a, s_b) = (R[:n], R[n:]), (t[:n], t[n:]), (s[:n], s[n:])
 
-    # Classify the original 4 vertices against all 6 planes: cull and detect coplanar faces.
-    d = _PLANE_NORMALS * (poly[:, :, _PLANE_AXES] - planes[:, None, :])  # (M, 4, 6)
-    d_min = np.minimum(np.minimum(d[:, 0], d[:, 1]), np.minimum(d[:, 2], d[:, 3]))  # (M, 6)
-    d_max = np.maximum(np.maximum(d[:, 0], d[:, 1]), np.maximum(d[:, 2], d[:, 3]))
-    outside = (d_max < -EPS).any(axis=1)
-    needs = d_min <= EPS  # (M, 6) planes that may cut the quad
-    on = np.maximum(d_max, -d_min)  # max |d| over the quad's vertices
-    # A face of the second pass (A's face in B's frame) lying on a B plane with the same outward
-    # side as B's face there duplicates B's clipped face: count it once (drop A's copy).
-    same_side = _PLANE_NORMALS * (centre[owner][:, _PLANE_AXES] - planes) > 0
-    coplanar = (on <= EPS) & same_side & (owner >= n)[:, None]
-    duplicate = coplanar.any(axis=1)
-    near_dup = (coplanar & (on > _EXACT_ON)).any(axis=1)
-    keep = ~(outside | duplicate)
-    any_cut = needs.any(axis=1)
-    full = np.nonzero(keep & ~any_cut)[0]
-    cut = np.nonzero(keep & any_cut)[0]
-    clipped, flag = _clip_polygons(poly[cut], planes[cut], needs[cut])
-    need_ref = np.bincount(owner, weights=near_dup, minlength=P) > 0
-    need_ref |= np.bincount(owner[cut], weights=flag, minlength=P) > 0
+    # Pass 1: B's 6 faces clipped to A, in A's frame. Pass 2: A's −x face clipped to B.
+    planes_a, M_ba, c_ba = _in_frame(R_a, t_a, s_a, R_b, t_b)
+    planes_b, M_ab, c_ab = _in_frame(R_b, t_b, s_b, R_a, t_a)
+    faces_b = _transform(UNIT_KEYPOINTS[None, _FACE_INDEX.ravel()] * s_b[:, None], M_ba, c_ba)
+    poly1 = faces_b.reshape(6 * n, 4, 3)
+    planes1 = np.repeat(planes_a, 6, axis=0)
+    corners_a = _transform(UNIT_KEYPOINTS[None, 1:] * s_a[:, None], M_ab, c_ab)  # (n, 8, 3)
+    poly2 = corners_a[:, _MINUS_X_FACE - 1]  # (n, 4, 3)
 
-    # Σ fan volumes about A's centre; a local fan scales by det(R_src) into the common frame and
-    # the template's faces are outward iff det(R_tmpl) · (unit face orientation) > 0.
-    det_src = np.concatenate([det[:n], det[n:]])
-    det_tmpl = np.concatenate([det[n:], det[:n]])
-    weight = det_src * np.sign(det_tmpl) * _FACE_SIGN / 6.0
-    vol6 = np.zeros(P)
-    for sel, pts in ((full, poly[full]), (cut, clipped)):
-        o = owner[sel]
-        vol6 += np.bincount(o, weights=_fan_volumes(pts, origin[o]) * weight[o], minlength=P)
-    inter = vol6[:n] + vol6[n:]
+    d_min1, d_max1 = _classify_quads(poly1, planes_a.repeat(6, axis=0))
+    keep1 = ~(d_max1 < -EPS).any(axis=1)
+    d_min2, d_max2 = _classify_quads(poly2, planes_b)
+    # A's −x face lying on a B face plane with the same outward side duplicates B's clipped
+    # face there (which pass 1 counts): drop it.
+    on2 = np.maximum(d_max2, -d_min2)
+    same_side = _PLANE_NORMALS * (c_ab[:, _PLANE_AXES] - planes_b) > 0
+    coplanar = (on2 <= EPS) & same_side
+    keep2 = ~((d_max2 < -EPS).any(axis=1) | coplanar.any(axis=1))
+    # Near-plane (not on-plane) vertices: the ε rule makes Objectron's point set inexact there.
+    d_corner = _PLANE_NORMALS * (corners_a[:, :, _PLANE_AXES] - planes_b[:, None, :])
+    near = np.abs(d_corner)
+    need_ref = ((near <= EPS) & (near > _EXACT_ON)).any(axis=(1, 2))
+    need_ref |= (coplanar & (on2 > _EXACT_ON)).any(axis=1)
+
+    needs1, needs2 = d_min1 <= EPS, d_min2 <= EPS
+    cut1 = np.nonzero(keep1 & needs1.any(axis=1))[0]
+    full1 = np.nonzero(keep1 & ~needs1.any(axis=1))[0]
+    cut2 = np.nonzero(keep2 & needs2.any(axis=1))[0]
+    full2 = np.nonzero(keep2 & ~needs2.any(axis=1))[0]
+    clipped, flag = _clip_polygons(
+        np.concatenate([poly1[cut1], poly2[cut2]]),
+        np.concatenate([planes1[cut1], planes_b[cut2]]),
+        np.concatenate([needs1[cut1], needs2[cut2]]),
+    )
+    pair1 = cut1 // 6
+    need_ref |= _sum_by(pair1, flag[: len(cut1)], n) > 0
+    need_ref[cut2[flag[len(cut1) :]]] = True
+
+    # Volume in A's frame; B's faces are outward iff (unit face order) · det(M_ba) > 0.
+    sign = _FACE_SIGN * np.sign(det[:n] * det[n:])
+    hi_x, width_x = planes_a[:, 1], planes_a[:, 1] - planes_a[:, 0]
+    flux = _sum_by(full1 // 6, _flux_x(poly1[full1], hi_x[full1 // 6]), n)
+    flux += _sum_by(pair1, _flux_x(clipped[: len(cut1)], hi_x[pair1]), n)
+    face2 = np.zeros((n, 10, 3))
+    face2[full2, :4] = poly2[full2]
+    face2[full2, 4:] = poly2[full2, :1]
+    face2[cut2] = clipped[len(cut1) :]
+    area2 = _area_x(_transform(face2 - c_ab[:, None], M_ba, np.zeros((n, 3))))
+    inter = np.abs(det[:n]) * (sign * flux + width_x * area2)
     vol_a, vol_b = vol[:n], vol[n:]
     inter = np.where(inter <= _FLAT_REL * (vol_a + vol_b), 0.0, inter)
     union = vol_a + vol_b - inter
     iou = np.where(union > 0, inter / np.where(union > 0, union, 1.0), 0.0)
     singular = bad[:n] | bad[n:]
     iou = np.where(singular, 0.0, iou)
-    redo = (need_ref[:n] | need_ref[n:]) & ~singular
-    return iou, redo
+    return iou, need_ref & ~singular
 
 
-def iou3d_batch(boxes_a: np.ndarray, boxes_b: np.ndarray, chunk_size: int = _DEFAULT_CHUNK) -> np.ndarray:
+def iou3d_batch(
+    boxes_a: np.ndarray, boxes_b: np.ndarray, chunk_size: int = _DEFAULT_CHUNK
+) -> np.ndarray:
     """Exact 3D IoU of N box pairs, vectorised over the batch.
 
     Args:

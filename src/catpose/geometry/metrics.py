@@ -29,7 +29,9 @@ def _check_vector(x, name: str, shape: tuple[int, ...]) -> np.ndarray:
 # ----------------------------------------------------------------------------------------------
 
 
-def plane_scale_batch(boxes: np.ndarray, plane_centers: np.ndarray, plane_normals: np.ndarray) -> np.ndarray:
+def plane_scale_batch(
+    boxes: np.ndarray, plane_centers: np.ndarray, plane_normals: np.ndarray
+) -> np.ndarray:
     """Scale factors that put each box's 4 lowest corners on its ground plane (Objectron's hack).
 
     ``d_i = v_i · n`` for the 8 corners; with the 4 smallest, ``s = mean_i (c · n) / d_i``.
@@ -176,7 +178,9 @@ def angle_errors(
     return d_az, d_el
 
 
-def viewpoint_error(pred: np.ndarray, gt: np.ndarray, symmetric_n: int | None = None) -> tuple[float, float]:
+def viewpoint_error(
+    pred: np.ndarray, gt: np.ndarray, symmetric_n: int | None = None
+) -> tuple[float, float]:
     """(azimuth_error_deg, elevation_error_deg) between two boxes' viewpoints.
 
     Args:
@@ -242,7 +246,9 @@ def symmetric_rotations(box: np.ndarray, num_angles: int = 100) -> np.ndarray:
     return (kp - centre)[None] @ rot.transpose(0, 2, 1) + centre
 
 
-def symmetric_best_rotation(pred: np.ndarray, gt: np.ndarray, num_angles: int = 100) -> tuple[float, np.ndarray]:
+def symmetric_best_rotation(
+    pred: np.ndarray, gt: np.ndarray, num_angles: int = 100
+) -> tuple[float, np.ndarray]:
     """Best 3D IoU over rotations of ``pred`` about its up axis, and that rotated prediction.
 
     Args:
@@ -340,7 +346,9 @@ def box_points(box: np.ndarray, samples_per_axis: int | None = None) -> np.ndarr
         return kp
     k = int(samples_per_axis)
     if k != samples_per_axis or k < 2:
-        raise ValueError(f"samples_per_axis: expected an integer ≥ 2 or None, got {samples_per_axis!r}")
+        raise ValueError(
+            f"samples_per_axis: expected an integer ≥ 2 or None, got {samples_per_axis!r}"
+        )
     u = np.linspace(0.0, 1.0, k)
     a, b, c = (g.reshape(-1, 1) for g in np.meshgrid(u, u, u, indexing="ij"))
     corners = kp[1:].reshape(2, 2, 2, 3)  # [x-, x+][y-, y+][z-, z+]

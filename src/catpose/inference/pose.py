@@ -17,6 +17,7 @@ import numpy as np
 
 from catpose.geometry.box import NUM_KEYPOINTS, UNIT_KEYPOINTS, fit_box_parameters
 from catpose.geometry.camera import Camera, cv_to_gl
+from catpose.geometry.metrics import plane_scale
 from catpose.structures import Plane, ScaleSource
 
 log = logging.getLogger(__name__)
@@ -170,8 +171,8 @@ def solve_pose_sampling(
     Hypothesis 0 takes the highest-weight candidate of every corner. Each further hypothesis
     draws ``sample_size`` distinct corners and one candidate per drawn corner (probability ∝
     weight) and solves it with SQPnP. A hypothesis scores the number of candidates whose
-    reprojection error is below ``inlier_px`` (ties: lower summed clipped error). The best one
-    is refined with ``method`` on its inliers (on all candidates if it has fewer than 4).
+    reprojection error is below ``inlier_px`` (ties: lower summed clipped error); the search stops
+    early once every candidate is an inlier. The best one is refined with ``method`` on its inliers (on all candidates if it has fewer than 4).
 
     Args:
         points_2d: (M, 2) candidate keypoints, pixels; corner_ids: (M,) in 0..8; weights: (M,) > 0.
@@ -182,33 +183,52 @@ def solve_pose_sampling(
         sample_size: corners per random hypothesis (≥ 4; 5 avoids EPnP's coplanar 4-corner faces).
     """
     pts, ids = _check_inputs(points_2d, corner_ids)
-    w = np.clip(np.asarray(weights, dtype=np.float64)[np.isfinite(np.asarray(points_2d)).all(axis=1)], 1e-6, None)
+    finite = np.isfinite(np.asarray(points_2d, dtype=np.float64)).all(axis=1)
+    w = np.clip(np.asarray(weights, dtype=np.float64)[finite], 1e-6, None)
+    dims = np.asarray(dims, dtype=np.float64).reshape(3)
     obj = cuboid_keypoints(dims)[ids]
     groups = [np.flatnonzero(ids == c) for c in np.unique(ids)]
-    if len(groups) < 4:
+    n = len(groups)
+    if n < 4:
         return None
-    k = min(max(int(sample_size), 4), len(groups))
+    k = min(max(int(sample_size), 4), n)
     rng = np.random.default_rng(seed)
+    # hypothesis 0: best candidate of every corner; then k random corners, candidates ∝ weight
+    cum = [np.cumsum(w[g]) / w[g].sum() for g in groups]
+    picks = np.empty((num_samples, n), dtype=np.int64)
+    u = rng.random((num_samples, n))
+    for j, g in enumerate(groups):
+        picks[:, j] = g[np.minimum(np.searchsorted(cum[j], u[:, j]), len(g) - 1)]
+        picks[0, j] = g[np.argmax(w[g])]
+    subsets = np.argsort(rng.random((num_samples, n)), axis=1)[:, :k]
+    K = camera.K
+    f, c = np.array([camera.fx, camera.fy]), np.array([camera.cx, camera.cy])
     seen: set[tuple[int, ...]] = set()
     best_key, best_inliers = None, None
-    for s in range(num_samples):
-        if s == 0:
-            choice = tuple(int(g[np.argmax(w[g])]) for g in groups)
-        else:
-            corners = rng.choice(len(groups), size=k, replace=False)
-            choice = tuple(sorted(int(rng.choice(groups[c], p=w[groups[c]] / w[groups[c]].sum())) for c in corners))
-        if choice in seen:
+    for s_idx in range(num_samples):
+        sel = picks[s_idx] if s_idx == 0 else np.sort(picks[s_idx, subsets[s_idx]])
+        key_sel = tuple(sel.tolist())
+        if key_sel in seen:
             continue
-        seen.add(choice)
-        sel = np.asarray(choice)
-        sol = solve_pnp(pts[sel], ids[sel], dims, camera, method="sqpnp")
-        if sol is None:
+        seen.add(key_sel)
+        try:
+            ok, rvec, tvec = cv2.solvePnP(obj[sel], pts[sel], K, None, flags=cv2.SOLVEPNP_SQPNP)
+        except cv2.error:
             continue
-        err = reprojection_errors(sol.rotation_cv, sol.translation_cv, obj, pts, camera)
+        if not ok or tvec[2, 0] <= 0:
+            continue
+        R, _ = cv2.Rodrigues(rvec)
+        cam_pts = obj @ R.T + tvec.reshape(3)
+        z = cam_pts[:, 2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            err = np.linalg.norm(cam_pts[:, :2] / z[:, None] * f + c - pts, axis=1)
+        err = np.where(z > 0, err, np.inf)
         inl = err < inlier_px
         key = (int(inl.sum()), -float(np.minimum(err, inlier_px).sum()))
         if best_key is None or key > best_key:
             best_key, best_inliers = key, inl
+            if key[0] == len(pts):  # every candidate agrees: nothing left to find
+                break
     if best_inliers is None or best_inliers.sum() < 4:
         return solve_pnp(pts, ids, dims, camera, method=method)
     return solve_pnp(pts[best_inliers], ids[best_inliers], dims, camera, method=method)
@@ -278,7 +298,9 @@ def _barycentric(points: np.ndarray) -> np.ndarray:
 def ground_plane_scale(keypoints_3d_gl: np.ndarray, plane: Plane) -> float:
     """Factor that puts a box on the ground plane (evaluation.md), Objectron camera frame.
 
-    ``d_i = v_i · n`` for the 8 corners; with the 4 smallest, ``s = mean((c · n) / d_i)``.
+    ``d_i = v_i · n`` for the 8 corners; with the 4 smallest, ``s = mean((c · n) / d_i)``
+    (the evaluator's :func:`catpose.geometry.metrics.plane_scale`, so prediction and evaluation
+    rescale identically).
 
     Args:
         keypoints_3d_gl: (9, 3) box keypoints in the Objectron camera frame.
@@ -287,11 +309,7 @@ def ground_plane_scale(keypoints_3d_gl: np.ndarray, plane: Plane) -> float:
     kp = np.asarray(keypoints_3d_gl, dtype=np.float64)
     if kp.shape != (NUM_KEYPOINTS, 3):
         raise ValueError(f"ground_plane_scale: expected keypoints (9, 3), got {kp.shape}")
-    d = kp[1:] @ plane.normal_gl
-    lowest = np.sort(d)[:4]
-    if np.any(np.abs(lowest) < 1e-12):
-        raise ValueError("ground_plane_scale: box corner lies on the plane normal's null direction")
-    return float(np.mean(plane.center_gl @ plane.normal_gl / lowest))
+    return plane_scale(kp, plane.center_gl, plane.normal_gl)
 
 
 def metric_scale(
@@ -317,7 +335,8 @@ def metric_scale(
     if plane is not None:
         if not isinstance(plane, Plane):
             raise ValueError(f"plane: expected a catpose.structures.Plane, got {type(plane).__name__}")
-        s = ground_plane_scale(cv_to_gl(keypoints_3d_cv), plane)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s = ground_plane_scale(cv_to_gl(keypoints_3d_cv), plane)
         if not np.isfinite(s) or s <= 0:
             log.warning("ground-plane scale %.4g is not positive; keeping relative scale", s)
             return 1.0, "none"

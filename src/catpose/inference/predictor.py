@@ -157,6 +157,8 @@ class Predictor:
             backend = TorchBackend(model, device)
         self.backend = backend
         self.decode_cfg = decode_cfg or DecodeConfig()
+        self._mean = np.asarray(self.info.mean, dtype=np.float32)
+        self._std = np.asarray(self.info.std, dtype=np.float32)
         if not isinstance(self.decode_cfg, DecodeConfig):
             raise ValueError(f"Predictor: decode_cfg must be a DecodeConfig, got {type(decode_cfg).__name__}")
         self._check_heads()
@@ -275,17 +277,20 @@ class Predictor:
         return poses, times
 
     def preprocess(self, image_rgb: np.ndarray, camera: Camera) -> _Prepared:
-        """Letterbox ``image_rgb`` to the network input and normalise it."""
-        from catpose.data.transforms import preprocess
+        """Letterbox ``image_rgb`` to the network input and normalise it ``(img/255 − mean)/std``.
 
-        tensor, affine, _ = preprocess(
-            image_rgb, camera, self.info.input_size, mean=self.info.mean, std=self.info.std
-        )
-        x = torch.as_tensor(tensor, dtype=torch.float32)
-        if x.ndim == 3:
-            x = x[None]
-        x = x.numpy()
-        return _Prepared(np.ascontiguousarray(x, dtype=np.float32), np.asarray(affine, dtype=np.float64))
+        Uses the training pipeline's :func:`~catpose.data.transforms.letterbox_affine` and
+        :func:`~catpose.data.transforms.warp_image`; the normalisation is done in numpy (a few
+        small torch ops cost more in thread start-up than in arithmetic).
+        """
+        from catpose.data.transforms import letterbox_affine, warp_image
+
+        h, w = image_rgb.shape[:2]
+        affine = letterbox_affine((w, h), self.info.input_size)
+        warped = warp_image(image_rgb, affine, self.info.input_size)
+        x = (warped.astype(np.float32) * np.float32(1.0 / 255.0) - self._mean) / self._std
+        x = np.ascontiguousarray(x.transpose(2, 0, 1)[None])
+        return _Prepared(x, np.asarray(affine, dtype=np.float64))
 
     def decode_outputs(
         self, outputs: Mapping[str, torch.Tensor], affine: np.ndarray

@@ -23,13 +23,16 @@ log = logging.getLogger(__name__)
 #: Registered backbones: name → one-line description (all are timm model names).
 BACKBONES = {
     "dla34": "DLA-34, the paper's backbone (GPU)",
-    "resnet18": "ResNet-18 (CPU-friendly)",
+    "resnet18": "ResNet-18 (CPU-friendly; max_stride=16 keeps layers 1-3)",
     "resnet34": "ResNet-34",
     "mobilenetv3_large_100": "MobileNetV3-Large 1.0 (CPU-friendly)",
     "mobilenetv3_small_100": "MobileNetV3-Small 1.0 (fastest)",
     "efficientnet_b0": "EfficientNet-B0",
     "mobilenetv2_100": "MobileNetV2 1.0",
 }
+
+#: timm ``out_indices`` of the stride 2, 4, 8, 16, 32 maps (DLA's index 0 is the stride-1 stem).
+_STRIDE_INDICES = {"dla34": (1, 2, 3, 4, 5)}
 
 
 class Backbone(nn.Module):
@@ -45,13 +48,10 @@ class Backbone(nn.Module):
         super().__init__()
         import timm
 
-        probe = timm.create_model(name, features_only=True, pretrained=False)
-        reductions = list(probe.feature_info.reduction())
-        indices = [i for i, r in enumerate(reductions) if 4 <= r <= max_stride]
-        if not indices or reductions[indices[0]] != 4:
-            raise ValueError(f"backbone {name!r}: no stride-4 feature map (strides {reductions})")
-        out_indices = tuple(probe.feature_info.out_indices[i] for i in indices)
-        del probe
+        if max_stride not in (8, 16, 32):
+            raise ValueError(f"backbone {name!r}: max_stride must be 8, 16 or 32, got {max_stride}")
+        by_stride = dict(zip((2, 4, 8, 16, 32), _STRIDE_INDICES.get(name, (0, 1, 2, 3, 4))))
+        out_indices = tuple(by_stride[s] for s in (4, 8, 16, 32) if s <= max_stride)
         try:
             self.body = timm.create_model(
                 name, features_only=True, pretrained=pretrained, out_indices=out_indices
@@ -67,6 +67,8 @@ class Backbone(nn.Module):
         self.name = name
         self.channels = tuple(int(c) for c in self.body.feature_info.channels())
         self.strides = tuple(int(r) for r in self.body.feature_info.reduction())
+        if self.strides[0] != 4:
+            raise ValueError(f"backbone {name!r}: expected the first map at stride 4, got {self.strides}")
 
     def forward(self, x: torch.Tensor) -> list[torch.Tensor]:
         """x: (B, 3, H, W) → maps (B, C_i, H/s_i, W/s_i), finest first."""

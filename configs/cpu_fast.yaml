@@ -1,0 +1,42 @@
+# Fast-learning CPU config (2 cores): learning speed, not epochs, is the budget.
+# ResNet-18 truncated at stride 16 (layers 1-3, 3M params), DLA-up/IDA-up neck with plain conv,
+# 64-wide heads, no convGRU, 96x128 (W x H) portrait input -> 24x32 output maps, AdamW with
+# warm-up and a cosine schedule over the time budget. About 40 img/s on 2 quiet cores.
+name: cpu_fast
+data:
+  train: [data/synth_cs/train]
+  val: [data/synth_cs/val]
+  symmetry_variants: 12
+  flip: 0.5
+  scale_min: 0.8
+  scale_max: 1.2
+  shift: 0.08
+  color_jitter: 0.3
+  pca_lighting: 0.1
+  workers: 1
+  val_max_frames: 150
+model:
+  categories: [cup, shoe]
+  backbone: resnet18
+  max_stride: 16
+  neck: dla_up
+  deform: false
+  neck_channels: 64
+  head_conv: 64
+  gru: false
+  input_size: [96, 128]
+train:
+  batch_size: 16
+  epochs: 1000
+  time_budget_min: 90
+  optimizer: adamw
+  lr: 1.5e-3
+  weight_decay: 1.0e-4
+  schedule: cosine
+  warmup_steps: 200
+  grad_clip: 100.0
+  num_threads: 2
+  checkpoint_every_min: 5
+  log_every: 20
+eval:
+  every_min: 15

@@ -1,0 +1,74 @@
+"""The training loop runs, logs, checkpoints and resumes; the CLI wires it."""
+
+from __future__ import annotations
+
+import csv
+
+import pytest
+import torch
+
+from catpose.cli import main
+from catpose.config import config_from_dict, save_config
+from catpose.engine.train import lr_factor, train
+from catpose.models import load_checkpoint
+
+torch.set_num_threads(2)
+
+
+def _cfg(tmp_path, **train_opts):
+    return config_from_dict({
+        "name": "t",
+        "data": {"workers": 0},
+        "model": {"categories": ["cup", "shoe"], "backbone": "resnet18", "max_stride": 16,
+                  "deform": False, "head_conv": 32, "gru": True, "input_size": [64, 96]},
+        "train": {"batch_size": 4, "max_steps": 3, "optimizer": "adamw", "lr": 1e-3,
+                  "schedule": "cosine", "run_root": str(tmp_path), "log_every": 1,
+                  "tensorboard": False, **train_opts},
+        "eval": {"every_min": 0},
+    })  # fmt: skip
+
+
+def test_train_resume_and_outputs(painted, tmp_path):
+    frames = painted(8, size=(72, 96))
+    cfg = _cfg(tmp_path)
+    r = train(cfg, train_frames=frames, val_frames=frames[:2])
+    run = tmp_path / "t"
+    assert r.steps == 3 and (run / "last.pt").exists() and (run / "config.yaml").exists()
+    assert (run / "best.pt").exists() or "ap_iou50" in r.metrics
+    rows = list(csv.DictReader((run / "train_log.csv").open()))
+    assert [int(x["step"]) for x in rows] == [1, 2, 3] and float(rows[0]["loss"]) > 0
+    assert "hps" in rows[0] and "img_per_s" in rows[0]
+    val = list(csv.DictReader((run / "val_log.csv").open()))
+    assert val and "ap_iou50" in val[-1]
+    model, cfg2, extra = load_checkpoint(run / "last.pt")
+    assert cfg2 == cfg and extra["step"] == 3 and "optimizer" in extra
+    with pytest.raises(ValueError, match="--resume"):
+        train(cfg, train_frames=frames)
+    more = _cfg(tmp_path, max_steps=5)
+    r2 = train(more, resume=True, train_frames=frames)
+    assert r2.steps == 5
+    rows = list(csv.DictReader((run / "train_log.csv").open()))
+    assert [int(x["step"]) for x in rows] == [1, 2, 3, 4, 5]
+    assert not list(run.glob("*.tmp"))
+
+
+def test_lr_schedule_warmup_and_cosine(tmp_path):
+    from types import SimpleNamespace
+
+    cfg = _cfg(tmp_path, max_steps=100, warmup_steps=10)
+    assert lr_factor(cfg, SimpleNamespace(step=0, epoch=0, train_time_s=0, steps_per_epoch=10)) == pytest.approx(0.1)
+    assert lr_factor(cfg, SimpleNamespace(step=50, epoch=0, train_time_s=0, steps_per_epoch=10)) == pytest.approx(0.505)
+    assert lr_factor(cfg, SimpleNamespace(step=100, epoch=0, train_time_s=0, steps_per_epoch=10)) == pytest.approx(0.01)
+    step_cfg = config_from_dict({"train": {"schedule": "step", "lr_steps": [2, 4]}})
+    assert lr_factor(step_cfg, SimpleNamespace(step=0, epoch=3, train_time_s=0, steps_per_epoch=1)) == pytest.approx(0.1)
+
+
+def test_cli_train_errors_and_print(tmp_path, capsys):
+    cfg = _cfg(tmp_path)
+    save_config(cfg, tmp_path / "c.yaml")
+    assert main(["train", "--config", str(tmp_path / "c.yaml"), "--print-config"]) == 0
+    assert '"backbone": "resnet18"' in capsys.readouterr().out
+    assert main(["train", "--config", str(tmp_path / "c.yaml"), "model.hedas=[hm]"]) == 2
+    assert "did you mean 'heads'" in capsys.readouterr().err
+    assert main(["train", "--config", str(tmp_path / "c.yaml"), "data.train=[/nonexistent/x]"]) == 2
+    assert "not found" in capsys.readouterr().err

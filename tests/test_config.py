@@ -1,0 +1,73 @@
+"""Config parsing: YAML + overrides into frozen dataclasses, unknown keys rejected."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import pytest
+
+from catpose.config import (
+    ExperimentConfig,
+    config_from_dict,
+    config_to_dict,
+    load_config,
+    save_config,
+)
+
+CONFIGS = sorted((Path(__file__).parents[1] / "configs").glob("*.yaml"))
+
+
+def test_defaults_are_the_paper():
+    cfg = ExperimentConfig()
+    assert cfg.model.backbone == "dla34" and cfg.model.deform and cfg.model.gru
+    assert cfg.model.head_conv == 256 and cfg.model.input_size == (512, 512)
+    assert cfg.train.loss_weights.wh == 0.1 and cfg.train.lr == 1.25e-4
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        cfg.model.backbone = "x"  # type: ignore[misc]
+
+
+def test_overrides_and_types():
+    cfg = config_from_dict({"model": {"input_size": [128, 160]}},
+                           ["train.lr=3e-3", "model.gru=false", "model.categories=cup,shoe",
+                            "train.loss_weights.wh=0.5", "name=x"])
+    assert cfg.train.lr == 0.003 and cfg.model.gru is False
+    assert cfg.model.categories == ("cup", "shoe") and cfg.model.input_size == (128, 160)
+    assert cfg.train.loss_weights.wh == 0.5 and cfg.name == "x"
+    assert config_from_dict(config_to_dict(cfg)) == cfg
+
+
+@pytest.mark.parametrize(
+    ("data", "overrides", "match"),
+    [
+        ({"modle": {}}, [], "did you mean 'model'"),
+        ({}, ["model.backbon=x"], "did you mean 'backbone'"),
+        ({}, ["train.lr=fast"], "train.lr: expected a number"),
+        ({}, ["model.categories=[mug]"], "unknown category 'mug'"),
+        ({}, ["model.input_size=[100,100]"], "multiples of 32"),
+        ({}, ["model.heads=[wh]"], "'hm' is required"),
+        ({}, ["train.optimizer=lamb"], "optimizer"),
+        ({}, ["model.gru=maybe"], "true/false"),
+        ({}, ["noequals"], "key.path=value"),
+    ],
+)
+def test_bad_configs_are_rejected(data, overrides, match):
+    with pytest.raises(ValueError, match=match):
+        config_from_dict(data, overrides)
+
+
+def test_yaml_round_trip_and_file_errors(tmp_path):
+    cfg = config_from_dict({}, ["model.backbone=resnet18"])
+    save_config(cfg, tmp_path / "c.yaml")
+    assert load_config(tmp_path / "c.yaml") == cfg
+    with pytest.raises(FileNotFoundError):
+        load_config(tmp_path / "missing.yaml")
+    (tmp_path / "bad.yaml").write_text("model: {backbone: resnet18\n")
+    with pytest.raises(ValueError, match="bad.yaml"):
+        load_config(tmp_path / "bad.yaml")
+
+
+@pytest.mark.parametrize("path", CONFIGS, ids=lambda p: p.name)
+def test_shipped_configs_parse(path):
+    cfg = load_config(path)
+    assert cfg.name
