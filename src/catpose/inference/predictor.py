@@ -287,7 +287,7 @@ class Predictor:
 
         h, w = image_rgb.shape[:2]
         affine = letterbox_affine((w, h), self.info.input_size)
-        warped = warp_image(image_rgb, affine, self.info.input_size)
+        warped = warp_image(np.ascontiguousarray(image_rgb), affine, self.info.input_size)
         x = (warped.astype(np.float32) * np.float32(1.0 / 255.0) - self._mean) / self._std
         x = np.ascontiguousarray(x.transpose(2, 0, 1)[None])
         return _Prepared(x, np.asarray(affine, dtype=np.float64))
