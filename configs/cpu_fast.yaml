@@ -1,7 +1,8 @@
 # Fast-learning CPU config (2 cores): learning speed, not epochs, is the budget.
 # ResNet-18 truncated at stride 16 (layers 1-3, 3M params), DLA-up/IDA-up neck with plain conv,
-# 64-wide heads, no convGRU, 96x128 (W x H) portrait input -> 24x32 output maps, AdamW with
-# warm-up and a cosine schedule over the time budget. About 40 img/s on 2 quiet cores.
+# 64-wide heads, no convGRU, 128x160 (W x H) portrait input (the synthetic frames' own 120x160,
+# letterboxed without resampling) -> 32x40 output maps, AdamW with warm-up and a cosine schedule
+# over the time budget. About 25 img/s on 2 cores (96x128: about 36 img/s).
 name: cpu_fast
 data:
   train: [data/synth_cs/train]
@@ -24,7 +25,7 @@ model:
   neck_channels: 64
   head_conv: 64
   gru: false
-  input_size: [96, 128]
+  input_size: [128, 160]
 train:
   batch_size: 16
   epochs: 1000

@@ -129,7 +129,8 @@ class TrainConfig:
     """Optimisation and bookkeeping.
 
     The run stops at whichever comes first of ``epochs``, ``max_steps`` (0 = unlimited) and
-    ``time_budget_min`` (0 = unlimited). ``schedule`` is ``"step"`` (×0.1 at ``lr_steps``
+    ``time_budget_min`` (0 = unlimited, counted in training time: validation excluded).
+    ``save_half`` stores the weights-only ``best.pt`` / ``model.pt`` in float16. ``schedule`` is ``"step"`` (×0.1 at ``lr_steps``
     epochs, the paper's), ``"cosine"`` (with linear warmup; over ``max_steps`` if set, else
     over the time budget, else over the epochs) or ``"constant"``.
     """
@@ -151,6 +152,7 @@ class TrainConfig:
     seed: int = 0
     run_root: str = "runs"
     checkpoint_every_min: float = 5.0
+    save_half: bool = False
     log_every: int = 10
     tensorboard: bool = True
     loss_weights: LossWeights = field(default_factory=LossWeights)

@@ -95,7 +95,10 @@ def run_synth(args) -> int:
             sequences=args.sequences, postprocess=not args.no_postprocess, meshes=meshes)
     except ValueError as exc:
         raise CatposeError(str(exc)) from exc
-    if tuple(config.size) != (480, 640) and config.size[0] * 4 != config.size[1] * 3:
+    log.info("synth: %s x %d videos x %d frames at %dx%d, seed %d, %d workers, %s -> %s",
+             ",".join(config.categories) if len(config.categories) < 9 else "all 9 categories", config.videos,
+             config.frames, *config.size, config.seed, args.workers, config.image_format, args.out)
+    if config.size[0] * 4 != config.size[1] * 3:
         log.info("size %dx%d is not Objectron's 3:4 portrait: intrinsics are stored for a virtual landscape "
                  "sensor of width 1440/W·H (see docs/synthetic.md)", *config.size)
     t0 = time.perf_counter()
@@ -123,7 +126,7 @@ def run_preview(args) -> int:
         raise CatposeError(str(exc)) from exc
     out = Path(args.preview_out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    if not cv2.imwrite(str(out), cv2.cvtColor(sheet, cv2.COLOR_RGB2BGR)):
+    if not cv2.imwrite(str(out), cv2.cvtColor(sheet, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_PNG_COMPRESSION, 9]):
         raise CatposeError(f"could not write {out} (use a .png or .jpg name)")
     print(f"{out}: contact sheet of {len(cats)} categories x {args.per_category} instances "
           f"({sheet.shape[1]}x{sheet.shape[0]} px)")

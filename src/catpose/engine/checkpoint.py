@@ -1,8 +1,9 @@
-"""Training-state checkpoints in the run folder: ``last.pt`` (resume) and ``best.pt``.
+"""Checkpoints in the run folder: ``last.pt`` (full state, for resume), ``best.pt`` (weights of
+the best validation) and ``model.pt`` (final weights).
 
-Both are ordinary catpose checkpoints (:func:`catpose.models.save_checkpoint`, atomic writes),
+All are ordinary catpose checkpoints (:func:`catpose.models.save_checkpoint`, atomic writes),
 carrying besides the weights: ``step``, ``epoch``, ``train_time_s``, ``wall_time_s``,
-``best_metric``, ``optimizer``, ``scaler`` and the latest ``metrics``.
+``best_metric`` and the latest ``metrics``; ``last.pt`` also ``optimizer`` and ``scaler``.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ log = logging.getLogger(__name__)
 
 LAST = "last.pt"
 BEST = "best.pt"
+FINAL = "model.pt"
 
 
 def save_training_state(run_dir: Path, name: str, model, cfg: ExperimentConfig, optimizer,

@@ -34,6 +34,7 @@ def focal_loss(logits: torch.Tensor, gt: torch.Tensor, per_image: bool = False,
             instead of the batch loss (normalised by all positives).
     """
     logits = logits.float()
+    gt = gt.float()
     logp = F.logsigmoid(logits)
     log1mp = F.logsigmoid(-logits)
     p = torch.sigmoid(logits)
@@ -86,7 +87,7 @@ def variant_totals(out: dict, t: dict, weights: LossWeights) -> torch.Tensor:
     total = torch.zeros(B, V, device=t["hps_v"].device)
     if "hm_hp" in out:
         x = out["hm_hp"].float().unsqueeze(1)  # (B, 1, 8, h, w)
-        gt = t["hm_hp_v"]  # (B, V, 8, h, w)
+        gt = t["hm_hp_v"].float()  # (B, V, 8, h, w)
         p = torch.sigmoid(x)
         pos = gt.eq(1).float()
         pos_term = F.logsigmoid(x) * (1 - p).pow(2)

@@ -5,7 +5,9 @@
     config.yaml      the resolved config
     train_log.csv    step, epoch, train_min, wall_min, images, lr, img_per_s, loss and its terms
     val_log.csv      validation AP (3D IoU ≥ 0.5 etc.) at every validation
-    last.pt / best.pt  checkpoints (atomic; last.pt every ``checkpoint_every_min`` and at the end)
+    last.pt          full training state (atomic; every ``checkpoint_every_min`` and at the end)
+    best.pt          weights only, best ``eval.metric`` so far (float16 if ``train.save_half``)
+    model.pt         weights only, the final model (float16 if ``train.save_half``)
     tb/              TensorBoard events (if tensorboard is installed and enabled)
 
 Time is counted as *training time* (validation and checkpointing excluded), saved in the
@@ -29,12 +31,12 @@ import torch
 from torch.utils.data import DataLoader
 
 from catpose.config import ExperimentConfig, save_config
-from catpose.engine.checkpoint import BEST, LAST, load_training_state, save_training_state
+from catpose.engine.checkpoint import BEST, FINAL, LAST, load_training_state, save_training_state
 from catpose.engine.datasets import TrainingDataset, load_frames
 from catpose.engine.distributed import DistInfo, all_reduce_mean, init_distributed, shutdown
 from catpose.engine.losses import centerpose_loss
 from catpose.models import build_model
-from catpose.models.checkpoint import _unwrap
+from catpose.models.checkpoint import _unwrap, save_checkpoint
 
 log = logging.getLogger(__name__)
 
@@ -253,7 +255,8 @@ class ValidationHook:
                  ", ".join(f"{k}={v:.4g}" for k, v in metrics.items() if isinstance(v, float)))
         if math.isfinite(value) and value > s.best_metric:
             s.best_metric = value
-            save_training_state(s.run_dir, BEST, s.model, s.cfg, s.optimizer, s.scaler, **s.snapshot())
+            save_checkpoint(s.run_dir / BEST, s.model, s.cfg, half=s.cfg.train.save_half,
+                            **s.snapshot())  # weights only
         return metrics
 
 
@@ -396,7 +399,10 @@ def train(cfg: ExperimentConfig, resume: bool = False, hooks: list[Hook] | None 
 
     total_steps = t.max_steps if t.max_steps > 0 else t.epochs * len(loader)
     budget_s = 60.0 * t.time_budget_min
-    progress = _progress(total_steps, state.step, info.is_main)
+    if budget_s > 0 and t.max_steps <= 0:  # progress in training minutes of the budget
+        progress = _progress(t.time_budget_min, state.train_time_s / 60, info.is_main, "min")
+    else:
+        progress = _progress(total_steps, state.step, info.is_main, "step")
     log.info("training %s: %d frames, %d steps/epoch, batch %d, device %s, run folder %s",
              cfg.name, len(train_frames), len(loader), t.batch_size, device, run_dir)
 
@@ -419,8 +425,8 @@ def train(cfg: ExperimentConfig, resume: bool = False, hooks: list[Hook] | None 
         while not done():
             if sampler is not None:
                 sampler.set_epoch(state.epoch)
-            for batch in loader:
-                t0 = time.monotonic()
+            t0 = time.monotonic()
+            for batch in loader:  # step time includes waiting for data, excludes hooks
                 factor = lr_factor(cfg, state)
                 for g in optimizer.param_groups:
                     g["lr"] = t.lr * factor
@@ -457,15 +463,14 @@ def train(cfg: ExperimentConfig, resume: bool = False, hooks: list[Hook] | None 
                     tb.scalars("train", {k: v for k, v in row.items() if k not in ("step",)}, state.step)
                     window_imgs, window_t = 0, 0.0
                 if progress is not None:
-                    progress.update(1)
-                    post = {"loss": f"{loss_val:.3f}", "ep": state.epoch}
-                    if budget_s > 0:
-                        post["budget_left_min"] = f"{max(budget_s - state.train_time_s, 0) / 60:.1f}"
+                    progress.update(dt / 60.0 if budget_s > 0 and t.max_steps <= 0 else 1)
+                    post = {"loss": f"{loss_val:.3f}", "ep": state.epoch, "step": state.step}
                     progress.set_postfix(post, refresh=False)
                 for h in all_hooks:
                     h.after_step(state)
                 if done():
                     break
+                t0 = time.monotonic()
             else:
                 state.epoch += 1
                 for h in all_hooks:
@@ -483,6 +488,7 @@ def train(cfg: ExperimentConfig, resume: bool = False, hooks: list[Hook] | None 
         state.wall_time_s = time.monotonic() - wall0
         if info.is_main and state.step > 0:
             ckpt_hook.save(state)
+            save_checkpoint(run_dir / FINAL, model, cfg, half=t.save_half, **state.snapshot())
         tb.close()
     shutdown(info)
     ips = state.images / max(state.train_time_s, 1e-9)
@@ -492,13 +498,14 @@ def train(cfg: ExperimentConfig, resume: bool = False, hooks: list[Hook] | None 
                        dict(state.last_metrics))
 
 
-def _progress(total: int, initial: int, enabled: bool):
+def _progress(total: float, initial: float, enabled: bool, unit: str):
     if not enabled:
         return None
     from tqdm import tqdm
 
-    return tqdm(total=total, initial=initial, desc="train", unit="step", dynamic_ncols=True,
-                mininterval=5.0)
+    fmt = "{l_bar}{bar}| {n:.1f}/{total:.0f} min [{elapsed}<{remaining}{postfix}]" if unit == "min" else None
+    return tqdm(total=total, initial=initial, desc="train", unit=unit, dynamic_ncols=True,
+                mininterval=5.0, bar_format=fmt)
 
 
 def _main_thread() -> bool:

@@ -33,15 +33,23 @@ def _unwrap(model: torch.nn.Module) -> torch.nn.Module:
     return getattr(model, "_orig_mod", model)  # torch.compile
 
 
-def save_checkpoint(path: str | Path, model: torch.nn.Module, cfg: ExperimentConfig, **state: Any) -> Path:
-    """Atomically write ``model``'s weights, the resolved ``cfg`` and ``state`` to ``path``."""
+def save_checkpoint(path: str | Path, model: torch.nn.Module, cfg: ExperimentConfig, *,
+                    half: bool = False, **state: Any) -> Path:
+    """Atomically write ``model``'s weights, the resolved ``cfg`` and ``state`` to ``path``.
+
+    ``half=True`` stores floating-point weights as float16 (half the size; loading casts them
+    back to the model's float32 parameters).
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     net = _unwrap(model)
+    weights = {k: v.detach().cpu() for k, v in net.state_dict().items()}
+    if half:
+        weights = {k: v.half() if v.is_floating_point() else v for k, v in weights.items()}
     payload = {
         "format": FORMAT,
         "config": config_to_dict(cfg),
-        "model": {k: v.detach().cpu() for k, v in net.state_dict().items()},
+        "model": weights,
         "categories": list(cfg.model.categories),
         **state,
     }
@@ -51,6 +59,7 @@ def save_checkpoint(path: str | Path, model: torch.nn.Module, cfg: ExperimentCon
             torch.save(payload, f)
             f.flush()
             os.fsync(f.fileno())
+        os.chmod(tmp, 0o644)  # mkstemp creates 0600
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
