@@ -38,6 +38,7 @@ __all__ = [
     "draw_cuboid",
     "draw_label",
     "draw_sample",
+    "project_box",
     "write_png",
 ]
 

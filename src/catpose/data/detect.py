@@ -1,0 +1,158 @@
+"""Which Objectron form a file or folder holds.
+
+Forms: ``"example"`` (TFRecord of tf.train.Example), ``"sequence"`` (TFRecord of
+tf.train.SequenceExample) and ``"raw"`` (``annotations/…/j.pbdata`` with its video).
+
+Detection reads bytes, not names: a TFRecord is recognised by a valid length CRC in its first
+header, and its payload type by the first protobuf fields of the first record (an Example's
+field 1 is ``features``; a SequenceExample has ``feature_lists``, field 2). Files in ``videos/``
+and ``index/`` folders, hidden files and ``*.tmp`` are not data entries.
+"""
+
+from __future__ import annotations
+
+import os
+import struct
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal
+
+from catpose.data.errors import DataFormatError
+from catpose.data.index import _SHARD_NAME
+from catpose.data.tfrecord import masked_crc32c
+
+Form = Literal["example", "sequence", "raw"]
+
+#: Suffixes that are never TFRecord shards (skipped when walking a folder).
+_NOT_DATA = {
+    ".json", ".jsonl", ".md", ".txt", ".yaml", ".yml", ".png", ".jpg", ".jpeg", ".py", ".csv",
+    ".mov", ".mp4", ".tmp", ".log", ".npz", ".npy", ".pt", ".pth", ".onnx", ".html", ".gz", ".zip",
+}
+
+
+@dataclass(frozen=True)
+class DataFile:
+    """One data entry: a TFRecord shard or a raw annotation file, with its form."""
+
+    path: Path
+    form: Form
+
+
+def _read_varint(buf: bytes, pos: int) -> tuple[int, int]:
+    value, shift = 0, 0
+    while pos < len(buf):
+        b = buf[pos]
+        pos += 1
+        value |= (b & 0x7F) << shift
+        if not b & 0x80:
+            return value, pos
+        shift += 7
+    raise IndexError("varint runs past the buffer")
+
+
+def tfrecord_payload_kind(path: str | os.PathLike) -> Form | None:
+    """``"example"``/``"sequence"`` for a TFRecord file, None if it is not one.
+
+    An empty file counts as an (empty) Example shard.
+    """
+    with open(path, "rb") as f:
+        header = f.read(12)
+        if not header:
+            return "example"
+        if len(header) < 12:
+            return None
+        length, crc = struct.unpack("<QI", header)
+        if crc != masked_crc32c(header[:8]):
+            return None
+        head = f.read(min(length, 32))
+        if not head:
+            return "example"
+        try:
+            tag, pos = _read_varint(head, 0)
+            if tag == 0x12:
+                return "sequence"
+            if tag != 0x0A:
+                return "example"  # not a valid Example either; the reader will say so
+            n, pos = _read_varint(head, pos)
+            if pos + n >= length:
+                return "example"
+            f.seek(12 + pos + n)
+            nxt = f.read(1)
+        except IndexError:
+            return "example"
+        return "sequence" if nxt == b"\x12" else "example"
+
+
+def detect_file(path: str | os.PathLike) -> DataFile:
+    """The form of one file; raises DataFormatError if it is none of Objectron's."""
+    p = Path(path)
+    if not p.is_file():
+        raise FileNotFoundError(f"{p}: no such file")
+    if p.name == "geometry.pbdata":
+        raise DataFormatError(
+            f"{p}: a geometry.pbdata stream is read with its annotation file; point at "
+            "annotations/{class}/batch-i/j.pbdata or the dataset folder"
+        )
+    if p.suffix == ".pbdata":
+        return DataFile(p, "raw")
+    kind = tfrecord_payload_kind(p)
+    if kind is None:
+        raise DataFormatError(
+            f"{p}: not an Objectron file (neither a TFRecord shard with a valid header CRC nor an "
+            "annotations/…/j.pbdata Sequence)"
+        )
+    return DataFile(p, kind)
+
+
+def _looks_like_shard(p: Path) -> bool:
+    return bool(_SHARD_NAME.match(p.name)) or p.suffix.lower() in (".tfrecord", ".tfrecords", ".record")
+
+
+def _walk(root: Path) -> Iterable[Path]:
+    for dirpath, dirnames, filenames in os.walk(root):
+        dirnames[:] = sorted(d for d in dirnames if not d.startswith(".") and d not in ("videos", "index"))
+        for name in sorted(filenames):
+            if name.startswith(".") or Path(name).suffix.lower() in _NOT_DATA:
+                continue
+            yield Path(dirpath) / name
+
+
+def detect(path: str | os.PathLike | Iterable[str | os.PathLike]) -> list[DataFile]:
+    """All data entries in a file, a folder (recursively, sorted) or a list of those.
+
+    Raises:
+        FileNotFoundError: a path does not exist.
+        DataFormatError: a named file is not Objectron data, or a folder holds none.
+    """
+    if not isinstance(path, (str, os.PathLike)):
+        out: list[DataFile] = []
+        for p in path:
+            out.extend(detect(p))
+        return out
+    p = Path(path)
+    if p.is_file():
+        return [detect_file(p)]
+    if not p.is_dir():
+        raise FileNotFoundError(f"{p}: no such file or folder")
+    entries = []
+    for f in _walk(p):
+        if f.suffix == ".pbdata":
+            if f.name != "geometry.pbdata" and "annotations" in f.parts:
+                entries.append(DataFile(f, "raw"))
+            continue
+        kind = tfrecord_payload_kind(f)
+        if kind is not None:
+            entries.append(DataFile(f, kind))
+        elif _looks_like_shard(f):
+            entries.append(DataFile(f, "example"))  # corrupt first header: let the reader say so
+    if not entries:
+        raise DataFormatError(
+            f"{p}: no Objectron data found (expected TFRecord shards or annotations/{{class}}/batch-i/j.pbdata)"
+        )
+    return entries
+
+
+def detect_form(path: str | os.PathLike) -> set[str]:
+    """The set of forms found at ``path`` (e.g. ``{"example"}``)."""
+    return {e.form for e in detect(path)}

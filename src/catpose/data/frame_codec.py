@@ -1,0 +1,229 @@
+"""Pieces shared by every Objectron form: image coding, the landscape camera, object decoding.
+
+Frames and units (``shared/spec/conventions.md``):
+
+- ``camera/intrinsics`` / ``ARCamera.intrinsics`` are 3x3 row-major for Objectron's landscape
+  sensor; :func:`camera_from_landscape_K` turns them into portrait OpenCV intrinsics.
+- ``point_2d`` is normalised ``[x, y, depth]`` (x along columns, y along rows, depth in metres,
+  positive in front of the camera); ``point_3d``, ``object/translation`` and
+  ``object/orientation`` are in the Objectron (OpenGL) camera frame.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import cv2
+import numpy as np
+
+from catpose.data.errors import DataFormatError
+from catpose.geometry.box import NUM_KEYPOINTS, UNIT_KEYPOINTS, fit_box_parameters
+from catpose.geometry.camera import M_CV_TO_GL, OBJECTRON_SENSOR_SIZE, Camera
+from catpose.structures import SYMMETRIC_CATEGORIES, ObjectAnnotation
+
+log = logging.getLogger(__name__)
+
+#: Near/far planes of the OpenGL projection matrices the writers emit (ARKit's defaults).
+GL_NEAR, GL_FAR = 0.001, 1000.0
+
+IMAGE_FORMATS = {"png": ".png", "jpeg": ".jpg", "jpg": ".jpg"}
+
+
+# ----------------------------------------------------------------------------- images
+def encode_image(image_rgb: np.ndarray, image_format: str = "png", jpeg_quality: int = 95) -> bytes:
+    """(H, W, 3) uint8 RGB → encoded PNG/JPEG bytes."""
+    ext = IMAGE_FORMATS.get(image_format.lower())
+    if ext is None:
+        raise ValueError(f"image_format: expected one of png, jpeg; got {image_format!r}")
+    params = [cv2.IMWRITE_JPEG_QUALITY, jpeg_quality] if ext == ".jpg" else [cv2.IMWRITE_PNG_COMPRESSION, 1]
+    ok, buf = cv2.imencode(ext, cv2.cvtColor(image_rgb, cv2.COLOR_RGB2BGR), params)
+    if not ok:  # pragma: no cover - cv2 only fails on invalid arrays
+        raise ValueError(f"could not encode a {image_rgb.shape} image as {image_format}")
+    return buf.tobytes()
+
+
+def decode_image(data: bytes, where: str) -> np.ndarray:
+    """Encoded image bytes → (H, W, 3) uint8 RGB; raises DataFormatError naming ``where``."""
+    if not data:
+        raise DataFormatError(f"{where}: image/encoded is empty")
+    bgr = cv2.imdecode(np.frombuffer(data, dtype=np.uint8), cv2.IMREAD_COLOR)
+    if bgr is None:
+        raise DataFormatError(
+            f"{where}: image/encoded ({len(data)} bytes, starts {data[:8].hex()}) does not decode "
+            "as an image"
+        )
+    return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+
+
+# ----------------------------------------------------------------------------- camera
+def _landscape_factor(width: int, height: int) -> float:
+    """Factor f with portrait image = sensor / f. Objectron: 1440 / width (3:4 portrait frames).
+
+    For other aspect ratios (our own synthetic frames) the same rule defines a virtual
+    landscape sensor of ``(height·f) x 1440``; the conversion stays exactly invertible.
+    """
+    return OBJECTRON_SENSOR_SIZE[1] / float(width)
+
+
+def camera_from_landscape_K(K_landscape: np.ndarray, width: int, height: int) -> Camera:
+    """Portrait OpenCV intrinsics of a ``width`` x ``height`` image from landscape ``K`` (9,).
+
+    ``fx = K[1][1]/f, fy = K[0][0]/f, cx = K[1][2]/f, cy = K[0][2]/f`` with ``f = 1440/width``;
+    identical to :meth:`Camera.from_objectron` for 3:4 portrait frames.
+    """
+    K = np.asarray(K_landscape, dtype=np.float64).reshape(-1)
+    if K.size != 9:
+        raise ValueError(f"camera/intrinsics: expected 9 values, got {K.size}")
+    K = K.reshape(3, 3)
+    try:
+        return Camera.from_objectron(K, width, height)
+    except ValueError:
+        f = _landscape_factor(width, height)
+        return Camera(K[1, 1] / f, K[0, 0] / f, K[1, 2] / f, K[0, 2] / f, width, height)
+
+
+def camera_to_landscape_K(camera: Camera) -> np.ndarray:
+    """(3, 3) landscape-sensor intrinsics (inverse of :func:`camera_from_landscape_K`)."""
+    try:
+        return camera.to_objectron()
+    except ValueError:
+        f = _landscape_factor(camera.width, camera.height)
+        return np.array(
+            [[camera.fy * f, 0.0, camera.cy * f], [0.0, camera.fx * f, camera.cx * f], [0.0, 0.0, 1.0]]
+        )
+
+
+def landscape_projection_matrix(camera: Camera, near: float = GL_NEAR, far: float = GL_FAR) -> np.ndarray:
+    """(4, 4) OpenGL projection for the landscape sensor, consistent with ``camera``.
+
+    For a point ``X`` in the Objectron camera frame, ``ndc = (P · X)[:3] / w`` gives the portrait
+    pixel ``column = (1 + ndc_y)/2 · W``, ``row = (1 + ndc_x)/2 · H`` (conventions.md).
+    """
+    W, H = camera.width, camera.height
+    P = np.zeros((4, 4))
+    # row = fy·x_gl/(-z_gl) + cy  ⇔  ndc_x = (2fy/H)·x/(-z) + 2cy/H − 1
+    P[0, 0] = 2.0 * camera.fy / H
+    P[0, 2] = 1.0 - 2.0 * camera.cy / H
+    # column = fx·y_gl/(-z_gl) + cx  ⇔  ndc_y = (2fx/W)·y/(-z) + 2cx/W − 1
+    P[1, 1] = 2.0 * camera.fx / W
+    P[1, 2] = 1.0 - 2.0 * camera.cx / W
+    P[2, 2] = -(far + near) / (far - near)
+    P[2, 3] = -2.0 * far * near / (far - near)
+    P[3, 2] = -1.0
+    return P
+
+
+def camera_from_projection(P: np.ndarray, width: int, height: int) -> Camera:
+    """Inverse of :func:`landscape_projection_matrix` (used when ``camera/intrinsics`` is absent)."""
+    P = np.asarray(P, dtype=np.float64).reshape(4, 4)
+    fy = P[0, 0] * height / 2.0
+    cy = (1.0 - P[0, 2]) * height / 2.0
+    fx = P[1, 1] * width / 2.0
+    cx = (1.0 - P[1, 2]) * width / 2.0
+    return Camera(fx, fy, cx, cy, width, height)
+
+
+# ----------------------------------------------------------------------------- objects
+def is_symmetric(category: str, mug: bool) -> bool:
+    """Bottles and cups without a handle are rotationally symmetric about y."""
+    return category in SYMMETRIC_CATEGORIES and not mug
+
+
+def _box_keypoints(R: np.ndarray, t: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    return (UNIT_KEYPOINTS * scale) @ R.T + t
+
+
+def pose_gl_from_keypoints(
+    kp3d_gl: np.ndarray,
+    rotation_gl: np.ndarray | None,
+    translation_gl: np.ndarray | None,
+    scale: np.ndarray | None,
+    where: str,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The object pose (R, t, scale) in the Objectron camera frame.
+
+    Uses the stored ``object/orientation`` (3x3; row-major expected, a column-major matrix is
+    detected by comparing both against ``point_3d``), ``object/translation`` and
+    ``object/scale`` when present; otherwise fits them to the 9 ``point_3d`` keypoints with
+    Objectron's box fit.
+    """
+    if rotation_gl is None or translation_gl is None or scale is None:
+        R, t, s = fit_box_parameters(kp3d_gl)
+        if scale is not None:
+            s = np.asarray(scale, dtype=np.float64)
+        # Orthonormalise the least-squares rotation (exact for exact keypoints).
+        u, _, vt = np.linalg.svd(R)
+        R = u @ vt
+        if np.linalg.det(R) < 0:
+            u[:, -1] *= -1
+            R = u @ vt
+        return R, t, s
+    R = np.asarray(rotation_gl, dtype=np.float64).reshape(3, 3)
+    t = np.asarray(translation_gl, dtype=np.float64).reshape(3)
+    s = np.asarray(scale, dtype=np.float64).reshape(3)
+    err = np.abs(_box_keypoints(R, t, s) - kp3d_gl).max()
+    if err > 1e-3 * max(1.0, float(np.abs(kp3d_gl).max())):
+        err_t = np.abs(_box_keypoints(R.T, t, s) - kp3d_gl).max()
+        if err_t < err:
+            log.debug("%s: object/orientation is column-major; transposing", where)
+            R = R.T
+    return R, t, s
+
+
+def decode_object(
+    *,
+    category: str,
+    point_2d: np.ndarray,
+    point_3d: np.ndarray,
+    width: int,
+    height: int,
+    rotation_gl: np.ndarray | None = None,
+    translation_gl: np.ndarray | None = None,
+    scale: np.ndarray | None = None,
+    visibility: float = 1.0,
+    mug: bool = False,
+    object_id: int = 0,
+    instance_id: str = "",
+    where: str = "",
+) -> ObjectAnnotation:
+    """One :class:`ObjectAnnotation` from Objectron's per-instance values.
+
+    Args:
+        point_2d: (9, 3) normalised [x, y, depth] (or (9, 2)).
+        point_3d: (9, 3) keypoints in the Objectron camera frame, metres.
+        width, height: image size in pixels (to denormalise ``point_2d``).
+        rotation_gl, translation_gl, scale: the stored pose (Objectron camera frame), or None.
+    """
+    p2 = np.asarray(point_2d, dtype=np.float64).reshape(NUM_KEYPOINTS, -1)
+    p3 = np.asarray(point_3d, dtype=np.float64).reshape(NUM_KEYPOINTS, 3)
+    if not (np.all(np.isfinite(p2)) and np.all(np.isfinite(p3))):
+        raise DataFormatError(f"{where}: non-finite keypoints")
+    R_gl, t_gl, s = pose_gl_from_keypoints(p3, rotation_gl, translation_gl, scale, where)
+    return ObjectAnnotation(
+        category=category,
+        rotation_cv=M_CV_TO_GL @ R_gl,
+        translation_cv=M_CV_TO_GL @ t_gl,
+        scale=s,
+        keypoints_2d=p2[:, :2] * np.array([width, height], dtype=np.float64),
+        keypoints_3d_gl=p3,
+        visibility=float(visibility),
+        symmetric=is_symmetric(category, mug),
+        mug=bool(mug),
+        object_id=int(object_id),
+        instance_id=instance_id,
+    )
+
+
+def encode_object_points(obj: ObjectAnnotation, camera: Camera) -> tuple[np.ndarray, np.ndarray]:
+    """(9, 3) normalised point_2d [x, y, depth] and (9, 3) point_3d (Objectron frame) of ``obj``.
+
+    depth is the OpenCV depth Z (metres, positive in front of the camera).
+    """
+    uv = camera.normalize(obj.keypoints_2d)
+    depth = -obj.keypoints_3d_gl[:, 2]
+    return np.concatenate([uv, depth[:, None]], axis=1), obj.keypoints_3d_gl
+
+
+def pose_gl(obj: ObjectAnnotation) -> tuple[np.ndarray, np.ndarray]:
+    """(R_gl (3, 3), t_gl (3,)) of ``obj`` in the Objectron camera frame."""
+    return M_CV_TO_GL @ obj.rotation_cv, M_CV_TO_GL @ obj.translation_cv

@@ -1,0 +1,421 @@
+"""Headless OpenGL rendering with moderngl on EGL (Mesa llvmpipe on the CPU).
+
+One GL context per process (:func:`get_context`), reused for every scene. The renderer takes
+OpenCV-convention cameras (``T_cv_from_world``, :class:`~catpose.geometry.camera.Camera`) and
+builds the OpenGL matrices itself, so that a world point projects to the same pixel as
+``camera.project`` gives (pixel-corner model: pixel ``i`` spans ``[i, i + 1)``).
+
+Each main pass writes two attachments: the RGB image and an object-id image (``0`` scenery,
+``k`` ≥ 1 the drawable's id). :meth:`GLRenderer.render_ids` draws chosen drawables alone
+(for the visibility computation).
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from catpose.data.synth.materials import TEXTURE_SIZE, Material
+from catpose.data.synth.primitives import Mesh
+from catpose.geometry.camera import Camera
+
+log = logging.getLogger(__name__)
+
+MAX_MATERIALS = 8
+MAX_CASTERS = 8
+#: GL eye frame (x right, y up, z backward) from the OpenCV camera frame.
+GL_FROM_CV = np.diag([1.0, -1.0, -1.0, 1.0])
+
+
+class RendererUnavailableError(RuntimeError):
+    """No headless OpenGL (EGL) context can be created on this machine."""
+
+
+_CONTEXT = None
+
+
+def get_context(threads: int | None = None):
+    """The process's moderngl EGL context (created on first use).
+
+    Args:
+        threads: llvmpipe rasteriser threads (``LP_NUM_THREADS``); only effective before the
+            first context of the process is created. Default: leave the environment as it is.
+
+    Raises:
+        RendererUnavailableError: EGL is missing or cannot create an OpenGL 3.3 context.
+    """
+    global _CONTEXT
+    if _CONTEXT is not None:
+        return _CONTEXT
+    if threads is not None:
+        os.environ["LP_NUM_THREADS"] = str(int(threads))
+    try:
+        import moderngl
+    except ImportError as exc:  # pragma: no cover - moderngl is a dependency
+        raise RendererUnavailableError(f"moderngl is not installed ({exc}); pip install moderngl") from exc
+    try:
+        ctx = moderngl.create_standalone_context(backend="egl", require=330)
+    except Exception as exc:
+        raise RendererUnavailableError(
+            "cannot create a headless OpenGL context through EGL "
+            f"({type(exc).__name__}: {exc}). The synthetic-data renderer needs libEGL and Mesa "
+            "(on Debian/Ubuntu: apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri); with no GPU "
+            "Mesa's llvmpipe renders on the CPU"
+        ) from exc
+    log.debug("GL context: %s", ctx.info.get("GL_RENDERER"))
+    _CONTEXT = ctx
+    return ctx
+
+
+_VERTEX = """
+#version 330
+uniform mat4 u_mvp;
+uniform mat4 u_model;
+in vec3 in_pos;
+in vec3 in_normal;
+in vec2 in_uv;
+in float in_mat;
+out vec3 v_world;
+out vec3 v_normal;
+out vec2 v_uv;
+flat out int v_mat;
+void main() {
+    vec4 w = u_model * vec4(in_pos, 1.0);
+    v_world = w.xyz;
+    v_normal = mat3(u_model) * in_normal;
+    v_uv = in_uv;
+    v_mat = int(in_mat + 0.5);
+    gl_Position = u_mvp * vec4(in_pos, 1.0);
+}
+"""
+
+_FRAGMENT = """
+#version 330
+uniform vec3 u_color[8];
+uniform float u_spec[8];
+uniform float u_shin[8];
+uniform float u_texmix[8];
+uniform float u_layer[8];
+uniform float u_texscale[8];
+uniform sampler2DArray u_tex;
+uniform vec3 u_light_dir;
+uniform vec3 u_light_color;
+uniform vec3 u_ambient;
+uniform vec3 u_eye;
+uniform int u_mode;          // 0 lit, 1 unlit (backdrop), 2 ground (lit + soft shadows)
+uniform float u_objid;
+uniform int u_ncast;
+uniform vec4 u_cast[8];      // centre x, centre z, half x, half z (world)
+uniform vec4 u_cast2[8];     // cos yaw, sin yaw, height, strength
+in vec3 v_world;
+in vec3 v_normal;
+in vec2 v_uv;
+flat in int v_mat;
+layout(location = 0) out vec4 f_color;   // rgb + object id / 255 in alpha
+
+float footprint(vec2 p, int i) {
+    vec2 d = p - u_cast[i].xy;
+    vec2 q = vec2(u_cast2[i].x * d.x - u_cast2[i].y * d.y, u_cast2[i].y * d.x + u_cast2[i].x * d.y);
+    vec2 e = abs(q) - u_cast[i].zw;
+    return length(max(e, 0.0)) + min(max(e.x, e.y), 0.0);
+}
+
+void main() {
+    int m = clamp(v_mat, 0, 7);
+    vec3 base = u_color[m];
+    if (u_layer[m] >= 0.0) {
+        vec3 t = texture(u_tex, vec3(v_uv * u_texscale[m], u_layer[m])).rgb;
+        base = mix(base, t, u_texmix[m]);
+    }
+    float fid = u_objid / 255.0;
+    if (u_mode == 1) {
+        f_color = vec4(base * u_ambient.x, fid);
+        return;
+    }
+    vec3 n = normalize(v_normal);
+    vec3 V = normalize(u_eye - v_world);
+    if (dot(n, V) < 0.0) n = -n;
+    vec3 L = normalize(u_light_dir);
+    float lit = 1.0;
+    float ao = 1.0;
+    if (u_mode == 2) {
+        vec2 shift = L.xz / max(L.y, 0.2);
+        for (int i = 0; i < u_ncast; ++i) {
+            float h = u_cast2[i].z;
+            float reach = length(u_cast[i].zw) + h * (length(shift) + 0.25) + 0.05;
+            if (length(v_world.xz - u_cast[i].xy) > reach) continue;  // far from this caster
+            float occ = 0.0;
+            for (int k = 0; k < 3; ++k) {
+                float y = h * (0.15 + 0.35 * float(k));
+                vec2 p = v_world.xz + shift * y;
+                float d = footprint(p, i);
+                float soft = 0.01 + 0.08 * y;
+                occ = max(occ, 1.0 - smoothstep(-soft, soft, d));
+            }
+            lit *= 1.0 - u_cast2[i].w * occ;
+            float d0 = footprint(v_world.xz, i);
+            ao *= 1.0 - 0.45 * u_cast2[i].w * (1.0 - smoothstep(0.0, 0.03 + 0.2 * h, d0));
+        }
+    }
+    float ndl = max(dot(n, L), 0.0);
+    vec3 H = normalize(L + V);
+    float sp = u_spec[m] * pow(max(dot(n, H), 0.0), u_shin[m]);
+    vec3 amb = u_ambient * (0.8 + 0.2 * n.y) * ao;
+    vec3 col = base * (amb + u_light_color * ndl * lit) + u_light_color * sp * lit;
+    f_color = vec4(col, fid);
+}
+"""
+
+_ID_VERTEX = """
+#version 330
+uniform mat4 u_mvp;
+in vec3 in_pos;
+void main() { gl_Position = u_mvp * vec4(in_pos, 1.0); }
+"""
+
+_ID_FRAGMENT = """
+#version 330
+uniform float u_objid;
+layout(location = 0) out float f_id;
+void main() { f_id = u_objid / 255.0; }
+"""
+
+
+@dataclass(frozen=True, eq=False)
+class Drawable:
+    """A mesh placed in the world.
+
+    Attributes:
+        mesh: geometry in its own frame.
+        materials: one material per slot of ``mesh.material`` (≤ 8).
+        T_world_from_obj: (4, 4) rigid placement.
+        object_id: id written to the id image (0 = scenery; 1..255).
+        mode: ``"lit"``, ``"unlit"`` (backdrop) or ``"ground"`` (receives soft shadows).
+    """
+
+    mesh: Mesh
+    materials: tuple[Material, ...]
+    T_world_from_obj: np.ndarray
+    object_id: int = 0
+    mode: str = "lit"
+
+
+@dataclass(frozen=True)
+class Lighting:
+    """A directional light plus ambient; ``direction`` points towards the light (world)."""
+
+    direction: np.ndarray
+    color: np.ndarray
+    ambient: np.ndarray
+    backdrop_gain: float = 1.0
+
+
+@dataclass(frozen=True)
+class ShadowCaster:
+    """A soft rectangular ground shadow: footprint centre (x, z), half-sizes, yaw, height."""
+
+    center_xz: tuple[float, float]
+    half_xz: tuple[float, float]
+    yaw: float
+    height: float
+    strength: float = 0.7
+
+
+def projection_from_intrinsics(camera: Camera, near: float, far: float) -> np.ndarray:
+    """(4, 4) OpenGL projection reproducing ``camera.project`` with image row 0 at the top.
+
+    Used with the GL eye frame ``GL_FROM_CV @ T_cv_from_world``; the framebuffer is read back
+    bottom-up and flipped.
+    """
+    W, H = camera.width, camera.height
+    P = np.zeros((4, 4))
+    P[0, 0] = 2 * camera.fx / W
+    P[0, 2] = -(2 * camera.cx / W - 1)
+    P[1, 1] = 2 * camera.fy / H
+    P[1, 2] = -(1 - 2 * camera.cy / H)
+    P[2, 2] = -(far + near) / (far - near)
+    P[2, 3] = -2 * far * near / (far - near)
+    P[3, 2] = -1.0
+    return P
+
+
+def _f4(m: np.ndarray) -> bytes:
+    return np.ascontiguousarray(np.asarray(m, dtype=np.float64).T, dtype=np.float32).tobytes()
+
+
+class GLRenderer:
+    """Renders scenes of :class:`Drawable` into RGB + object-id images.
+
+    Example:
+        >>> r = GLRenderer()                                     # doctest: +SKIP
+        >>> r.load_scene(drawables, lighting, casters)           # doctest: +SKIP
+        >>> rgb, ids = r.render(camera, T_cv_from_world)         # doctest: +SKIP
+    """
+
+    def __init__(self, threads: int | None = None) -> None:
+        self.ctx = get_context(threads)
+        self.prog = self.ctx.program(vertex_shader=_VERTEX, fragment_shader=_FRAGMENT)
+        self.id_prog = self.ctx.program(vertex_shader=_ID_VERTEX, fragment_shader=_ID_FRAGMENT)
+        self._fbos: dict = {}
+        self._scene: list = []
+        self._tex = None
+        self._lighting: Lighting | None = None
+        self._casters: tuple[ShadowCaster, ...] = ()
+
+    # ------------------------------------------------------------ resources
+    def _fbo(self, size: tuple[int, int], with_color: bool):
+        key = (size, with_color)
+        if key not in self._fbos:
+            attachments = [self.ctx.renderbuffer(size, 4 if with_color else 1)]
+            self._fbos[key] = self.ctx.framebuffer(color_attachments=attachments,
+                                                   depth_attachment=self.ctx.depth_renderbuffer(size))
+        return self._fbos[key]
+
+    def release_scene(self) -> None:
+        for item in self._scene:
+            for obj in (item["vao"], item["id_vao"], item["vbo"], item["ibo"]):
+                obj.release()
+        self._scene = []
+        if self._tex is not None:
+            self._tex.release()
+            self._tex = None
+
+    def load_scene(self, drawables: Sequence[Drawable], lighting: Lighting,
+                   casters: Sequence[ShadowCaster] = ()) -> None:
+        """Upload the scene's meshes and textures (replaces the previous scene)."""
+        self.release_scene()
+        layers: dict[int, int] = {}
+        images: list[np.ndarray] = []
+        for d in drawables:
+            if len(d.materials) > MAX_MATERIALS:
+                raise ValueError(f"Drawable: at most {MAX_MATERIALS} materials, got {len(d.materials)}")
+            for mat in d.materials:
+                if mat.texture is not None and id(mat.texture) not in layers:
+                    if mat.texture.shape != (TEXTURE_SIZE, TEXTURE_SIZE, 3):
+                        raise ValueError(f"texture: expected ({TEXTURE_SIZE}, {TEXTURE_SIZE}, 3), got {mat.texture.shape}")
+                    layers[id(mat.texture)] = len(images)
+                    images.append(mat.texture)
+        if not images:
+            images.append(np.full((TEXTURE_SIZE, TEXTURE_SIZE, 3), 255, np.uint8))
+        data = np.ascontiguousarray(np.stack(images)[:, ::-1])  # row 0 = v 0 (bottom)
+        self._tex = self.ctx.texture_array((TEXTURE_SIZE, TEXTURE_SIZE, len(images)), 3, data.tobytes())
+        self._tex.build_mipmaps()
+        import moderngl
+
+        self._tex.filter = (moderngl.LINEAR_MIPMAP_NEAREST, moderngl.LINEAR)
+        self._tex.anisotropy = 1.0
+        self._tex.repeat_x = self._tex.repeat_y = True
+        for d in drawables:
+            m = d.mesh
+            verts = np.concatenate([m.positions, m.normals, m.uvs, m.material[:, None].astype(np.float32)], axis=1)
+            vbo = self.ctx.buffer(np.ascontiguousarray(verts, dtype=np.float32).tobytes())
+            ibo = self.ctx.buffer(np.ascontiguousarray(m.faces, dtype=np.int32).tobytes())
+            vao = self.ctx.vertex_array(self.prog, [(vbo, "3f 3f 2f 1f", "in_pos", "in_normal", "in_uv", "in_mat")],
+                                        index_buffer=ibo, index_element_size=4)
+            id_vao = self.ctx.vertex_array(self.id_prog, [(vbo, "3f 24x", "in_pos")], index_buffer=ibo,
+                                           index_element_size=4)
+            mats = list(d.materials) + [Material(np.ones(3))] * (MAX_MATERIALS - len(d.materials))
+            uniforms = {
+                "u_color": np.array([mt.color for mt in mats], np.float32).tobytes(),
+                "u_spec": np.array([mt.specular for mt in mats], np.float32).tobytes(),
+                "u_shin": np.array([max(mt.shininess, 1.0) for mt in mats], np.float32).tobytes(),
+                "u_texmix": np.array([mt.tex_mix for mt in mats], np.float32).tobytes(),
+                "u_layer": np.array([layers[id(mt.texture)] if mt.texture is not None else -1.0 for mt in mats],
+                                    np.float32).tobytes(),
+                "u_texscale": np.array([mt.tex_scale for mt in mats], np.float32).tobytes(),
+            }
+            mode = {"lit": 0, "unlit": 1, "ground": 2}[d.mode]
+            self._scene.append(dict(vao=vao, id_vao=id_vao, vbo=vbo, ibo=ibo, uniforms=uniforms, mode=mode,
+                                    T=np.asarray(d.T_world_from_obj, np.float64), id=int(d.object_id)))
+        self._lighting = lighting
+        self._casters = tuple(casters)[:MAX_CASTERS]
+
+    # ------------------------------------------------------------ drawing
+    def _set_frame_uniforms(self, T_cv_from_world: np.ndarray) -> None:
+        lt = self._lighting
+        eye = -T_cv_from_world[:3, :3].T @ T_cv_from_world[:3, 3]
+        p = self.prog
+        p["u_light_dir"].value = tuple(np.asarray(lt.direction, float))
+        p["u_light_color"].value = tuple(np.asarray(lt.color, float))
+        p["u_eye"].value = tuple(eye)
+        p["u_tex"].value = 0
+        cast = np.zeros((MAX_CASTERS, 4), np.float32)
+        cast2 = np.zeros((MAX_CASTERS, 4), np.float32)
+        for i, c in enumerate(self._casters):
+            cast[i] = [c.center_xz[0], c.center_xz[1], c.half_xz[0], c.half_xz[1]]
+            cast2[i] = [np.cos(c.yaw), np.sin(c.yaw), c.height, c.strength]
+        p["u_ncast"].value = len(self._casters)
+        p["u_cast"].write(cast.tobytes())
+        p["u_cast2"].write(cast2.tobytes())
+
+    def render(self, camera: Camera, T_cv_from_world: np.ndarray, near: float = 0.02,
+               far: float = 60.0) -> tuple[np.ndarray, np.ndarray]:
+        """Render the loaded scene.
+
+        Args:
+            camera: intrinsics and image size.
+            T_cv_from_world: (4, 4) world → OpenCV camera frame.
+
+        Returns:
+            rgb: (H, W, 3) uint8, row 0 at the top; ids: (H, W) uint8 object ids.
+        """
+        import moderngl
+
+        size = (camera.width, camera.height)
+        fbo = self._fbo(size, True)
+        fbo.use()
+        self.ctx.enable(moderngl.DEPTH_TEST)
+        self.ctx.disable(moderngl.CULL_FACE)
+        fbo.clear(0.0, 0.0, 0.0, 1.0, depth=1.0)
+        VP = projection_from_intrinsics(camera, near, far) @ GL_FROM_CV @ T_cv_from_world
+        self._set_frame_uniforms(T_cv_from_world)
+        self._tex.use(0)
+        lt = self._lighting
+        for item in self._scene:
+            p = self.prog
+            for k, v in item["uniforms"].items():
+                p[k].write(v)
+            p["u_mvp"].write(_f4(VP @ item["T"]))
+            p["u_model"].write(_f4(item["T"]))
+            p["u_mode"].value = item["mode"]
+            p["u_objid"].value = float(item["id"])
+            amb = (lt.backdrop_gain,) * 3 if item["mode"] == 1 else tuple(np.asarray(lt.ambient, float))
+            p["u_ambient"].value = amb
+            item["vao"].render(moderngl.TRIANGLES)
+        rgba = np.frombuffer(fbo.read(components=4), np.uint8).reshape(size[1], size[0], 4)[::-1]
+        return np.ascontiguousarray(rgba[..., :3]), np.ascontiguousarray(rgba[..., 3])
+
+    def render_ids(self, camera: Camera, T_cv_from_world: np.ndarray, object_ids: Sequence[int],
+                   near: float = 0.02, far: float = 60.0) -> np.ndarray:
+        """(H, W) uint8 id image of only the drawables whose id is in ``object_ids``."""
+        import moderngl
+
+        size = (camera.width, camera.height)
+        fbo = self._fbo(size, False)
+        fbo.use()
+        self.ctx.enable(moderngl.DEPTH_TEST)
+        fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+        VP = projection_from_intrinsics(camera, near, far) @ GL_FROM_CV @ T_cv_from_world
+        wanted = set(int(i) for i in object_ids)
+        for item in self._scene:
+            if item["id"] in wanted:
+                self.id_prog["u_mvp"].write(_f4(VP @ item["T"]))
+                self.id_prog["u_objid"].value = float(item["id"])
+                item["id_vao"].render(moderngl.TRIANGLES)
+        ids = np.frombuffer(fbo.read(components=1, attachment=0), np.uint8).reshape(size[1], size[0])[::-1]
+        return np.ascontiguousarray(ids)
+
+
+_RENDERER: GLRenderer | None = None
+
+
+def get_renderer(threads: int | None = None) -> GLRenderer:
+    """The process-wide :class:`GLRenderer` (one GL context per process)."""
+    global _RENDERER
+    if _RENDERER is None:
+        _RENDERER = GLRenderer(threads)
+    return _RENDERER

@@ -1,0 +1,304 @@
+"""Scene composition: target objects on a textured ground, a photo/procedural backdrop,
+random lighting, distractor objects and occluders, and a hand-held camera path.
+
+World frame: +y up, ground plane y = 0. Target objects (the annotated ones, all of one
+category) stand near the origin; distractors (other categories, never annotated) and occluders
+(simple shapes placed between the camera path and a target) stand around them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from catpose.data.synth.camera_path import CameraPath, orbit_path
+from catpose.data.synth.materials import (
+    Material,
+    background_texture,
+    random_color,
+    sample_material,
+    surface_texture,
+)
+from catpose.data.synth.primitives import Mesh, cylinder, grid_faces, make_mesh, merge, rounded_box
+from catpose.data.synth.render import Drawable, Lighting, ShadowCaster
+from catpose.data.synth.shapes import ObjectModel, rot_y
+from catpose.structures import CATEGORIES
+
+#: How dark each category's soft ground shadow is (sparse objects cast lighter shadows).
+SHADOW_STRENGTH = {"bike": 0.3, "chair": 0.45, "laptop": 0.6}
+
+
+@dataclass(frozen=True, eq=False)
+class PlacedObject:
+    """An object standing on the ground.
+
+    Attributes:
+        model: the object in its own frame (+y up, +z front).
+        materials: one per ``model.roles``.
+        yaw: rotation about world +y, radians.
+        position: (3,) world position of the object frame's origin (y = 0: on the ground).
+        render_id: id in the rendered id image (1..255).
+        annotated: a target of the video's category (gets a ground-truth annotation).
+        instance_id: identity of the instance (for instance-disjoint splits).
+    """
+
+    model: ObjectModel
+    materials: tuple[Material, ...]
+    yaw: float
+    position: np.ndarray
+    render_id: int
+    annotated: bool
+    instance_id: str = ""
+
+    @property
+    def R_world_from_obj(self) -> np.ndarray:
+        return rot_y(self.yaw)
+
+    @property
+    def T_world_from_obj(self) -> np.ndarray:
+        T = np.eye(4)
+        T[:3, :3] = self.R_world_from_obj
+        T[:3, 3] = self.position
+        return T
+
+    @property
+    def box_center_world(self) -> np.ndarray:
+        return self.R_world_from_obj @ self.model.box_center + self.position
+
+    @property
+    def footprint_radius(self) -> float:
+        s = self.model.box_scale
+        return float(np.hypot(s[0], s[2]) / 2)
+
+    def drawable(self) -> Drawable:
+        return Drawable(self.model.mesh, self.materials, self.T_world_from_obj, self.render_id, "lit")
+
+    def caster(self) -> ShadowCaster:
+        c = self.box_center_world
+        s = self.model.box_scale
+        return ShadowCaster((float(c[0]), float(c[2])), (float(s[0] / 2), float(s[2] / 2)), float(self.yaw),
+                            float(s[1]), SHADOW_STRENGTH.get(self.model.category, 0.7))
+
+
+@dataclass(frozen=True, eq=False)
+class Scene:
+    """Everything one video renders.
+
+    Attributes:
+        objects: placed objects, annotated targets first.
+        scenery: ground and backdrop drawables (render id 0).
+        lighting: the light.
+        path: the camera path.
+    """
+
+    objects: tuple[PlacedObject, ...]
+    scenery: tuple[Drawable, ...]
+    lighting: Lighting
+    path: CameraPath
+
+    @property
+    def targets(self) -> tuple[PlacedObject, ...]:
+        return tuple(o for o in self.objects if o.annotated)
+
+    def drawables(self) -> list[Drawable]:
+        # Front to back (objects, ground, backdrop) so early depth rejection skips hidden pixels.
+        return [o.drawable() for o in self.objects] + list(self.scenery)
+
+    def casters(self) -> list[ShadowCaster]:
+        return [o.caster() for o in self.objects]
+
+
+@dataclass(frozen=True)
+class SceneOptions:
+    """Knobs of scene composition.
+
+    Attributes:
+        max_distractors: up to this many objects of other categories around the targets.
+        occluder_prob: probability of an occluder between the camera path and the target.
+        table_prob: probability that the objects stand on a table (its top is the ground plane,
+            y = 0) above a floor, instead of on an unbounded ground.
+        fill: range of the image fraction the target group spans.
+        elevation_deg: range of the mean camera elevation.
+    """
+
+    max_distractors: int = 2
+    occluder_prob: float = 0.3
+    table_prob: float = 0.4
+    fill: tuple[float, float] = (0.45, 0.85)
+    elevation_deg: tuple[float, float] = (8.0, 60.0)
+
+
+def _ground(rng: np.random.Generator, center: np.ndarray, half: float = 20.0, floor_y: float = 0.0) -> Drawable:
+    tile = rng.uniform(0.25, 1.5)
+    pos = np.array([[-half, 0, -half], [half, 0, -half], [-half, 0, half], [half, 0, half]], np.float64)
+    uv = (pos[:, [0, 2]] + half) / (2 * half)
+    mesh = make_mesh(pos, grid_faces(2, 2), uv, 0, normals=np.tile([0.0, 1.0, 0.0], (4, 1)))
+    mat = Material(np.ones(3), surface_texture(rng), 1.0, 2 * half / tile, rng.uniform(0.0, 0.4), rng.uniform(4, 40))
+    T = np.eye(4)
+    T[[0, 2], 3] = center[[0, 2]]
+    T[1, 3] = floor_y
+    return Drawable(mesh, (mat,), T, 0, "ground" if floor_y == 0.0 else "lit")
+
+
+def _table(rng: np.random.Generator, placed: list[PlacedObject], target: np.ndarray) -> tuple[Drawable, ...]:
+    """A table whose top (y = 0, receiving the shadows) holds every placed object, its legs, and
+    a floor below it."""
+    xz = np.array([[p.box_center_world[0], p.box_center_world[2]] for p in placed])
+    r = np.array([p.footprint_radius for p in placed])
+    lo = (xz - r[:, None]).min(0) - rng.uniform(0.03, 0.4, 2)
+    hi = (xz + r[:, None]).max(0) + rng.uniform(0.03, 0.4, 2)
+    size = np.maximum(hi - lo, 0.3)
+    center = (lo + hi) / 2
+    height, thick = rng.uniform(0.45, 0.8), rng.uniform(0.02, 0.05)
+    top_mat = Material(np.ones(3), surface_texture(rng), 1.0, float(rng.choice([1.0, 2.0])), rng.uniform(0.0, 0.5),
+                       rng.uniform(8, 60))
+    top = rounded_box([size[0], thick, size[1]], min(0.01, thick / 3), 0, center=[0, -thick / 2, 0])
+    legs = [cylinder(rng.uniform(0.015, 0.035), height - thick, 0, 12, y0=-height)
+            .translated([sx * (size[0] / 2 - 0.05), 0, sz * (size[1] / 2 - 0.05)]) for sx in (-1, 1) for sz in (-1, 1)]
+    T = np.eye(4)
+    T[[0, 2], 3] = center
+    leg_mat = sample_material(rng, "legs")
+    floor = _ground(rng, target, floor_y=-height)
+    return (Drawable(top, (top_mat,), T, 0, "ground"), Drawable(merge(legs), (leg_mat,), T, 0, "lit"), floor)
+
+
+def _backdrop(rng: np.random.Generator, center: np.ndarray, radius: float, floor_y: float = 0.0) -> Drawable:
+    segments, height = 48, radius * 1.5
+    theta = np.linspace(0, 2 * np.pi, segments + 1)
+    ys = np.array([floor_y - 0.01, height])
+    pos = np.stack(np.broadcast_arrays(radius * np.sin(theta)[None], ys[:, None], radius * np.cos(theta)[None]), -1)
+    repeats = float(rng.integers(3, 8))
+    uv = np.stack(np.broadcast_arrays(theta[None] / (2 * np.pi), np.array([0.0, 1.0])[:, None]), -1)
+    normals = -pos * np.array([1.0, 0.0, 1.0]) / radius
+    mesh = make_mesh(pos.reshape(-1, 3), grid_faces(2, segments + 1), uv.reshape(-1, 2), 0, normals=normals.reshape(-1, 3))
+    uvs = mesh.uvs * np.array([repeats, 1.0], np.float32)
+    mesh = Mesh(mesh.positions, mesh.normals, uvs, mesh.faces, mesh.material)
+    mat = Material(np.ones(3), background_texture(rng), 1.0, 1.0, 0.0, 1.0)
+    T = np.eye(4)
+    T[[0, 2], 3] = center[[0, 2]]
+    return Drawable(mesh, (mat,), T, 0, "unlit")
+
+
+def random_lighting(rng: np.random.Generator) -> Lighting:
+    elev, az = np.deg2rad(rng.uniform(25, 80)), rng.uniform(0, 2 * np.pi)
+    direction = np.array([np.cos(elev) * np.sin(az), np.sin(elev), np.cos(elev) * np.cos(az)])
+    warm = rng.uniform(-0.15, 0.15)
+    tint = np.array([1 + warm, 1.0, 1 - warm])
+    color = tint * rng.uniform(0.55, 1.0)
+    ambient = np.array([1 - warm / 2, 1.0, 1 + warm / 2]) * rng.uniform(0.3, 0.6)
+    return Lighting(direction, color, ambient, float(rng.uniform(0.6, 1.1)))
+
+
+def occluder_model(rng: np.random.Generator, target_height: float, target_width: float) -> ObjectModel:
+    """A plain box or cylinder sized relative to the target."""
+    h = target_height * rng.uniform(0.25, 0.75)
+    w = target_width * rng.uniform(0.15, 0.45)
+    if rng.random() < 0.5:
+        mesh = rounded_box([w, h, w * rng.uniform(0.5, 1.5)], 0.003, 0, center=[0, h / 2, 0])
+    else:
+        mesh = cylinder(w / 2, h, 0, 20)
+    return ObjectModel("occluder", mesh, ("body",))
+
+
+def _far_enough(xz: np.ndarray, r: float, placed: list[tuple[np.ndarray, float]], margin: float) -> bool:
+    return all(np.linalg.norm(xz - p) > r + q + margin for p, q in placed)
+
+
+def _blocks_fraction(xz: np.ndarray, r: float, eyes_xz: np.ndarray, target_xz: np.ndarray) -> float:
+    """Fraction of frames whose eye→target segment (xz) passes within r of ``xz``."""
+    d = target_xz - eyes_xz
+    t = np.clip(((xz - eyes_xz) * d).sum(1) / np.maximum((d * d).sum(1), 1e-9), 0, 1)
+    closest = eyes_xz + t[:, None] * d
+    return float(np.mean(np.linalg.norm(closest - xz, axis=1) < r))
+
+
+def compose_scene(rng: np.random.Generator, targets: list[tuple[ObjectModel, tuple[Material, ...], str]],
+                  distractors: list[ObjectModel], n_frames: int, width: int, height: int,
+                  options: SceneOptions | None = None) -> Scene:
+    """Place targets, build the camera path around them, then add distractors and occluders.
+
+    Args:
+        targets: (model, materials, instance_id) of each annotated object (same category).
+        distractors: candidate distractor models (other categories); each is placed if room.
+    """
+    options = options or SceneOptions()
+    placed: list[PlacedObject] = []
+    used: list[tuple[np.ndarray, float]] = []
+    for k, (model, mats, inst) in enumerate(targets):
+        r = float(np.hypot(*model.box_scale[[0, 2]]) / 2)
+        if k == 0:
+            xz = np.zeros(2)
+        else:
+            for _ in range(50):
+                ang = rng.uniform(0, 2 * np.pi)
+                dist = used[0][1] + r + rng.uniform(0.01, 0.5 * r + 0.05)
+                xz = used[0][0] + dist * np.array([np.sin(ang), np.cos(ang)])
+                if _far_enough(xz, r, used, 0.01):
+                    break
+        yaw = rng.uniform(0, 2 * np.pi)
+        c = rot_y(yaw) @ model.box_center
+        pos = np.array([xz[0] - c[0], 0.0, xz[1] - c[2]])
+        placed.append(PlacedObject(model, mats, yaw, pos, len(placed) + 1, True, inst))
+        used.append((xz, r))
+    centers = np.array([p.box_center_world for p in placed])
+    target = centers.mean(axis=0)
+    radius = max(float(np.linalg.norm(c - target)) + p.model.radius for c, p in zip(centers, placed, strict=True))
+    path = orbit_path(rng, target, radius, n_frames, width, height, options.fill, options.elevation_deg)
+    eyes = np.array([path.eye(i) for i in range(len(path))])
+    eyes_xz = eyes[:, [0, 2]]
+    tgt_h = max(float(p.model.box_scale[1]) for p in placed)
+    # Distractors: not on the camera path, rarely in the line of sight.
+    for model in distractors[: int(rng.integers(0, options.max_distractors + 1))]:
+        r = float(np.hypot(*model.box_scale[[0, 2]]) / 2)
+        if model.radius > 2.5 * radius:  # a bike next to a cup would fill the frame
+            continue
+        for _ in range(30):
+            ang = rng.uniform(0, 2 * np.pi)
+            dist = radius + r + rng.uniform(0.05, 2.5 * radius + 0.3)
+            xz = target[[0, 2]] + dist * np.array([np.sin(ang), np.cos(ang)])
+            if (_far_enough(xz, r, used, 0.02) and np.min(np.linalg.norm(eyes_xz - xz, axis=1)) > r + 0.15
+                    and _blocks_fraction(xz, r, eyes_xz, target[[0, 2]]) < 0.25):
+                yaw = rng.uniform(0, 2 * np.pi)
+                mats = tuple(sample_material(rng, role) for role in model.roles)
+                placed.append(PlacedObject(model, mats, yaw, np.array([xz[0], 0.0, xz[1]]), len(placed) + 1, False))
+                used.append((xz, r))
+                break
+    if rng.random() < options.occluder_prob:
+        occ = occluder_model(rng, tgt_h, 2 * radius)
+        r = float(np.hypot(*occ.box_scale[[0, 2]]) / 2)
+        i = int(rng.integers(len(eyes)))
+        for _ in range(20):
+            f = rng.uniform(0.3, 0.6)
+            xz = target[[0, 2]] + f * (eyes_xz[i] - target[[0, 2]])
+            xz = xz + rng.normal(0, 0.3 * radius, 2)
+            if _far_enough(xz, r, used, 0.02) and np.min(np.linalg.norm(eyes_xz - xz, axis=1)) > r + 0.1:
+                mats = (sample_material(rng, "body"),)
+                placed.append(PlacedObject(occ, mats, rng.uniform(0, 2 * np.pi), np.array([xz[0], 0.0, xz[1]]),
+                                           len(placed) + 1, False))
+                used.append((xz, r))
+                break
+    max_eye = float(np.max(np.linalg.norm(eyes_xz - target[[0, 2]], axis=1)))
+    backdrop_r = max(rng.uniform(3.0, 8.0), 1.5 * max_eye + 0.5)
+    if rng.random() < options.table_prob:
+        scenery = _table(rng, placed, target) + (_backdrop(rng, target, backdrop_r, floor_y=-0.9),)
+    else:
+        scenery = (_ground(rng, target), _backdrop(rng, target, backdrop_r))
+    return Scene(tuple(placed), scenery, random_lighting(rng), path)
+
+
+#: Rough largest bounding-sphere radius of each family (metres), to pick fitting distractors.
+TYPICAL_RADIUS = {"bike": 1.0, "chair": 0.6, "laptop": 0.3, "cereal_box": 0.25, "book": 0.2,
+                  "bottle": 0.2, "shoe": 0.18, "camera": 0.12, "cup": 0.09}
+
+
+def random_distractor_categories(rng: np.random.Generator, category: str, n: int,
+                                 max_radius: float = float("inf")) -> list[str]:
+    """``n`` categories other than ``category`` whose objects are not much larger than
+    ``max_radius`` (bikes and chairs are rare: they are large)."""
+    others = [c for c in CATEGORIES if c != category and TYPICAL_RADIUS[c] <= max(max_radius, 0.12)]
+    w = np.array([0.3 if c in ("bike", "chair") else 1.0 for c in others])
+    return [str(x) for x in rng.choice(others, size=n, p=w / w.sum())]
+
+
+__all__ = ["PlacedObject", "Scene", "SceneOptions", "compose_scene", "random_lighting", "random_color"]

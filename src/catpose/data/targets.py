@@ -1,0 +1,197 @@
+"""CenterPose training targets for one (already letterboxed / augmented) sample.
+
+Coordinates are output-map pixels (network input pixels / 4), continuous (pixel-corner model:
+the integer cell ``(x, y)`` covers ``[x, x+1) × [y, y+1)``). Per object (at most K =
+``data.max_objects``, objects of categories outside ``model.categories`` are ignored):
+
+- centre ``c`` = centre of the 2D box of the 8 projected corners (clamped into the map when it
+  lies outside but more than 4 corners are visible; otherwise such an object is dropped);
+  integer centre ``ci = floor(c)``;
+- ``reg = c − ci``; ``wh`` = box (w, h); ``hps = corner − ci`` (16 = [dx1, dy1, ..., dx8, dy8]);
+  ``hp_offset = corner − floor(corner)`` (float corners: never truncated); ``scale`` = dims/sy;
+- a corner is supervised (``hps_mask``, ``hp_mask``) only if it lies inside the map;
+- Gaussians of radius ``gaussian_radius((h, w), 0.7)`` (σ = (2r+1)/6, element-wise max) at
+  ``ci`` in ``hm[cat]`` and at ``floor(corner)`` in ``hm_hp[j]``.
+
+Returned arrays (float32 unless noted; h, w = output map size, C = categories, K objects)::
+
+    hm (C, h, w)        hm_hp (8, h, w)
+    ind (K,) int64 = ci_y * w + ci_x        mask (K,)      cat (K,) int64
+    reg (K, 2)          wh (K, 2)            scale (K, 3)
+    hps (K, 16)         hps_mask (K, 16)
+    hp_ind (K, 8) int64 hp_offset (K, 8, 2)  hp_mask (K, 8)
+    sym (K,)            1 where the object has rotated variants
+
+Symmetric objects (:func:`num_variants` V > 1): the corner-dependent targets are also given
+for V ground truths rotated about the object's own y axis by ``2π v / n`` (n = 12 for bottle /
+cup — ``data.symmetry_variants`` —, 4 for chairs with ``data.chair_symmetry``; variant ``v``
+uses angle ``2π (v mod n) / n``), with the variant as a new **leading** axis, the same ``v``
+applied to every symmetric object of the image (non-symmetric objects repeat variant 0)::
+
+    hps_v (V, K, 16)  hps_mask_v (V, K, 16)  hp_ind_v (V, K, 8) int64
+    hp_offset_v (V, K, 8, 2)  hp_mask_v (V, K, 8)  hm_hp_v (V, 8, h, w) float16 (exact peaks 1)
+
+Variant 0 is the annotation itself (equal to the unsuffixed arrays). The centre, ``wh``,
+``reg``, ``hm`` and ``scale`` are those of variant 0. The ``*_v`` keys exist only when V > 1.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from catpose.config import ExperimentConfig
+from catpose.geometry.box import Box, rotation_y
+from catpose.structures import SYMMETRIC_CATEGORIES, ObjectAnnotation, Sample
+
+
+def gaussian_radius(size: tuple[float, float], min_overlap: float = 0.7) -> float:
+    """CenterNet's radius: the smallest of three quadratic roots for boxes of (h, w) ``size``
+    whose corners shifted by r still overlap the true box with IoU ≥ ``min_overlap``."""
+    h, w = float(size[0]), float(size[1])
+    b1 = h + w
+    c1 = w * h * (1 - min_overlap) / (1 + min_overlap)
+    r1 = (b1 + math.sqrt(max(b1 * b1 - 4 * c1, 0.0))) / 2
+    a2, b2, c2 = 4.0, 2 * (h + w), (1 - min_overlap) * w * h
+    r2 = (b2 + math.sqrt(max(b2 * b2 - 4 * a2 * c2, 0.0))) / 2
+    a3, b3, c3 = 4 * min_overlap, -2 * min_overlap * (h + w), (min_overlap - 1) * w * h
+    r3 = (b3 + math.sqrt(max(b3 * b3 - 4 * a3 * c3, 0.0))) / 2
+    return min(r1, r2, r3)
+
+
+def draw_gaussian(heatmap: np.ndarray, center: tuple[int, int], radius: int) -> None:
+    """Element-wise max of ``heatmap`` (h, w) with a Gaussian of diameter 2r+1, σ = (2r+1)/6,
+    peak 1 at the integer ``center`` (x, y). In place."""
+    r = int(radius)
+    sigma = (2 * r + 1) / 6.0
+    ys, xs = np.ogrid[-r : r + 1, -r : r + 1]
+    g = np.exp(-(xs * xs + ys * ys) / (2 * sigma * sigma))
+    g[g < np.finfo(g.dtype).eps * g.max()] = 0
+    x, y = int(center[0]), int(center[1])
+    h, w = heatmap.shape
+    left, right = min(x, r), min(w - x, r + 1)
+    top, bottom = min(y, r), min(h - y, r + 1)
+    if right <= 0 or bottom <= 0 or left < 0 or top < 0:
+        return
+    patch = heatmap[y - top : y + bottom, x - left : x + right]
+    np.maximum(patch, g[r - top : r + bottom, r - left : r + right], out=patch)
+
+
+def object_symmetry(obj: ObjectAnnotation, cfg: ExperimentConfig) -> int:
+    """n-fold symmetry about y used for training (1 = none)."""
+    if obj.mug:
+        return 1
+    if obj.symmetric or obj.category in SYMMETRIC_CATEGORIES:
+        return cfg.data.symmetry_variants
+    if obj.category == "chair" and cfg.data.chair_symmetry:
+        return 4
+    return 1
+
+
+def num_variants(cfg: ExperimentConfig) -> int:
+    """V, the number of ground-truth variants per image for this experiment."""
+    v = 1
+    if any(c in SYMMETRIC_CATEGORIES for c in cfg.model.categories):
+        v = max(v, cfg.data.symmetry_variants)
+    if cfg.data.chair_symmetry and "chair" in cfg.model.categories:
+        v = max(v, 4)
+    return v
+
+
+def _corners_px(obj: ObjectAnnotation, sample: Sample, angle: float, stride: int) -> np.ndarray | None:
+    """(8, 2) corners in output px for the object rotated by ``angle`` about its y axis."""
+    if angle == 0.0:
+        kp = obj.keypoints_2d[1:]
+    else:
+        box = Box(obj.rotation_cv @ rotation_y(angle), obj.translation_cv, obj.scale)
+        pts = box.keypoints[1:]
+        if np.any(pts[:, 2] <= 1e-6):
+            return None
+        kp = sample.camera.project(pts)
+    return np.asarray(kp, dtype=np.float64) / stride
+
+
+def build_targets(sample: Sample, cfg: ExperimentConfig) -> dict[str, np.ndarray]:
+    """Targets for ``sample`` whose image is the network input (see module docstring)."""
+    W, H = cfg.model.input_size
+    if sample.camera.size != (W, H):
+        raise ValueError(
+            f"build_targets: sample image is {sample.camera.size}, expected the network input "
+            f"size {(W, H)} (apply the Augmenter first)"
+        )
+    stride = 4
+    w, h = W // stride, H // stride
+    cats = list(cfg.model.categories)
+    K = cfg.data.max_objects
+    V = num_variants(cfg)
+    t = {
+        "hm": np.zeros((len(cats), h, w), np.float32),
+        "ind": np.zeros(K, np.int64),
+        "mask": np.zeros(K, np.float32),
+        "cat": np.zeros(K, np.int64),
+        "reg": np.zeros((K, 2), np.float32),
+        "wh": np.zeros((K, 2), np.float32),
+        "scale": np.zeros((K, 3), np.float32),
+        "sym": np.zeros(K, np.float32),
+    }
+    vt = {
+        "hm_hp_v": np.zeros((V, 8, h, w), np.float16 if V > 1 else np.float32),
+        "hps_v": np.zeros((V, K, 16), np.float32),
+        "hps_mask_v": np.zeros((V, K, 16), np.float32),
+        "hp_ind_v": np.zeros((V, K, 8), np.int64),
+        "hp_offset_v": np.zeros((V, K, 8, 2), np.float32),
+        "hp_mask_v": np.zeros((V, K, 8), np.float32),
+    }
+    k = 0
+    for obj in sample.objects:
+        if k >= K:
+            break
+        if obj.category not in cats or np.any(obj.keypoints_3d_cv[1:, 2] <= 1e-6):
+            continue
+        corners = obj.keypoints_2d[1:] / stride
+        if not np.all(np.isfinite(corners)):
+            continue
+        inside = (corners[:, 0] >= 0) & (corners[:, 0] < w) & (corners[:, 1] >= 0) & (corners[:, 1] < h)
+        lo, hi = corners.min(axis=0), corners.max(axis=0)
+        c = (lo + hi) / 2
+        if not (0 <= c[0] < w and 0 <= c[1] < h):
+            if inside.sum() <= 4:
+                continue
+            c = np.clip(c, 0, [w - 1e-3, h - 1e-3])
+        bw, bh = hi - lo
+        if bw <= 0 or bh <= 0:
+            continue
+        radius = max(0, int(gaussian_radius((math.ceil(bh), math.ceil(bw)))))
+        ci = np.floor(c).astype(np.int64)
+        draw_gaussian(t["hm"][cats.index(obj.category)], (ci[0], ci[1]), radius)
+        t["ind"][k] = ci[1] * w + ci[0]
+        t["mask"][k] = 1
+        t["cat"][k] = cats.index(obj.category)
+        t["reg"][k] = c - ci
+        t["wh"][k] = (bw, bh)
+        t["scale"][k] = obj.scale / obj.scale[1]
+        n_fold = object_symmetry(obj, cfg)
+        t["sym"][k] = float(n_fold > 1 and V > 1)
+        for v in range(V):
+            angle = 2 * math.pi * (v % n_fold) / n_fold if n_fold > 1 else 0.0
+            kp = corners if angle == 0.0 else _corners_px(obj, sample, angle, stride)
+            if kp is None:
+                kp = corners
+            vis = (kp[:, 0] >= 0) & (kp[:, 0] < w) & (kp[:, 1] >= 0) & (kp[:, 1] < h)
+            vt["hps_v"][v, k] = (kp - ci).reshape(-1)
+            vt["hps_mask_v"][v, k] = np.repeat(vis, 2)
+            fl = np.floor(kp)
+            vt["hp_offset_v"][v, k] = kp - fl
+            for j in np.flatnonzero(vis):
+                x, y = int(fl[j, 0]), int(fl[j, 1])
+                vt["hp_ind_v"][v, k, j] = y * w + x
+                vt["hp_mask_v"][v, k, j] = 1
+                draw_gaussian(vt["hm_hp_v"][v, j], (x, y), radius)
+            vt["hp_offset_v"][v, k][~vis] = 0
+        k += 1
+    for key, arr in vt.items():
+        t[key[:-2]] = arr[0].astype(np.float32) if arr.dtype == np.float16 else arr[0]
+    if V > 1:
+        t.update(vt)
+    return t

@@ -1,0 +1,151 @@
+"""Target builder: exact round trip from targets back to the annotation, symmetry variants,
+visibility rules, the Gaussian radius."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from catpose.config import config_from_dict
+from catpose.data.fixtures import make_fixture_samples
+from catpose.data.targets import build_targets, draw_gaussian, gaussian_radius, num_variants
+from catpose.data.transforms import Augmenter
+from catpose.geometry.box import Box, rotation_y
+
+SIZE = (96, 128)
+
+
+def _cfg(categories=("cup", "shoe"), **data):
+    return config_from_dict({"model": {"categories": list(categories), "input_size": list(SIZE)},
+                             "data": data})
+
+
+def _sample(categories=("shoe",), seed=0, n_objects=1):
+    frames = make_fixture_samples(1, n_objects, seed=seed, size=(120, 160), categories=list(categories))
+    cfg = _cfg()
+    return Augmenter(cfg.data, SIZE, train=False)(frames[0])
+
+
+def test_gaussian_radius_known_value():
+    # h = w = 10, overlap 0.7: the third root (b3 + sqrt(b3^2 - 4 a3 c3)) / 2 is the smallest
+    a3, b3, c3 = 2.8, -28.0, -30.0
+    expected = (b3 + math.sqrt(b3 * b3 - 4 * a3 * c3)) / 2
+    assert gaussian_radius((10, 10), 0.7) == pytest.approx(expected)
+    assert gaussian_radius((20, 20)) > gaussian_radius((10, 10))
+
+
+def test_draw_gaussian_peak_and_clipping():
+    hm = np.zeros((5, 6), np.float32)
+    draw_gaussian(hm, (0, 4), 2)  # corner: clipped, no error
+    assert hm[4, 0] == 1.0 and hm.max() == 1.0
+    assert hm[4, 1] < 1.0 and hm[4, 3] == 0.0
+
+
+def test_round_trip_recovers_keypoints():
+    sample = _sample(("shoe",))
+    cfg = _cfg()
+    t = build_targets(sample, cfg)
+    w = SIZE[0] // 4
+    obj = sample.objects[0]
+    corners = obj.keypoints_2d[1:] / 4
+    assert t["mask"][0] == 1 and t["mask"][1:].sum() == 0
+    assert t["cat"][0] == 1  # shoe
+    ci = np.array([t["ind"][0] % w, t["ind"][0] // w])
+    centre = ci + t["reg"][0]
+    lo, hi = corners.min(0), corners.max(0)
+    np.testing.assert_allclose(centre, (lo + hi) / 2, atol=1e-5)
+    np.testing.assert_allclose(t["wh"][0], hi - lo, atol=1e-5)
+    np.testing.assert_allclose(ci + t["hps"][0].reshape(8, 2), corners, atol=1e-5)
+    hp = np.stack([t["hp_ind"][0] % w, t["hp_ind"][0] // w], -1) + t["hp_offset"][0]
+    vis = t["hp_mask"][0] > 0
+    assert vis.all()
+    np.testing.assert_allclose(hp[vis], corners[vis], atol=1e-5)
+    assert np.any(t["hp_offset"][0] > 0.01)  # float corners: offsets are not truncated to 0
+    np.testing.assert_allclose(t["scale"][0], obj.scale / obj.scale[1], rtol=1e-6)
+    assert t["hm"][1].reshape(-1)[t["ind"][0]] == 1.0 and t["hm"][0].max() == 0
+    for j in range(8):
+        assert t["hm_hp"][j].reshape(-1)[t["hp_ind"][0, j]] == 1.0
+    assert "hps_v" in t and t["sym"][0] == 0  # cup in the model → variants exist; shoe repeats v0
+    assert np.all(t["hps_v"] == t["hps_v"][:1])
+
+
+def test_symmetric_variants_are_rotated_ground_truths():
+    sample = _sample(("cup",), seed=0)
+    obj = sample.objects[0]
+    assert obj.symmetric and not obj.mug
+    cfg = _cfg()
+    V = num_variants(cfg)
+    assert V == 12
+    t = build_targets(sample, cfg)
+    assert t["hps_v"].shape == (12, 10, 16) and t["hm_hp_v"].shape == (12, 8, 32, 24)
+    assert t["sym"][0] == 1
+    np.testing.assert_array_equal(t["hps_v"][0], t["hps"])
+    w = SIZE[0] // 4
+    ci = np.array([t["ind"][0] % w, t["ind"][0] // w])
+    for v in (1, 5):
+        box = Box(obj.rotation_cv @ rotation_y(2 * np.pi * v / 12), obj.translation_cv, obj.scale)
+        kp = sample.camera.project(box.keypoints[1:]) / 4
+        np.testing.assert_allclose(ci + t["hps_v"][v, 0].reshape(8, 2), kp, atol=1e-4)
+    assert not np.allclose(t["hps_v"][1], t["hps_v"][0])
+
+
+def test_mug_has_no_variants():
+    frames = make_fixture_samples(1, 1, seed=1, size=(120, 160), categories=["cup"])  # odd seed: mug
+    cfg = _cfg()
+    s = Augmenter(cfg.data, SIZE, train=False)(frames[0])
+    assert s.objects[0].mug
+    t = build_targets(s, cfg)
+    assert t["sym"][0] == 0 and np.all(t["hps_v"] == t["hps_v"][:1])
+
+
+def test_no_variant_keys_without_symmetric_categories():
+    t = build_targets(_sample(("shoe",)), _cfg(categories=("shoe",)))
+    assert "hps_v" not in t and t["hm"].shape == (1, 32, 24)
+
+
+def test_chair_four_fold_option():
+    assert num_variants(_cfg(categories=("chair",), chair_symmetry=True)) == 4
+    assert num_variants(_cfg(categories=("chair",))) == 1
+
+
+def _shift(sample, dx):
+    objs = tuple(dataclasses.replace(o, keypoints_2d=o.keypoints_2d + [dx, 0]) for o in sample.objects)
+    return dataclasses.replace(sample, objects=objs)
+
+
+def test_visibility_rules():
+    cfg = _cfg()
+    s = _sample(("shoe",))
+    kp = s.objects[0].keypoints_2d[1:]
+    # push the object right until its box centre leaves the image: ≤ 4 corners visible → dropped
+    dx = SIZE[0] - (kp[:, 0].min() + kp[:, 0].max()) / 2 + 1
+    t = build_targets(_shift(s, dx), cfg)
+    assert t["mask"].sum() == 0 and t["hm"].max() == 0
+    # a smaller shift: some corners outside → not supervised, object kept
+    dx = SIZE[0] - kp[:, 0].max() + 2
+    t = build_targets(_shift(s, dx), cfg)
+    assert t["mask"][0] == 1
+    outside = (kp[:, 0] + dx) / 4 >= SIZE[0] // 4
+    assert outside.any() and not outside.all()
+    np.testing.assert_array_equal(t["hp_mask"][0] > 0, ~outside)
+    np.testing.assert_array_equal(t["hps_mask"][0].reshape(8, 2)[:, 0] > 0, ~outside)
+
+
+def test_wrong_size_and_unknown_category_objects():
+    cfg = _cfg(categories=("cup",))
+    frames = make_fixture_samples(1, 1, size=(120, 160), categories=["shoe"])
+    with pytest.raises(ValueError, match="network input size"):
+        build_targets(frames[0], cfg)
+    s = Augmenter(cfg.data, SIZE, train=False)(frames[0])
+    assert build_targets(s, cfg)["mask"].sum() == 0  # shoe not in the model: ignored
+
+
+def test_max_objects():
+    cfg = _cfg(categories=("cup", "bottle", "shoe", "chair"), max_objects=2)
+    frames = make_fixture_samples(1, 4, size=(120, 160), categories=["cup", "bottle", "shoe", "chair"])
+    s = Augmenter(cfg.data, SIZE, train=False)(frames[0])
+    t = build_targets(s, cfg)
+    assert t["ind"].shape == (2,) and t["mask"].sum() <= 2

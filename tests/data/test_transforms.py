@@ -1,0 +1,116 @@
+"""Letterbox / augmentation keep image, camera, 2D keypoints and 3D poses consistent."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from catpose.config import DataConfig, IMAGENET_MEAN, IMAGENET_STD
+from catpose.data.fixtures import make_fixture_samples
+from catpose.data.transforms import (
+    Augmenter,
+    affine_sample,
+    apply_affine,
+    color_jitter,
+    flip_sample,
+    invert_affine,
+    letterbox_affine,
+    preprocess,
+    warp_image,
+)
+from catpose.geometry.box import Box
+
+torch.set_num_threads(1)
+
+
+def _frame(seed=0, size=(120, 160), n=2):
+    return make_fixture_samples(1, n, seed=seed, size=size, categories=["shoe", "cup"])[0]
+
+
+def _assert_consistent(sample, atol=1e-6):
+    for o in sample.objects:
+        np.testing.assert_allclose(sample.camera.project(o.keypoints_3d_cv), o.keypoints_2d, atol=atol)
+        np.testing.assert_allclose(o.box_cv.keypoints, o.keypoints_3d_cv, atol=1e-9)
+        assert np.linalg.det(o.rotation_cv) == pytest.approx(1.0)
+
+
+def test_letterbox_centre_fit_and_inverse():
+    A = letterbox_affine((480, 640), (96, 128))
+    np.testing.assert_allclose(apply_affine(A, [240, 320]), [48, 64])
+    np.testing.assert_allclose(apply_affine(A, [[0, 0], [480, 640]]), [[0, 0], [96, 128]])
+    A = letterbox_affine((640, 480), (256, 256))  # landscape into a square: CenterNet's W / max(h, w)
+    assert A[0, 0] == pytest.approx(256 / 640)
+    np.testing.assert_allclose(apply_affine(invert_affine(A), apply_affine(A, [[3.0, 7.0]])), [[3.0, 7.0]])
+
+
+@settings(max_examples=25, deadline=None)
+@given(scale=st.floats(0.5, 1.5), dx=st.floats(-20, 20), dy=st.floats(-20, 20), flip=st.booleans())
+def test_affine_and_flip_keep_projection_consistent(scale, dx, dy, flip):
+    s = _frame()
+    A = letterbox_affine((120, 160), (96, 128), scale=scale, center=(60 + dx, 80 + dy))
+    out = affine_sample(s, A, (96, 128))
+    if flip:
+        out = flip_sample(out)
+    assert out.image.shape == (128, 96, 3) and out.camera.size == (96, 128)
+    _assert_consistent(out)
+
+
+def test_flip_swaps_corner_pairs_and_mirrors_box():
+    s = _frame()
+    f = flip_sample(s)
+    o, fo = s.objects[0], f.objects[0]
+    W = s.camera.width
+    # corner 1 of the flipped box is the mirror of the old corner 5
+    assert fo.keypoints_2d[1, 0] == pytest.approx(W - o.keypoints_2d[5, 0])
+    assert fo.keypoints_2d[1, 1] == pytest.approx(o.keypoints_2d[5, 1])
+    np.testing.assert_allclose(fo.scale, o.scale)
+    np.testing.assert_array_equal(f.image, s.image[:, ::-1])
+    _assert_consistent(f)
+    _assert_consistent(flip_sample(f))
+    np.testing.assert_allclose(flip_sample(f).objects[0].keypoints_2d, o.keypoints_2d, atol=1e-9)
+
+
+def test_warp_uses_pixel_centre_model():
+    img = np.zeros((20, 20, 3), np.uint8)
+    img[5, 8] = 255  # pixel centre at continuous (8.5, 5.5)
+    A = np.array([[2.0, 0.0, 3.0], [0.0, 2.0, 1.0]])
+    out = warp_image(img, A, (50, 50))[..., 0].astype(float)
+    ys, xs = np.nonzero(out)
+    cx = (out[ys, xs] * (xs + 0.5)).sum() / out[ys, xs].sum()
+    cy = (out[ys, xs] * (ys + 0.5)).sum() / out[ys, xs].sum()
+    np.testing.assert_allclose([cx, cy], apply_affine(A, [8.5, 5.5]), atol=0.05)
+    small = warp_image(np.full((400, 300, 3), 77, np.uint8), letterbox_affine((300, 400), (30, 40)), (30, 40))
+    assert small.shape == (40, 30, 3) and np.all(small == 77)  # INTER_AREA path, no border
+
+
+def test_augmenter_train_and_eval():
+    s = _frame()
+    cfg = DataConfig()
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        out = Augmenter(cfg, (96, 128), train=True)(s, rng)
+        _assert_consistent(out)
+    ev = Augmenter(cfg, (96, 128), train=False)(s)
+    np.testing.assert_allclose(ev.camera.fx, s.camera.fx * 0.8)
+
+
+def test_color_jitter_is_bounded_and_changes_image():
+    img = np.random.default_rng(0).integers(0, 256, (16, 16, 3), dtype=np.uint8)
+    out = color_jitter(img, np.random.default_rng(1), 0.4, 0.1)
+    assert out.dtype == np.uint8 and out.shape == img.shape and not np.array_equal(out, img)
+    assert np.array_equal(color_jitter(img, np.random.default_rng(1), 0.0, 0.0), img)
+
+
+def test_preprocess_normalises_and_returns_camera():
+    s = _frame(size=(120, 160))
+    x, A, cam = preprocess(s.image, s.camera, (96, 128))
+    assert x.shape == (3, 128, 96) and x.dtype == torch.float32
+    box = Box(s.objects[0].rotation_cv, s.objects[0].translation_cv, s.objects[0].scale)
+    np.testing.assert_allclose(cam.project(box.keypoints), apply_affine(A, s.objects[0].keypoints_2d), atol=1e-6)
+    black = preprocess(np.zeros((160, 120, 3), np.uint8), s.camera, (96, 128))[0]
+    np.testing.assert_allclose(black[:, 0, 0].numpy(), -np.array(IMAGENET_MEAN) / np.array(IMAGENET_STD), rtol=1e-5)
+    with pytest.raises(ValueError, match="RGB"):
+        preprocess(np.zeros((10, 10), np.uint8), s.camera, (96, 128))
