@@ -94,7 +94,7 @@ def main() -> None:
     ap.add_argument("--format", default="jpeg", choices=("jpeg", "png"))
     args = ap.parse_args()
     sizes = [_size(s) for s in args.sizes.split(";")] if args.sizes else [(256, 256), (512, 512), (480, 640)]
-    videos, frames = (1, 10) if args.quick else (2, 30)
+    videos, frames = (1, 10) if args.quick else (4, 30)
     if args.quick and not args.sizes:
         sizes = sizes[:2]
     print(f"catpose synth end-to-end: 9 categories x {videos} video(s) x {frames} frames, "

@@ -21,14 +21,13 @@ from catpose.data.proto import example_pb2
 from catpose.geometry.camera import Camera
 
 
-
 def test_example_shard_roundtrip(tmp_path, frames):
     path = tmp_path / "records_shuffled" / "cup" / "cup_train-00000-of-00001"
     assert write_example_shard(path, frames) == len(frames)
     assert not path.with_name(path.name + ".tmp").exists()
     out = list(iter_example_shard(path))
     assert len(out) == len(frames)
-    for a, b in zip(frames, out):
+    for a, b in zip(frames, out, strict=True):
         assert_samples_close(a, b)
     # multi-object frames, symmetric classes and mugs are all in the fixture
     cats = {o.category for s in out for o in s.objects}
@@ -43,8 +42,8 @@ def test_sequence_shard_roundtrip(tmp_path, sequences):
     assert write_sequence_shard(path, sequences) == sum(len(s) for s in sequences)
     videos = list(iter_sequences(path))
     assert [len(v) for v in videos] == [len(s) for s in sequences]
-    for seq, video in zip(sequences, videos):
-        for a, b in zip(seq, video):
+    for seq, video in zip(sequences, videos, strict=True):
+        for a, b in zip(seq, video, strict=True):
             assert_samples_close(a, b)
     assert len(list(iter_sequence_shard(path))) == sum(len(s) for s in sequences)
 
@@ -52,7 +51,7 @@ def test_sequence_shard_roundtrip(tmp_path, sequences):
 def test_jpeg_roundtrip(tmp_path, frames):
     path = tmp_path / "x-00000-of-00001"
     write_example_shard(path, frames[:3], image_format="jpeg")
-    for a, b in zip(frames, read_samples(path)):
+    for a, b in zip(frames[:3], read_samples(path), strict=True):
         assert_samples_close(a, b, exact_image=False)
 
 
@@ -102,12 +101,18 @@ def test_missing_optional_pose_features_are_fitted(tmp_path):
     """Without object/orientation|translation|scale the pose is fitted to point_3d."""
     seq = make_fixture_sequence(1, 2, seed=4)
     ex = example_pb2.Example.FromString(encode_example(seq[0]))
-    for name in ("object/orientation", "object/translation", "object/scale", "object/mug", "object/id"):
+    for name in (
+        "object/orientation",
+        "object/translation",
+        "object/scale",
+        "object/mug",
+        "object/id",
+    ):
         del ex.features.feature[name]
     from catpose.data.objectron_records import decode_example
 
     b = decode_example(ex.SerializeToString(), "test")
-    for oa, ob in zip(seq[0].objects, b.objects):
+    for oa, ob in zip(seq[0].objects, b.objects, strict=True):
         np.testing.assert_allclose(ob.rotation_cv, oa.rotation_cv, atol=1e-5)
         np.testing.assert_allclose(ob.translation_cv, oa.translation_cv, atol=1e-5)
         np.testing.assert_allclose(ob.scale, oa.scale, atol=1e-5)
@@ -144,7 +149,9 @@ def test_wrong_kind_of_feature_is_named(tmp_path):
     ex.features.feature["instance_num"].float_list.value.append(1.0)
     from catpose.data.objectron_records import decode_example
 
-    with pytest.raises(DataFormatError, match=r"here: feature 'instance_num': expected int64_list, got float_list"):
+    with pytest.raises(
+        DataFormatError, match=r"here: feature 'instance_num': expected int64_list, got float_list"
+    ):
         decode_example(ex.SerializeToString(), "here")
 
 

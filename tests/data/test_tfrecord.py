@@ -59,7 +59,10 @@ def test_bad_data_crc_is_named_and_skippable(tmp_path):
     off1 = scan_offsets(path)[1]
     raw[off1 + 12] ^= 0xFF  # flip a data byte of record 1
     path.write_bytes(bytes(raw))
-    with pytest.raises(TFRecordError, match=rf"x.tfrecord: record 1 at byte {off1}: data CRC mismatch \(expected 0x[0-9a-f]{{8}}, got 0x[0-9a-f]{{8}}\)"):
+    with pytest.raises(
+        TFRecordError,
+        match=rf"x.tfrecord: record 1 at byte {off1}: data CRC mismatch \(expected 0x[0-9a-f]{{8}}, got 0x[0-9a-f]{{8}}\)",
+    ):
         list(iter_records(path))
     stats = ReadStats()
     assert [r.data for r in iter_records(path, skip_bad=True, stats=stats)] == [b"one", b"three"]

@@ -84,3 +84,18 @@ def test_user_mesh_in_a_dataset(tmp_path, renderer):
     assert all(len(v) == 1 for v in ids.values()) and len(set().union(*ids.values())) == 3
     s = next(iter(read_samples(out / "train" / "cereal_box")))
     assert np.allclose(sorted(s.objects[0].scale), [0.08, 0.16, 0.24], atol=1e-5)
+
+
+def test_user_cups_with_a_handle_are_mugs(tmp_path):
+    import trimesh
+
+    body = trimesh.creation.cylinder(radius=0.04, height=0.1, sections=48)
+    handle = trimesh.creation.box(extents=[0.03, 0.05, 0.01])
+    handle.apply_translation([0.05, 0.0, 0.0])
+    plain, mug = tmp_path / "cup.ply", tmp_path / "mug.ply"
+    body.export(plain)
+    trimesh.util.concatenate([body, handle]).export(mug)
+    a = load_user_mesh(str(plain), "cup", up="z", front="y")
+    b = load_user_mesh(str(mug), "cup", up="z", front="y")
+    assert a.symmetric and not a.mug
+    assert b.mug and not b.symmetric

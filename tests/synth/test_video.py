@@ -8,6 +8,7 @@ import pytest
 from catpose.data.synth.scene import SceneOptions
 from catpose.data.synth.video import (
     VideoSpec,
+    render_instance_views,
     build_scene,
     generate_video,
     instance_seed,
@@ -159,3 +160,30 @@ def test_generate_video_rejects_bad_input():
         generate_video("sofa", 0, 0, 1)
     with pytest.raises(ValueError, match="n_frames"):
         generate_video("cup", 0, 0, 0)
+
+
+def test_visibility_shortcut_equals_the_full_computation(renderer):
+    from catpose.data.synth.video import visibility
+
+    checked = 0
+    for vs in range(4):
+        spec = VideoSpec("cup", (instance_seed("train", vs),), 40 + vs, 5, (64, 80), "cup/t/0",
+                         SceneOptions(max_distractors=3, occluder_prob=0.7), postprocess=False)
+        scene = build_scene(spec)
+        samples, ids = render_scene(scene, spec, with_ids=True)
+        renderer.load_scene(scene.drawables(), scene.lighting, scene.casters())
+        for i, (s, im) in enumerate(zip(samples, ids, strict=True)):
+            T = scene.path.T_cv_from_world[i]
+            full = visibility(renderer, im, scene.targets[0], T, s.camera, exact=True)
+            assert s.objects[0].visibility == pytest.approx(full, abs=1e-9)
+            checked += 1
+        renderer.release_scene()
+    assert checked == 20
+
+
+def test_render_instance_views(renderer):
+    views = render_instance_views("camera", instance_seed("val", 3), 3, (48, 64), seed=2)
+    assert len(views) == 3 and len({v.sequence_id for v in views}) == 3
+    assert len({o.instance_id for v in views for o in v.objects}) == 1
+    assert all(np.allclose(v.objects[0].scale, views[0].objects[0].scale) for v in views)
+    assert not np.array_equal(views[0].image, views[1].image)

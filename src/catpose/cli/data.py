@@ -33,7 +33,9 @@ def register(subparsers) -> None:
     ins.add_argument("path", help="TFRecord shard, raw annotation .pbdata, or a folder of them")
     ins.add_argument("--json", action="store_true", help="print one JSON object per frame")
     ins.add_argument("--limit", type=int, default=0, help="stop after N frames (0 = all)")
-    ins.add_argument("--skip-bad", action="store_true", help="skip corrupt records/frames and report how many")
+    ins.add_argument(
+        "--skip-bad", action="store_true", help="skip corrupt records/frames and report how many"
+    )
     ins.set_defaults(func=_inspect)
 
     show = sub.add_parser(
@@ -42,9 +44,13 @@ def register(subparsers) -> None:
         description="Write frame N of PATH (in reading order, from 0) with GT cuboids drawn, as PNG.",
     )
     show.add_argument("path", help="TFRecord shard, raw annotation .pbdata, or a folder of them")
-    show.add_argument("--frame", type=int, default=0, help="frame index in reading order (default 0)")
+    show.add_argument(
+        "--frame", type=int, default=0, help="frame index in reading order (default 0)"
+    )
     show.add_argument("--out", required=True, help="output PNG path")
-    show.add_argument("--scale-to", type=int, default=480, help="upscale so the short side is at least this (px)")
+    show.add_argument(
+        "--scale-to", type=int, default=480, help="upscale so the short side is at least this (px)"
+    )
     show.add_argument("--no-indices", action="store_true", help="do not write keypoint indices")
     show.add_argument("--skip-bad", action="store_true", help="skip corrupt records/frames")
     show.set_defaults(func=_show)
@@ -118,7 +124,10 @@ def _inspect(args: argparse.Namespace) -> int:
         _report_skips(stats)
         return 0
     print(f"path: {path}")
-    print("forms: " + ", ".join(f"{f} ({n} file{'s' if n != 1 else ''})" for f, n in sorted(forms.items())))
+    print(
+        "forms: "
+        + ", ".join(f"{f} ({n} file{'s' if n != 1 else ''})" for f, n in sorted(forms.items()))
+    )
     print(f"frames: {frames}" + (" (limit reached)" if args.limit and frames >= args.limit else ""))
     print(f"sequences: {len(seqs)}")
     print(f"objects: {objects}")

@@ -89,14 +89,12 @@ class ObjectronDataset(IterableDataset):
             if entry.form == "raw":
                 unit += 1
                 if unit % n == me:
-                    for s in iter_raw_sequence(entry.path, skip_bad=self.skip_bad, stats=self.stats):
+                    for s in iter_raw_sequence(
+                        entry.path, skip_bad=self.skip_bad, stats=self.stats
+                    ):
                         yield self._apply(s)
                 continue
-            try:
-                offsets = scan_offsets(path)
-            except DataFormatError as err:
-                self._bad(err)
-                continue
+            offsets = scan_offsets(path, skip_bad=self.skip_bad, stats=self.stats)
             cat = category_from_path(path)
             with open(path, "rb", buffering=1 << 20) as f:
                 for i, off in enumerate(offsets):
@@ -110,7 +108,9 @@ class ObjectronDataset(IterableDataset):
                             frames = [decode_example(data, where, cat)]
                         else:
                             frames = list(
-                                decode_sequence_example(data, where, cat, skip_bad=self.skip_bad, stats=self.stats)
+                                decode_sequence_example(
+                                    data, where, cat, skip_bad=self.skip_bad, stats=self.stats
+                                )
                             )
                     except DataFormatError as err:
                         self._bad(err)
@@ -133,7 +133,9 @@ class ObjectronMapDataset(Dataset):
     it), so random access to raw videos is slow; convert them to shards for training.
     """
 
-    def __init__(self, paths, transform: Transform | None = None, *, skip_bad: bool = False) -> None:
+    def __init__(
+        self, paths, transform: Transform | None = None, *, skip_bad: bool = False
+    ) -> None:
         self.index = ObjectronFrameIndex(paths, skip_bad=skip_bad)
         self.transform = transform
         self.skip_bad = skip_bad

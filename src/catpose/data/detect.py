@@ -26,8 +26,29 @@ Form = Literal["example", "sequence", "raw"]
 
 #: Suffixes that are never TFRecord shards (skipped when walking a folder).
 _NOT_DATA = {
-    ".json", ".jsonl", ".md", ".txt", ".yaml", ".yml", ".png", ".jpg", ".jpeg", ".py", ".csv",
-    ".mov", ".mp4", ".tmp", ".log", ".npz", ".npy", ".pt", ".pth", ".onnx", ".html", ".gz", ".zip",
+    ".json",
+    ".jsonl",
+    ".md",
+    ".txt",
+    ".yaml",
+    ".yml",
+    ".png",
+    ".jpg",
+    ".jpeg",
+    ".py",
+    ".csv",
+    ".mov",
+    ".mp4",
+    ".tmp",
+    ".log",
+    ".npz",
+    ".npy",
+    ".pt",
+    ".pth",
+    ".onnx",
+    ".html",
+    ".gz",
+    ".zip",
 }
 
 
@@ -106,12 +127,18 @@ def detect_file(path: str | os.PathLike) -> DataFile:
 
 
 def _looks_like_shard(p: Path) -> bool:
-    return bool(_SHARD_NAME.match(p.name)) or p.suffix.lower() in (".tfrecord", ".tfrecords", ".record")
+    return bool(_SHARD_NAME.match(p.name)) or p.suffix.lower() in (
+        ".tfrecord",
+        ".tfrecords",
+        ".record",
+    )
 
 
 def _walk(root: Path) -> Iterable[Path]:
     for dirpath, dirnames, filenames in os.walk(root):
-        dirnames[:] = sorted(d for d in dirnames if not d.startswith(".") and d not in ("videos", "index"))
+        dirnames[:] = sorted(
+            d for d in dirnames if not d.startswith(".") and d not in ("videos", "index")
+        )
         for name in sorted(filenames):
             if name.startswith(".") or Path(name).suffix.lower() in _NOT_DATA:
                 continue

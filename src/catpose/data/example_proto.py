@@ -47,9 +47,7 @@ def fill_feature(feature: example_pb2.Feature, kind: FeatureKind, values) -> Non
         raise ValueError(f"unknown feature kind {kind!r}")
 
 
-def fill_features(
-    feature_map, values: Mapping[str, tuple[FeatureKind, object]]
-) -> None:
+def fill_features(feature_map, values: Mapping[str, tuple[FeatureKind, object]]) -> None:
     """Fill a protobuf ``map<string, Feature>`` from ``{name: (kind, values)}``."""
     for name, (kind, vals) in values.items():
         fill_feature(feature_map[name], kind, vals)

@@ -27,7 +27,17 @@ from catpose.geometry.camera import M_CV_TO_GL, Camera
 from catpose.structures import SYMMETRIC_CATEGORIES, ObjectAnnotation, Plane, Sample
 
 #: Default categories cycled through by the fixtures: two symmetric ones first.
-FIXTURE_CATEGORIES = ("cup", "bottle", "chair", "shoe", "book", "camera", "laptop", "cereal_box", "bike")
+FIXTURE_CATEGORIES = (
+    "cup",
+    "bottle",
+    "chair",
+    "shoe",
+    "book",
+    "camera",
+    "laptop",
+    "cereal_box",
+    "bike",
+)
 
 #: Typical metric sizes [sx, sy, sz] per category (m), randomly perturbed per instance.
 _TYPICAL_SCALE = {
@@ -96,28 +106,42 @@ def make_fixture_sequence(
     cats = list(categories or FIXTURE_CATEGORIES)
     cam = camera or fixture_camera(size)
 
-    # Objects in the world: standing on y = 0, spread around the origin.
-    objects_world = []
+    # Objects in the world: standing side by side on y = 0 (no interpenetration), with
+    # the proportions of their category; the camera orbits at a distance fitting the row.
+    specs = []
     for k in range(n_objects):
         cat = cats[(k + 2 * (seed // 2)) % len(cats)] if categories is None else cats[k % len(cats)]
-        s = np.asarray(_TYPICAL_SCALE.get(cat, (0.2, 0.2, 0.2))) * rng.uniform(0.8, 1.2, 3)
-        s = s * (0.35 / max(s))  # keep every object inside a small view
-        yaw = rng.uniform(-np.pi, np.pi)
-        ang = 2 * np.pi * k / max(n_objects, 1)
-        pos = np.array([0.18 * np.cos(ang), s[1] / 2, 0.18 * np.sin(ang)]) if n_objects > 1 else np.array([0, s[1] / 2, 0])
+        typical = np.asarray(_TYPICAL_SCALE.get(cat, (0.2, 0.2, 0.2)))
+        # category proportions, sizes pulled towards 0.3 m so that small and large classes
+        # both stay visible in tiny images
+        size = typical * np.sqrt(0.3 / typical.max()) * rng.uniform(0.85, 1.15, 3)
+        specs.append((cat, size, rng.uniform(-np.pi, np.pi)))
+    footprints = [float(np.hypot(sz[0], sz[2])) for _, sz, _ in specs]  # diameter of the xz circle
+    gap = 0.03
+    row = sum(footprints) + gap * max(len(specs) - 1, 0)
+    x = -row / 2
+    objects_world = []
+    for k, ((cat, size, yaw), d) in enumerate(zip(specs, footprints, strict=True)):
+        pos = np.array([x + d / 2, size[1] / 2, rng.uniform(-0.02, 0.02)])
+        x += d + gap
         mug = cat == "cup" and seed % 2 == 1
-        objects_world.append((cat, rotation_y(yaw), pos, s, bool(mug), f"{cat}-{seed}-{k}"))
+        objects_world.append((cat, rotation_y(yaw), pos, size, bool(mug), f"{cat}-{seed}-{k}"))
 
     first = objects_world[0][0] if objects_world else cats[0]
     seq_id = sequence_id or f"{first}/batch-{seed % 7 + 1}/{seed}"
-    radius = rng.uniform(1.4, 1.8)
-    height = rng.uniform(0.5, 0.9)
-    theta0 = rng.uniform(0, 2 * np.pi)
+    tallest = max((sz[1] for _, sz, _ in specs), default=0.2)
+    extent = max(row, tallest, 0.2)
+    # fit the scene into the narrower field of view of the image (with margin)
+    half_fov = np.arctan2(0.5 * min(cam.width / cam.fx, cam.height / cam.fy), 1.0)
+    radius = rng.uniform(1.15, 1.35) * (extent / 2) / np.tan(half_fov) + extent / 2
+    height = radius * rng.uniform(0.3, 0.5)
+    target = np.array([0.0, tallest / 3, 0.0])
+    theta0 = rng.uniform(-0.6, 0.6)  # look at the row from its front side
     samples = []
     for i in range(n_frames):
         theta = theta0 + 0.04 * i
         c = np.array([radius * np.sin(theta), height, radius * np.cos(theta)])
-        R_w_cv = _look_at_world_from_cam_cv(c, np.array([0.0, 0.05, 0.0]))
+        R_w_cv = _look_at_world_from_cam_cv(c, target)
         R_w_gl = R_w_cv @ M_CV_TO_GL  # p_world = R_w_cv · p_cv = R_w_cv · M · p_gl
         T_wc = np.eye(4)
         T_wc[:3, :3], T_wc[:3, 3] = R_w_gl, c
@@ -181,7 +205,9 @@ def make_fixture_sequences(
     ]
 
 
-def assert_samples_close(a: Sample, b: Sample, *, exact_image: bool = True, raw: bool = False) -> None:
+def assert_samples_close(
+    a: Sample, b: Sample, *, exact_image: bool = True, raw: bool = False
+) -> None:
     """Assert that ``b`` (read back) carries the same frame as ``a`` (written); for tests.
 
     Checks image (bit-exact unless ``exact_image=False``), intrinsics, ids, timestamp, plane,
@@ -210,9 +236,12 @@ def assert_samples_close(a: Sample, b: Sample, *, exact_image: bool = True, raw:
     if a.T_world_from_cam is not None:
         np.testing.assert_allclose(b.T_world_from_cam, a.T_world_from_cam, atol=1e-5)
     assert len(b.objects) == len(a.objects)
-    for oa, ob in zip(a.objects, b.objects):
+    for oa, ob in zip(a.objects, b.objects, strict=True):
         assert (ob.category, ob.mug, ob.symmetric, ob.object_id) == (
-            oa.category, oa.mug, oa.symmetric, oa.object_id
+            oa.category,
+            oa.mug,
+            oa.symmetric,
+            oa.object_id,
         )
         if not raw:
             assert ob.instance_id == oa.instance_id

@@ -35,7 +35,11 @@ def encode_image(image_rgb: np.ndarray, image_format: str = "png", jpeg_quality:
     ext = IMAGE_FORMATS.get(image_format.lower())
     if ext is None:
         raise ValueError(f"image_format: expected one of png, jpeg; got {image_format!r}")
-    params = [cv2.IMWRITE_JPEG_QUALITY, jpeg_quality] if ext == ".jpg" else [cv2.IMWRITE_PNG_COMPRESSION, 1]
+    params = (
+        [cv2.IMWRITE_JPEG_QUALITY, jpeg_quality]
+        if ext == ".jpg"
+        else [cv2.IMWRITE_PNG_COMPRESSION, 1]
+    )
     ok, buf = cv2.imencode(ext, cv2.cvtColor(image_rgb, cv2.COLOR_RGB2BGR), params)
     if not ok:  # pragma: no cover - cv2 only fails on invalid arrays
         raise ValueError(f"could not encode a {image_rgb.shape} image as {image_format}")
@@ -89,11 +93,17 @@ def camera_to_landscape_K(camera: Camera) -> np.ndarray:
     except ValueError:
         f = _landscape_factor(camera.width, camera.height)
         return np.array(
-            [[camera.fy * f, 0.0, camera.cy * f], [0.0, camera.fx * f, camera.cx * f], [0.0, 0.0, 1.0]]
+            [
+                [camera.fy * f, 0.0, camera.cy * f],
+                [0.0, camera.fx * f, camera.cx * f],
+                [0.0, 0.0, 1.0],
+            ]
         )
 
 
-def landscape_projection_matrix(camera: Camera, near: float = GL_NEAR, far: float = GL_FAR) -> np.ndarray:
+def landscape_projection_matrix(
+    camera: Camera, near: float = GL_NEAR, far: float = GL_FAR
+) -> np.ndarray:
     """(4, 4) OpenGL projection for the landscape sensor, consistent with ``camera``.
 
     For a point ``X`` in the Objectron camera frame, ``ndc = (P · X)[:3] / w`` gives the portrait

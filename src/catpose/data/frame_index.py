@@ -20,7 +20,6 @@ from google.protobuf.message import DecodeError
 
 from catpose.data.detect import DataFile, detect
 from catpose.data.errors import DataFormatError, ReadStats
-from catpose.data.example_proto import FeatureView
 from catpose.data.index import category_from_path
 from catpose.data.objectron_raw import (
     VideoFrames,
@@ -30,7 +29,12 @@ from catpose.data.objectron_raw import (
     read_sequence_proto,
     sequence_id_for,
 )
-from catpose.data.objectron_records import _sequence_frames, decode_example, parse_frame
+from catpose.data.objectron_records import (
+    SequenceFrames,
+    decode_example,
+    parse_frame,
+    parse_sequence_example,
+)
 from catpose.data.proto import example_pb2
 from catpose.data.tfrecord import read_record_at, scan_offsets
 from catpose.structures import Sample
@@ -38,6 +42,9 @@ from catpose.structures import Sample
 log = logging.getLogger(__name__)
 
 __all__ = ["FrameRef", "ObjectronFrameIndex"]
+
+#: Parsed SequenceExample records kept per dataset (each holds its encoded frames).
+SEQUENCE_CACHE = 4
 
 #: Open files/decoders a forked worker inherited; kept alive, never closed (see _after_fork).
 _INHERITED: list = []
@@ -97,6 +104,7 @@ class ObjectronFrameIndex:
         self.files: list[DataFile] = detect(path_or_paths)
         self.refs: list[FrameRef] = []
         self.stats = ReadStats()
+        self._skip_bad = skip_bad
         for k, entry in enumerate(self.files):
             try:
                 self.refs.extend(self._index_file(k, entry))
@@ -106,7 +114,7 @@ class ObjectronFrameIndex:
                 self.stats.skip(err)
         self._handles: dict[int, object] = {}
         self._pid = os.getpid()
-        self._seq_cache: OrderedDict[tuple[int, int], tuple[str, list[FeatureView]]] = OrderedDict()
+        self._seq_cache: OrderedDict[tuple[int, int], SequenceFrames] = OrderedDict()
         self._raw_cache: OrderedDict[int, tuple] = OrderedDict()
 
     # ------------------------------------------------------------------ building
@@ -115,7 +123,7 @@ class ObjectronFrameIndex:
         if entry.form == "raw":
             seq = read_sequence_proto(entry.path)
             return [FrameRef(k, -1, -1, i) for i in range(len(seq.frame_annotations))]
-        offsets = scan_offsets(path)
+        offsets = scan_offsets(path, skip_bad=self._skip_bad, stats=self.stats)
         if entry.form == "example":
             return [FrameRef(k, off, i, 0) for i, off in enumerate(offsets)]
         refs = []
@@ -156,26 +164,28 @@ class ObjectronFrameIndex:
         path = str(entry.path)
         if entry.form == "example":
             data = read_record_at(self._handle(ref.file), path, ref.offset, ref.record)
-            return decode_example(data, f"{path}: record {ref.record} at byte {ref.offset}", category_from_path(path))
+            return decode_example(
+                data, f"{path}: record {ref.record} at byte {ref.offset}", category_from_path(path)
+            )
         if entry.form == "sequence":
             key = (ref.file, ref.offset)
-            cached = self._seq_cache.get(key)
-            if cached is None:
+            frames = self._seq_cache.get(key)
+            if frames is None:
                 where = f"{path}: record {ref.record} at byte {ref.offset}"
                 data = read_record_at(self._handle(ref.file), path, ref.offset, ref.record)
-                seq = example_pb2.SequenceExample()
-                try:
-                    seq.ParseFromString(data)
-                except DecodeError as err:
-                    raise DataFormatError(f"{where}: does not parse as tf.train.SequenceExample ({err})") from None
-                cached = _sequence_frames(seq, where)
-                self._seq_cache[key] = cached
-                if len(self._seq_cache) > 2:
+                frames = parse_sequence_example(data, where)
+                self._seq_cache[key] = frames
+                if len(self._seq_cache) > SEQUENCE_CACHE:
                     self._seq_cache.popitem(last=False)
-            seq_id, views = cached
-            if ref.frame >= len(views):
-                raise DataFormatError(f"{views[0].where if views else path}: frame {ref.frame} missing")
-            return parse_frame(views[ref.frame], path_category=category_from_path(path), sequence_id=seq_id or None)
+            else:
+                self._seq_cache.move_to_end(key)
+            if ref.frame >= len(frames):
+                raise DataFormatError(f"{frames.where}: frame {ref.frame} missing")
+            return parse_frame(
+                frames.view(ref.frame),
+                path_category=category_from_path(path),
+                sequence_id=frames.sequence_id or None,
+            )
         return self._load_raw(ref, entry)
 
     def _load_raw(self, ref: FrameRef, entry: DataFile) -> Sample:
@@ -183,7 +193,12 @@ class ObjectronFrameIndex:
         if cached is None:
             paths = raw_paths_for_annotation(entry.path)
             seq = read_sequence_proto(paths.annotation)
-            cached = (paths, seq, _objects_by_id(seq, str(paths.annotation)), VideoFrames(paths.video))
+            cached = (
+                paths,
+                seq,
+                _objects_by_id(seq, str(paths.annotation)),
+                VideoFrames(paths.video),
+            )
             self._raw_cache[ref.file] = cached
             if len(self._raw_cache) > 4:
                 _, old = self._raw_cache.popitem(last=False)
@@ -196,8 +211,12 @@ class ObjectronFrameIndex:
         except DataFormatError as err:
             raise DataFormatError(f"{where}: {err}") from None
         return decode_frame_annotation(
-            fa, image, objects=objects, category=category_from_path(paths.annotation) or "unknown",
-            sequence_id=sequence_id_for(paths.annotation), where=where,
+            fa,
+            image,
+            objects=objects,
+            category=category_from_path(paths.annotation) or "unknown",
+            sequence_id=sequence_id_for(paths.annotation),
+            where=where,
         )
 
     def close(self) -> None:
@@ -211,7 +230,11 @@ class ObjectronFrameIndex:
 
     def __getstate__(self):
         state = self.__dict__.copy()
-        state["_handles"], state["_seq_cache"], state["_raw_cache"] = {}, OrderedDict(), OrderedDict()
+        state["_handles"], state["_seq_cache"], state["_raw_cache"] = (
+            {},
+            OrderedDict(),
+            OrderedDict(),
+        )
         return state
 
     def paths(self) -> Iterable[Path]:

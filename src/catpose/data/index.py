@@ -71,7 +71,9 @@ def read_index(path: str | os.PathLike) -> list[str]:
     return out
 
 
-def write_index(root: str | os.PathLike, category: str, split: Split, sequence_ids: Iterable[str]) -> Path:
+def write_index(
+    root: str | os.PathLike, category: str, split: Split, sequence_ids: Iterable[str]
+) -> Path:
     """Write ``index/{category}_annotations_{split}`` under ``root``; returns its path."""
     p = index_path(root, category, split)
     p.parent.mkdir(parents=True, exist_ok=True)

@@ -36,8 +36,8 @@ from google.protobuf.message import DecodeError
 
 from catpose.data.errors import DataFormatError, ReadStats
 from catpose.data.frame_codec import (
-    camera_from_landscape_K,
     _landscape_factor,
+    camera_from_landscape_K,
     camera_to_landscape_K,
     decode_object,
     encode_object_points,
@@ -88,7 +88,9 @@ def raw_paths_for_annotation(annotation: str | os.PathLike) -> RawSequencePaths:
     return RawSequencePaths(a, vdir / "video.MOV", vdir / "geometry.pbdata")
 
 
-def raw_paths(root: str | os.PathLike, category: str, batch: int | str, index: int | str) -> RawSequencePaths:
+def raw_paths(
+    root: str | os.PathLike, category: str, batch: int | str, index: int | str
+) -> RawSequencePaths:
     root = Path(root)
     b = batch if str(batch).startswith("batch-") else f"batch-{batch}"
     return RawSequencePaths(
@@ -134,7 +136,9 @@ def _camera_poses(samples: Sequence[Sample]) -> list[np.ndarray]:
             T_wc = np.eye(4)
         else:
             known = [o for o in s.objects if o.object_id in anchors]
-            T_wc = anchors[known[0].object_id] @ _inv(_obj_T_cam_gl(known[0])) if known else poses[-1]
+            T_wc = (
+                anchors[known[0].object_id] @ _inv(_obj_T_cam_gl(known[0])) if known else poses[-1]
+            )
         for o in s.objects:
             anchors.setdefault(o.object_id, T_wc @ _obj_T_cam_gl(o))
         poses.append(T_wc)
@@ -160,16 +164,26 @@ def _objects_world(
 ) -> dict[int, tuple[str, np.ndarray, np.ndarray, np.ndarray, bool]]:
     """object_id -> (category, R_world, t_world, scale, mug)."""
     out: dict[int, tuple[str, np.ndarray, np.ndarray, np.ndarray, bool]] = {}
-    for s, T_wc in zip(samples, poses):
+    for s, T_wc in zip(samples, poses, strict=True):
         for o in s.objects:
             if o.object_id not in out:
                 T_wo = T_wc @ _obj_T_cam_gl(o)
                 out[o.object_id] = (o.category, T_wo[:3, :3], T_wo[:3, 3], o.scale, o.mug)
     if objects_world is not None:
-        items = objects_world.items() if isinstance(objects_world, Mapping) else enumerate(objects_world)
+        items = (
+            objects_world.items()
+            if isinstance(objects_world, Mapping)
+            else enumerate(objects_world)
+        )
         for oid, (R, t, scale) in items:
             cat, mug = (out[oid][0], out[oid][4]) if oid in out else ("", False)
-            out[int(oid)] = (cat, np.asarray(R, float).reshape(3, 3), np.asarray(t, float).reshape(3), np.asarray(scale, float).reshape(3), mug)
+            out[int(oid)] = (
+                cat,
+                np.asarray(R, float).reshape(3, 3),
+                np.asarray(t, float).reshape(3),
+                np.asarray(scale, float).reshape(3),
+                mug,
+            )
     return out
 
 
@@ -192,7 +206,9 @@ def _write_video(path: Path, samples: Sequence[Sample], codec: str, fps: int) ->
         stream.width, stream.height = w, h
         for s in samples:
             if s.image.shape[:2] != (h, w):
-                raise ValueError(f"{path}: all frames of a video need one size, got {s.image.shape[:2]} and {(h, w)}")
+                raise ValueError(
+                    f"{path}: all frames of a video need one size, got {s.image.shape[:2]} and {(h, w)}"
+                )
             frame = av.VideoFrame.from_ndarray(np.ascontiguousarray(s.image), format="rgb24")
             for packet in stream.encode(frame):
                 container.mux(packet)
@@ -250,7 +266,7 @@ def write_raw_sequence(
             kp.x, kp.y, kp.z = (float(v) for v in p)
 
     geometry = bytearray()
-    for i, (sample, T_wc) in enumerate(zip(samples, poses)):
+    for i, (sample, T_wc) in enumerate(zip(samples, poses, strict=True)):
         fa = seq.frame_annotations.add()
         fa.frame_id = i
         fa.timestamp = sample.timestamp_us / 1e6
@@ -333,7 +349,9 @@ def iter_geometry(path: str | os.PathLike) -> Iterator[ar_pb2.ARFrame]:
             if not head:
                 return
             if len(head) < 4:
-                raise DataFormatError(f"{path}: frame {k} at byte {offset}: truncated length ({len(head)} of 4 bytes)")
+                raise DataFormatError(
+                    f"{path}: frame {k} at byte {offset}: truncated length ({len(head)} of 4 bytes)"
+                )
             (n,) = struct.unpack("<I", head)
             data = f.read(n)
             if len(data) < n:
@@ -344,7 +362,9 @@ def iter_geometry(path: str | os.PathLike) -> Iterator[ar_pb2.ARFrame]:
             try:
                 msg.ParseFromString(data)
             except DecodeError as err:
-                raise DataFormatError(f"{path}: frame {k} at byte {offset}: does not parse as ARFrame ({err})") from None
+                raise DataFormatError(
+                    f"{path}: frame {k} at byte {offset}: does not parse as ARFrame ({err})"
+                ) from None
             yield msg
             offset += 4 + n
             k += 1
@@ -375,7 +395,9 @@ class VideoFrames:
             stream = self._container.streams.video[0]
         except (av.error.FFmpegError, IndexError) as err:
             raise DataFormatError(f"{self.path}: cannot open as a video ({err})") from None
-        stream.thread_count = 1  # no decoder threads: a forked DataLoader worker must not inherit any
+        stream.thread_count = (
+            1  # no decoder threads: a forked DataLoader worker must not inherit any
+        )
         self._iter = self._container.decode(stream)
         self._next = 0
 
@@ -452,17 +474,36 @@ def decode_frame_annotation(
     fallback_camera: ar_pb2.ARCamera | None = None,
 ) -> Sample:
     """One ``FrameAnnotation`` + its decoded video frame → :class:`Sample`."""
+    try:
+        return _decode_frame_annotation(
+            fa, image, objects, category, sequence_id, where, fallback_camera
+        )
+    except DataFormatError:
+        raise
+    except ValueError as err:
+        raise DataFormatError(f"{where}: {err}") from None
+
+
+def _decode_frame_annotation(
+    fa, image, objects, category, sequence_id, where, fallback_camera
+) -> Sample:
     h, w = image.shape[:2]
-    cam_msg = fa.camera if fa.HasField("camera") and len(fa.camera.intrinsics) == 9 else fallback_camera
+    cam_msg = (
+        fa.camera if fa.HasField("camera") and len(fa.camera.intrinsics) == 9 else fallback_camera
+    )
     if cam_msg is None or len(cam_msg.intrinsics) != 9:
-        raise DataFormatError(f"{where}: no camera intrinsics (9 values) in the annotation or geometry.pbdata")
+        raise DataFormatError(
+            f"{where}: no camera intrinsics (9 values) in the annotation or geometry.pbdata"
+        )
     camera = camera_from_landscape_K(np.asarray(cam_msg.intrinsics), w, h)
     V = _view_matrix(cam_msg, where)
     objs = []
     for k, oa in enumerate(fa.annotations):
         kps = sorted(oa.keypoints, key=lambda kp: kp.id)
         if len(kps) != 9:
-            raise DataFormatError(f"{where}: object {oa.object_id}: expected 9 keypoints, got {len(kps)}")
+            raise DataFormatError(
+                f"{where}: object {oa.object_id}: expected 9 keypoints, got {len(kps)}"
+            )
         p2 = np.array([[kp.point_2d.x, kp.point_2d.y, kp.point_2d.depth] for kp in kps])
         p3 = np.array([[kp.point_3d.x, kp.point_3d.y, kp.point_3d.z] for kp in kps])
         o = objects.get(oa.object_id)
@@ -492,9 +533,17 @@ def decode_frame_annotation(
             )
         )
     plane = None
-    if len(fa.plane_center) == 3 and len(fa.plane_normal) == 3 and np.linalg.norm(fa.plane_normal) > 1e-9:
+    if (
+        len(fa.plane_center) == 3
+        and len(fa.plane_normal) == 3
+        and np.linalg.norm(fa.plane_normal) > 1e-9
+    ):
         plane = Plane(np.asarray(fa.plane_center), np.asarray(fa.plane_normal))
-    T_wc = np.asarray(cam_msg.transform, dtype=np.float64).reshape(4, 4) if len(cam_msg.transform) == 16 else None
+    T_wc = (
+        np.asarray(cam_msg.transform, dtype=np.float64).reshape(4, 4)
+        if len(cam_msg.transform) == 16
+        else None
+    )
     return Sample(
         image=image,
         camera=camera,
@@ -525,7 +574,9 @@ def iter_raw_sequence(
     paths = paths or raw_paths_for_annotation(annotation)
     seq = read_sequence_proto(paths.annotation)
     seq_id = sequence_id_for(paths.annotation)
-    category = category_from_path(paths.annotation) or (seq.objects[0].category if seq.objects else "unknown")
+    category = category_from_path(paths.annotation) or (
+        seq.objects[0].category if seq.objects else "unknown"
+    )
     objects = _objects_by_id(seq, str(paths.annotation))
     geometry: list[ar_pb2.ARFrame] | None = None
     video = VideoFrames(paths.video)
@@ -536,11 +587,18 @@ def iter_raw_sequence(
                 fallback = None
                 if not (fa.HasField("camera") and len(fa.camera.intrinsics) == 9):
                     if geometry is None:
-                        geometry = list(iter_geometry(paths.geometry)) if paths.geometry.is_file() else []
+                        geometry = (
+                            list(iter_geometry(paths.geometry)) if paths.geometry.is_file() else []
+                        )
                     fallback = geometry[fa.frame_id].camera if fa.frame_id < len(geometry) else None
                 image = video.frame(int(fa.frame_id))
                 sample = decode_frame_annotation(
-                    fa, image, objects=objects, category=category, sequence_id=seq_id, where=where,
+                    fa,
+                    image,
+                    objects=objects,
+                    category=category,
+                    sequence_id=seq_id,
+                    where=where,
                     fallback_camera=fallback,
                 )
             except DataFormatError as err:

@@ -75,7 +75,9 @@ REQUIRED_FEATURES = ("image/encoded", "instance_num", "point_2d", "point_3d")
 
 
 # ============================================================================ writing
-def frame_features(sample: Sample, image_format: str = "png") -> dict[str, tuple[FeatureKind, object]]:
+def frame_features(
+    sample: Sample, image_format: str = "png"
+) -> dict[str, tuple[FeatureKind, object]]:
     """All per-frame features of ``sample``: ``{name: (kind, values)}``."""
     cam = sample.camera
     n = len(sample.objects)
@@ -141,7 +143,9 @@ def encode_sequence_example(samples: Sequence[Sample], image_format: str = "png"
         raise ValueError("encode_sequence_example: a sequence needs at least one frame")
     seq = example_pb2.SequenceExample()
     seq_id = samples[0].sequence_id
-    fill_features(seq.context.feature, {"sequence_id": ("bytes", seq_id), "count": ("int64", [len(samples)])})
+    fill_features(
+        seq.context.feature, {"sequence_id": ("bytes", seq_id), "count": ("int64", [len(samples)])}
+    )
     lists = seq.feature_lists.feature_list
     per_frame = [frame_features(s, image_format) for s in samples]
     names = sorted(set().union(*(f.keys() for f in per_frame)))
@@ -208,7 +212,21 @@ def parse_frame(
     path_category: str | None = None,
     sequence_id: str | None = None,
 ) -> Sample:
-    """Decode one frame's features into a :class:`Sample` (errors name ``view.where``)."""
+    """Decode one frame's features into a :class:`Sample` (errors name ``view.where``).
+
+    Raises:
+        DataFormatError: a feature is missing or malformed, the image does not decode, or the
+            values make no valid camera/annotation (e.g. non-finite intrinsics).
+    """
+    try:
+        return _parse_frame(view, path_category, sequence_id)
+    except DataFormatError:
+        raise
+    except ValueError as err:
+        raise view.error(str(err)) from None
+
+
+def _parse_frame(view: FeatureView, path_category: str | None, sequence_id: str | None) -> Sample:
     for name in REQUIRED_FEATURES:
         if not view.has(name):
             raise view.error(f"missing feature {name!r}")
@@ -281,7 +299,9 @@ def parse_frame(
         plane=plane,
         sequence_id=seq_id,
         frame_id=view.scalar_int("image/id") if view.has("image/id") else 0,
-        timestamp_us=float(view.scalar_int("image/timestamp")) if view.has("image/timestamp") else 0.0,
+        timestamp_us=float(view.scalar_int("image/timestamp"))
+        if view.has("image/timestamp")
+        else 0.0,
         T_world_from_cam=T_wc,
     )
 
@@ -324,25 +344,45 @@ def record_kind(data: bytes) -> str:
     return "unknown"
 
 
-def _sequence_frames(seq: example_pb2.SequenceExample, where: str) -> tuple[str, list[FeatureView]]:
-    ctx = FeatureView(seq.context.feature, where)
-    seq_id = ctx.text("sequence_id", default="")
-    lists = seq.feature_lists.feature_list
-    if "image/encoded" not in lists:
-        raise DataFormatError(f"{where}: missing feature list 'image/encoded'")
-    count = len(lists["image/encoded"].feature)
-    if ctx.has("count") and ctx.scalar_int("count") != count:
+class SequenceFrames:
+    """The frames of one parsed SequenceExample, each viewed on demand.
+
+    ``len(frames)`` is the frame count; ``frames.view(i)`` is frame ``i``'s
+    ``name -> Feature`` view (built only when asked for: cheap random access).
+    """
+
+    def __init__(self, seq: example_pb2.SequenceExample, where: str) -> None:
+        ctx = FeatureView(seq.context.feature, where)
+        self.sequence_id = ctx.text("sequence_id", default="")
+        self._lists = [(name, fl.feature) for name, fl in seq.feature_lists.feature_list.items()]
+        self._seq = seq  # keeps the feature lists alive
+        self.where = where
+        lists = dict(self._lists)
+        if "image/encoded" not in lists:
+            raise DataFormatError(f"{where}: missing feature list 'image/encoded'")
+        self.count = len(lists["image/encoded"])
+        if ctx.has("count") and ctx.scalar_int("count") != self.count:
+            raise DataFormatError(
+                f"{where}: context count is {ctx.scalar_int('count')} but 'image/encoded' has "
+                f"{self.count} frames"
+            )
+
+    def __len__(self) -> int:
+        return self.count
+
+    def view(self, i: int) -> FeatureView:
+        frame = {name: feats[i] for name, feats in self._lists if i < len(feats)}
+        return FeatureView(frame, f"{self.where} (sequence {self.sequence_id!r}), frame {i}")
+
+
+def parse_sequence_example(data: bytes, where: str) -> SequenceFrames:
+    """A serialised ``tf.train.SequenceExample`` → :class:`SequenceFrames` (images not decoded)."""
+    seq = _parse_proto(example_pb2.SequenceExample(), data, "tf.train.SequenceExample", where)
+    if not seq.HasField("feature_lists") or not seq.feature_lists.feature_list:
         raise DataFormatError(
-            f"{where}: context count is {ctx.scalar_int('count')} but 'image/encoded' has {count} frames"
+            f"{where}: tf.train.SequenceExample has no feature_lists (wrong proto?)"
         )
-    views = []
-    for i in range(count):
-        frame: dict[str, example_pb2.Feature] = {}
-        for name, fl in lists.items():
-            if i < len(fl.feature):
-                frame[name] = fl.feature[i]
-        views.append(FeatureView(frame, f"{where} (sequence {seq_id!r}), frame {i}"))
-    return seq_id, views
+    return SequenceFrames(seq, where)
 
 
 def decode_sequence_example(
@@ -354,11 +394,10 @@ def decode_sequence_example(
     stats: ReadStats | None = None,
 ) -> Iterator[Sample]:
     """A serialised ``tf.train.SequenceExample`` → its frames as :class:`Sample` (in order)."""
-    seq = _parse_proto(example_pb2.SequenceExample(), data, "tf.train.SequenceExample", where)
-    if not seq.HasField("feature_lists") or not seq.feature_lists.feature_list:
-        raise DataFormatError(f"{where}: tf.train.SequenceExample has no feature_lists (wrong proto?)")
-    seq_id, views = _sequence_frames(seq, where)
-    for view in views:
+    frames = parse_sequence_example(data, where)
+    seq_id = frames.sequence_id
+    for i in range(len(frames)):
+        view = frames.view(i)
         try:
             yield parse_frame(view, path_category=path_category, sequence_id=seq_id or None)
         except DataFormatError as err:
@@ -417,13 +456,23 @@ def read_example_at(f, path: str | os.PathLike, offset: int, index: int | None =
     """Random access: the ``tf.train.Example`` record at byte ``offset`` of open shard ``f``."""
     path_s = str(path)
     data = read_record_at(f, path_s, offset, index)
-    where = f"{path_s}: record {index} at byte {offset}" if index is not None else f"{path_s}: record at byte {offset}"
+    where = (
+        f"{path_s}: record {index} at byte {offset}"
+        if index is not None
+        else f"{path_s}: record at byte {offset}"
+    )
     return decode_example(data, where, category_from_path(Path(path_s)))
 
 
-def read_sequence_at(f, path: str | os.PathLike, offset: int, index: int | None = None) -> list[Sample]:
+def read_sequence_at(
+    f, path: str | os.PathLike, offset: int, index: int | None = None
+) -> list[Sample]:
     """Random access: all frames of the ``SequenceExample`` record at byte ``offset``."""
     path_s = str(path)
     data = read_record_at(f, path_s, offset, index)
-    where = f"{path_s}: record {index} at byte {offset}" if index is not None else f"{path_s}: record at byte {offset}"
+    where = (
+        f"{path_s}: record {index} at byte {offset}"
+        if index is not None
+        else f"{path_s}: record at byte {offset}"
+    )
     return list(decode_sequence_example(data, where, category_from_path(Path(path_s))))

@@ -23,7 +23,9 @@ def iter_file(
     if entry.form == "example":
         return iter_example_shard(entry.path, skip_bad=skip_bad, stats=stats)
     if entry.form == "sequence":
-        return (s for seq in iter_sequences(entry.path, skip_bad=skip_bad, stats=stats) for s in seq)
+        return (
+            s for seq in iter_sequences(entry.path, skip_bad=skip_bad, stats=stats) for s in seq
+        )
     if entry.form == "raw":
         return iter_raw_sequence(entry.path, skip_bad=skip_bad, stats=stats)
     raise ValueError(f"unknown form {entry.form!r}")  # pragma: no cover
@@ -37,7 +39,9 @@ def _split_ids(path: PathLike | Iterable[PathLike], split: Split | None) -> set[
     for r in roots:
         ids |= load_split(r, split) or set()
     if not ids:
-        raise FileNotFoundError(f"{path}: split {split!r} requested but no index/*_annotations_{split} found")
+        raise FileNotFoundError(
+            f"{path}: split {split!r} requested but no index/*_annotations_{split} found"
+        )
     return ids
 
 

@@ -160,43 +160,57 @@ def iter_records(
             index += 1
 
 
-def scan_offsets(path: str | os.PathLike) -> list[int]:
+def _scan_one(f: BinaryIO, path: str, index: int, offset: int, size: int) -> int:
+    """Check the header of the record at ``offset``; returns the offset of the next record."""
+    f.seek(offset)
+    header = f.read(_HEADER.size)
+    if len(header) < _HEADER.size:
+        raise TFRecordError(
+            f"{_where(path, index, offset)}: truncated header (got {len(header)} of {_HEADER.size} bytes)",
+            recoverable=False,
+        )
+    length, length_crc = _HEADER.unpack(header)
+    expected = masked_crc32c(header[:8])
+    if length_crc != expected:
+        raise TFRecordError(
+            f"{_where(path, index, offset)}: length CRC mismatch "
+            f"(expected 0x{expected:08x}, got 0x{length_crc:08x})",
+            recoverable=False,
+        )
+    end = offset + record_size(length)
+    if end > size:
+        raise TFRecordError(
+            f"{_where(path, index, offset)}: truncated data "
+            f"(record needs {end - offset} bytes, only {size - offset} left)",
+            recoverable=False,
+        )
+    return end
+
+
+def scan_offsets(
+    path: str | os.PathLike, *, skip_bad: bool = False, stats: ReadStats | None = None
+) -> list[int]:
     """Byte offsets of every record of ``path``, reading only the headers (length CRC checked).
 
-    Data CRCs are verified later, when a record is read with :func:`read_record_at`.
+    Data CRCs are verified later, when a record is read with :func:`read_record_at`. With
+    ``skip_bad`` a broken header or a truncated last record ends the list there (counted in
+    ``stats``) instead of raising.
     """
     path_s = str(path)
     offsets: list[int] = []
     size = os.path.getsize(path_s)
     with open(path_s, "rb", buffering=1 << 16) as f:
-        offset, index = 0, 0
+        offset = 0
         while offset < size:
-            header = f.read(_HEADER.size)
-            if len(header) < _HEADER.size:
-                raise TFRecordError(
-                    f"{_where(path_s, index, offset)}: truncated header "
-                    f"(got {len(header)} of {_HEADER.size} bytes)",
-                    recoverable=False,
-                )
-            length, length_crc = _HEADER.unpack(header)
-            expected = masked_crc32c(header[:8])
-            if length_crc != expected:
-                raise TFRecordError(
-                    f"{_where(path_s, index, offset)}: length CRC mismatch "
-                    f"(expected 0x{expected:08x}, got 0x{length_crc:08x})",
-                    recoverable=False,
-                )
-            end = offset + record_size(length)
-            if end > size:
-                raise TFRecordError(
-                    f"{_where(path_s, index, offset)}: truncated data "
-                    f"(record needs {end - offset} bytes, only {size - offset} left)",
-                    recoverable=False,
-                )
+            try:
+                end = _scan_one(f, path_s, len(offsets), offset, size)
+            except TFRecordError as err:
+                if not skip_bad:
+                    raise
+                (stats if stats is not None else ReadStats()).skip(err)
+                break
             offsets.append(offset)
             offset = end
-            index += 1
-            f.seek(offset)
     return offsets
 
 
@@ -205,7 +219,9 @@ def read_record_at(f: BinaryIO, path: str, offset: int, index: int | None = None
     f.seek(offset)
     data = _read_one(f, path, index, offset)
     if data is None:
-        raise TFRecordError(f"{_where(path, index, offset)}: no record (end of file)", recoverable=False)
+        raise TFRecordError(
+            f"{_where(path, index, offset)}: no record (end of file)", recoverable=False
+        )
     return data
 
 

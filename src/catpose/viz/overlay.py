@@ -44,8 +44,15 @@ __all__ = [
 
 
 def _check_image(image: np.ndarray) -> np.ndarray:
-    if not isinstance(image, np.ndarray) or image.ndim != 3 or image.shape[2] != 3 or image.dtype != np.uint8:
-        raise ValueError(f"image: expected (H, W, 3) uint8 RGB, got {getattr(image, 'shape', type(image))}")
+    if (
+        not isinstance(image, np.ndarray)
+        or image.ndim != 3
+        or image.shape[2] != 3
+        or image.dtype != np.uint8
+    ):
+        raise ValueError(
+            f"image: expected (H, W, 3) uint8 RGB, got {getattr(image, 'shape', type(image))}"
+        )
     return np.ascontiguousarray(image.copy())
 
 
@@ -114,12 +121,32 @@ def draw_cuboid(
         for idx in range(NUM_KEYPOINTS):
             p = _pt(kp[idx] + np.array([2.0, -2.0]), 0)
             if p is not None:
-                cv2.putText(img, str(idx), p, cv2.FONT_HERSHEY_SIMPLEX, fs, (255, 255, 255), max(1, t + 1), cv2.LINE_AA)
-                cv2.putText(img, str(idx), p, cv2.FONT_HERSHEY_SIMPLEX, fs, (0, 0, 0), max(1, t // 2), cv2.LINE_AA)
+                cv2.putText(
+                    img,
+                    str(idx),
+                    p,
+                    cv2.FONT_HERSHEY_SIMPLEX,
+                    fs,
+                    (255, 255, 255),
+                    max(1, t + 1),
+                    cv2.LINE_AA,
+                )
+                cv2.putText(
+                    img,
+                    str(idx),
+                    p,
+                    cv2.FONT_HERSHEY_SIMPLEX,
+                    fs,
+                    (0, 0, 0),
+                    max(1, t // 2),
+                    cv2.LINE_AA,
+                )
     return img
 
 
-def draw_box_axes(image_rgb: np.ndarray, keypoints_2d: np.ndarray, thickness: int | None = None) -> np.ndarray:
+def draw_box_axes(
+    image_rgb: np.ndarray, keypoints_2d: np.ndarray, thickness: int | None = None
+) -> np.ndarray:
     """Object axes from the projected box alone: centre → the +x, +y, +z face centres (2D means).
 
     Approximate under perspective (the mean of 4 projected corners is not the projected face
@@ -166,7 +193,9 @@ def draw_axes(
     return img
 
 
-def draw_label(image_rgb: np.ndarray, text: str, at: Sequence[float], color: Color = (255, 255, 255)) -> np.ndarray:
+def draw_label(
+    image_rgb: np.ndarray, text: str, at: Sequence[float], color: Color = (255, 255, 255)
+) -> np.ndarray:
     """Write ``text`` with a dark outline at pixel ``at`` (x, y)."""
     img = _check_image(image_rgb)
     p = _pt(np.asarray(at, dtype=np.float64), 0)
@@ -215,9 +244,13 @@ def draw_sample(
     return out
 
 
-def project_box(camera: Camera, rotation_cv: np.ndarray, translation_cv: np.ndarray, scale: np.ndarray) -> np.ndarray:
+def project_box(
+    camera: Camera, rotation_cv: np.ndarray, translation_cv: np.ndarray, scale: np.ndarray
+) -> np.ndarray:
     """(9, 2) pixels of the box ``R · (scale ⊙ unit) + t`` (OpenCV frame); NaN behind the camera."""
-    kp = (UNIT_KEYPOINTS * np.asarray(scale, dtype=np.float64)) @ np.asarray(rotation_cv).T + np.asarray(translation_cv)
+    kp = (UNIT_KEYPOINTS * np.asarray(scale, dtype=np.float64)) @ np.asarray(
+        rotation_cv
+    ).T + np.asarray(translation_cv)
     uv = camera.project(kp)
     uv[kp[:, 2] <= 1e-6] = np.nan
     return uv

@@ -38,8 +38,9 @@ def annotate(sample: Sample, label: str = "") -> np.ndarray:
         img = _draw_cuboid(img, obj.keypoints_2d)
     if label:
         img = img.copy()
-        cv2.putText(img, label, (4, 14), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (0, 0, 0), 3, cv2.LINE_AA)
-        cv2.putText(img, label, (4, 14), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (255, 255, 255), 1, cv2.LINE_AA)
+        (tw, th), _ = cv2.getTextSize(label, cv2.FONT_HERSHEY_SIMPLEX, 0.4, 1)
+        img[: th + 8, : tw + 6] = (img[: th + 8, : tw + 6] * 0.35).astype(np.uint8)
+        cv2.putText(img, label, (3, th + 3), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (255, 255, 255), 1, cv2.LINE_AA)
     return img
 
 
@@ -47,7 +48,7 @@ def contact_sheet(categories: Sequence[str], per_category: int = 4, size: tuple[
                   seed: int = 0, split: str = "train") -> np.ndarray:
     """(rows·H, cols·W, 3) uint8: one row per category, ``per_category`` instances per row.
 
-    Each cell is one frame of a fresh scene of that instance with its GT cuboid (front face red);
+    Each cell is one frame of a fresh scene of that instance with its GT cuboid (front face marked);
     no occluders and no sensor noise, so that the objects are easy to see.
     """
     rows = []

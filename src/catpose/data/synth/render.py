@@ -15,7 +15,7 @@ from __future__ import annotations
 import logging
 import os
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -36,6 +36,7 @@ class RendererUnavailableError(RuntimeError):
 
 
 _CONTEXT = None
+_CONTEXT_PID = -1
 
 
 def get_context(threads: int | None = None):
@@ -48,9 +49,10 @@ def get_context(threads: int | None = None):
     Raises:
         RendererUnavailableError: EGL is missing or cannot create an OpenGL 3.3 context.
     """
-    global _CONTEXT
-    if _CONTEXT is not None:
+    global _CONTEXT, _CONTEXT_PID
+    if _CONTEXT is not None and _CONTEXT_PID == os.getpid():
         return _CONTEXT
+    # A context inherited through fork() is unusable in the child: make a new one.
     if threads is not None:
         os.environ["LP_NUM_THREADS"] = str(int(threads))
     try:
@@ -67,7 +69,7 @@ def get_context(threads: int | None = None):
             "Mesa's llvmpipe renders on the CPU"
         ) from exc
     log.debug("GL context: %s", ctx.info.get("GL_RENDERER"))
-    _CONTEXT = ctx
+    _CONTEXT, _CONTEXT_PID = ctx, os.getpid()
     return ctx
 
 
@@ -104,6 +106,8 @@ uniform float u_texscale[8];
 uniform sampler2DArray u_tex;
 uniform vec3 u_light_dir;
 uniform vec3 u_light_color;
+uniform vec3 u_fill_dir;
+uniform vec3 u_fill_color;
 uniform vec3 u_ambient;
 uniform vec3 u_eye;
 uniform int u_mode;          // 0 lit, 1 unlit (backdrop), 2 ground (lit + soft shadows)
@@ -165,7 +169,8 @@ void main() {
     vec3 H = normalize(L + V);
     float sp = u_spec[m] * pow(max(dot(n, H), 0.0), u_shin[m]);
     vec3 amb = u_ambient * (0.8 + 0.2 * n.y) * ao;
-    vec3 col = base * (amb + u_light_color * ndl * lit) + u_light_color * sp * lit;
+    vec3 fill = u_fill_color * max(dot(n, normalize(u_fill_dir)), 0.0);
+    vec3 col = base * (amb + fill + u_light_color * ndl * lit) + u_light_color * sp * lit;
     f_color = vec4(col, fid);
 }
 """
@@ -206,12 +211,15 @@ class Drawable:
 
 @dataclass(frozen=True)
 class Lighting:
-    """A directional light plus ambient; ``direction`` points towards the light (world)."""
+    """A directional key light (casting the soft ground shadows), an optional unshadowed fill
+    light and hemispheric ambient; directions point towards the lights (world)."""
 
     direction: np.ndarray
     color: np.ndarray
     ambient: np.ndarray
     backdrop_gain: float = 1.0
+    fill_direction: np.ndarray = field(default_factory=lambda: np.array([0.0, 1.0, 0.0]))
+    fill_color: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
 
 @dataclass(frozen=True)
@@ -258,6 +266,7 @@ class GLRenderer:
 
     def __init__(self, threads: int | None = None) -> None:
         self.ctx = get_context(threads)
+        self.pid = os.getpid()
         self.prog = self.ctx.program(vertex_shader=_VERTEX, fragment_shader=_FRAGMENT)
         self.id_prog = self.ctx.program(vertex_shader=_ID_VERTEX, fragment_shader=_ID_FRAGMENT)
         self._fbos: dict = {}
@@ -341,6 +350,8 @@ class GLRenderer:
         p = self.prog
         p["u_light_dir"].value = tuple(np.asarray(lt.direction, float))
         p["u_light_color"].value = tuple(np.asarray(lt.color, float))
+        p["u_fill_dir"].value = tuple(np.asarray(lt.fill_direction, float))
+        p["u_fill_color"].value = tuple(np.asarray(lt.fill_color, float))
         p["u_eye"].value = tuple(eye)
         p["u_tex"].value = 0
         cast = np.zeros((MAX_CASTERS, 4), np.float32)
@@ -416,6 +427,6 @@ _RENDERER: GLRenderer | None = None
 def get_renderer(threads: int | None = None) -> GLRenderer:
     """The process-wide :class:`GLRenderer` (one GL context per process)."""
     global _RENDERER
-    if _RENDERER is None:
+    if _RENDERER is None or _RENDERER.pid != os.getpid():
         _RENDERER = GLRenderer(threads)
     return _RENDERER

@@ -186,8 +186,11 @@ def random_lighting(rng: np.random.Generator) -> Lighting:
     warm = rng.uniform(-0.15, 0.15)
     tint = np.array([1 + warm, 1.0, 1 - warm])
     color = tint * rng.uniform(0.55, 1.0)
-    ambient = np.array([1 - warm / 2, 1.0, 1 + warm / 2]) * rng.uniform(0.3, 0.6)
-    return Lighting(direction, color, ambient, float(rng.uniform(0.6, 1.1)))
+    ambient = np.array([1 - warm / 2, 1.0, 1 + warm / 2]) * rng.uniform(0.25, 0.55)
+    f_elev, f_az = np.deg2rad(rng.uniform(10, 50)), az + np.pi + rng.uniform(-1.0, 1.0)
+    fill_dir = np.array([np.cos(f_elev) * np.sin(f_az), np.sin(f_elev), np.cos(f_elev) * np.cos(f_az)])
+    fill = np.array([1 - warm, 1.0, 1 + warm]) * rng.uniform(0.0, 0.3)
+    return Lighting(direction, color, ambient, float(rng.uniform(0.6, 1.1)), fill_dir, fill)
 
 
 def occluder_model(rng: np.random.Generator, target_height: float, target_width: float) -> ObjectModel:
@@ -280,7 +283,7 @@ def compose_scene(rng: np.random.Generator, targets: list[tuple[ObjectModel, tup
                 break
     max_eye = float(np.max(np.linalg.norm(eyes_xz - target[[0, 2]], axis=1)))
     backdrop_r = max(rng.uniform(3.0, 8.0), 1.5 * max_eye + 0.5)
-    if rng.random() < options.table_prob:
+    if rng.random() < options.table_prob and radius < 0.35:  # chairs and bikes stand on the floor
         scenery = _table(rng, placed, target) + (_backdrop(rng, target, backdrop_r, floor_y=-0.9),)
     else:
         scenery = (_ground(rng, target), _backdrop(rng, target, backdrop_r))

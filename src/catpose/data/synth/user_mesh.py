@@ -76,5 +76,21 @@ def load_user_mesh(path: str, category: str, up: str = "y", front: str = "z", sc
         uv = (pos[:, [0, 1]] - [-ext[0] / 2, 0.0]) / span
     mesh = Mesh(pos.astype(np.float32), normals.astype(np.float32), np.asarray(uv, np.float32) % 1.0,
                 np.asarray(tm.faces, np.int32), np.zeros(len(pos), np.int32))
-    symmetric = category in ("bottle", "cup")
-    return ObjectModel(category, mesh, ("body",), symmetric, False, variant=f"{p.name}", instance_seed=-1 - instance)
+    symmetric = category in ("bottle", "cup") and looks_rotationally_symmetric(pos)
+    mug = category == "cup" and not symmetric
+    return ObjectModel(category, mesh, ("body",), symmetric, mug, variant=f"{p.name}", instance_seed=-1 - instance)
+
+
+def looks_rotationally_symmetric(positions: np.ndarray, bins: int = 24, tol: float = 1.15) -> bool:
+    """Whether the horizontal outline (max radius per azimuth bin about the box's vertical axis)
+    is round within ``tol``: a cup mesh with a handle is not (it is a mug)."""
+    p = np.asarray(positions, dtype=np.float64)
+    lo, hi = p.min(0), p.max(0)
+    d = p[:, [0, 2]] - (lo[[0, 2]] + hi[[0, 2]]) / 2
+    r = np.hypot(d[:, 0], d[:, 1])
+    k = ((np.arctan2(d[:, 1], d[:, 0]) + np.pi) / (2 * np.pi) * bins).astype(int) % bins
+    rmax = np.zeros(bins)
+    np.maximum.at(rmax, k, r)
+    if rmax.min() <= 0:
+        return False
+    return bool(rmax.max() / rmax.min() < tol)

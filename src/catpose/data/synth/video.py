@@ -10,8 +10,9 @@ Ground truth per frame:
   ``camera/extrinsics``): ``T[:3, :3] = R_world_from_cv · M``;
 - ``visibility``: fraction of the object that is unoccluded and inside the frame, measured by
   rendering: ``visible / alone · inside``, where ``visible`` counts the object's pixels in the
-  id image of the full scene, ``alone`` counts them with the object drawn alone (same camera)
-  and ``inside`` is the fraction of the object's pixels inside the image window of a 3x wider
+  id image of the full scene, ``alone`` counts them with the object drawn alone (same camera;
+  that pass is skipped, ``alone = visible``, when no other object's pixel touches the object's
+  visible region, since scenery never hides an object standing on it) and ``inside`` is the fraction of the object's pixels inside the image window of a 3x wider
   field-of-view render of the object alone (computed only when a box corner leaves the image;
   otherwise exactly 1).
 """
@@ -137,11 +138,30 @@ def _corners_inside(obj, T: np.ndarray, camera: Camera) -> bool:
     return bool(np.all((uv >= 0) & (uv <= [camera.width, camera.height])))
 
 
-def visibility(renderer: GLRenderer, ids: np.ndarray, obj, T: np.ndarray, camera: Camera) -> float:
-    """Fraction of ``obj`` unoccluded and inside the frame (see the module docstring)."""
+def _touches_other_objects(ids: np.ndarray, mask: np.ndarray, rid: int) -> bool:
+    """Whether any pixel of another object (id ∉ {0, rid}) borders or lies in ``mask`` (H, W)."""
+    x, y, w, h = cv2.boundingRect(mask.view(np.uint8))
+    y0, x0 = max(y - 1, 0), max(x - 1, 0)
+    crop_ids = ids[y0:y + h + 1, x0:x + w + 1]
+    grown = cv2.dilate(mask[y0:y + h + 1, x0:x + w + 1].view(np.uint8), np.ones((3, 3), np.uint8)) > 0
+    return bool(np.any(grown & (crop_ids != 0) & (crop_ids != rid)))
+
+
+def visibility(renderer: GLRenderer, ids: np.ndarray, obj, T: np.ndarray, camera: Camera,
+               exact: bool = False) -> float:
+    """Fraction of ``obj`` unoccluded and inside the frame (see the module docstring).
+
+    Scenery (ground, table, backdrop) never hides an object standing on it, so when no other
+    object's pixel touches the object's visible region, drawing it alone would give the same
+    pixels: ``alone = visible`` without the extra pass (``exact=True`` always renders it).
+    """
     rid = obj.render_id
-    visible = int(np.count_nonzero(ids == rid))
-    alone = int(np.count_nonzero(renderer.render_ids(camera, T, [rid]) == rid))
+    mask = ids == rid
+    visible = int(np.count_nonzero(mask))
+    if not exact and visible and not _touches_other_objects(ids, mask, rid):
+        alone = visible
+    else:
+        alone = int(np.count_nonzero(renderer.render_ids(camera, T, [rid]) == rid))
     if alone == 0:
         return 0.0
     inside = 1.0
