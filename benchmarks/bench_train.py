@@ -58,7 +58,7 @@ PRESETS = {
 QUICK = ("r18-dla-gru-96x128", "r18-fpn-96x128", "mnv3l-fpn-96x128")
 
 
-def bench_config(cfg, batch: int, steps: int, warmup: int = 2) -> dict:
+def bench_config(cfg, batch: int, steps: int, warmup: int = 2, device: str = "cpu") -> dict:
     frames = make_fixture_samples(batch, 2, seed=0, size=(120, 160), categories=["cup", "shoe"])
     aug = Augmenter(cfg.data, tuple(cfg.model.input_size), train=True)
     rng = np.random.default_rng(0)
@@ -71,18 +71,25 @@ def bench_config(cfg, batch: int, steps: int, warmup: int = 2) -> dict:
         t["image"] = image_to_tensor(s.image)
         items.append(t)
     data_ips = len(frames) / (time.perf_counter() - t0)
-    b = {k: torch.stack([it[k] for it in items]) for k in items[0]}
-    model = build_model(cfg.model).train()
+    b = {k: torch.stack([it[k] for it in items]).to(device) for k in items[0]}
+    model = build_model(cfg.model).to(device).train()
+    cuda = device.startswith("cuda")
+    if cuda:
+        model = model.to(memory_format=torch.channels_last)
+        b["image"] = b["image"].contiguous(memory_format=torch.channels_last)
     opt = torch.optim.AdamW(model.parameters(), lr=1e-4)
     times, cpu = [], []
     for i in range(warmup + steps):
         t0 = time.perf_counter()
         c0 = time.process_time()
-        out = model(b["image"])
+        with torch.autocast("cuda", dtype=torch.bfloat16, enabled=cuda):
+            out = model(b["image"])
         loss, _ = centerpose_loss(out, b, cfg.train.loss_weights)
         opt.zero_grad()
         loss.backward()
         opt.step()
+        if cuda:
+            torch.cuda.synchronize()
         if i >= warmup:
             times.append(time.perf_counter() - t0)
             cpu.append(time.process_time() - c0)
@@ -104,6 +111,7 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=0)
     ap.add_argument("--batch", type=int, default=0, help="override the batch size")
     ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--device", default="cpu", help="cpu or cuda (bf16 autocast + channels-last)")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     steps = args.steps or (3 if args.quick else 6)
@@ -115,12 +123,12 @@ def main() -> None:
     for name in names:
         over, batch = PRESETS[name]
         jobs.append((name, config_from_dict({"model": over}), args.batch or batch))
-    dev = "cpu"
+    dev = args.device
     print(f"device {dev}, torch threads {torch.get_num_threads()}, {steps} timed steps")
     print("| config | input (WxH) | batch | params (M) | step (s) | model img/s | CPU ms/img | data img/s (1 proc) |")
     print("|---|---|---|---|---|---|---|---|")
     for name, cfg, batch in jobs:
-        r = bench_config(cfg, batch, steps)
+        r = bench_config(cfg, batch, steps, device=dev)
         w, h = cfg.model.input_size
         print(f"| {name} | {w}x{h} | {batch} | {r['params_M']:.1f} | {r['step_s']:.3f} | "
               f"{r['model_ips']:.1f} | {r['cpu_ms_per_img']:.0f} | {r['data_ips']:.0f} |", flush=True)

@@ -192,6 +192,47 @@ def _suggest(key: str, known: list[str]) -> str:
     return f"; did you mean {match[0]!r}?" if match else f"; known keys: {', '.join(known)}"
 
 
+def _coerce_tuple(value: Any, args: tuple, where: str) -> tuple:
+    if isinstance(value, str):
+        value = [v.strip() for v in value.split(",") if v.strip()]
+    if not isinstance(value, (list, tuple)):
+        value = [value]
+    if len(args) == 2 and args[1] is Ellipsis:
+        return tuple(_coerce(v, args[0], f"{where}[{i}]") for i, v in enumerate(value))
+    if len(value) != len(args):
+        raise ValueError(f"{where}: expected {len(args)} values, got {list(value)!r}")
+    return tuple(_coerce(v, a, f"{where}[{i}]") for i, (v, a) in enumerate(zip(value, args, strict=True)))
+
+
+_TRUE = ("true", "yes", "1", "on")
+_FALSE = ("false", "no", "0", "off")
+
+
+def _coerce_bool(value: Any, where: str) -> bool:
+    if isinstance(value, bool):
+        return value
+    if isinstance(value, str) and value.lower() in _TRUE + _FALSE:
+        return value.lower() in _TRUE
+    if isinstance(value, int) and value in (0, 1):
+        return bool(value)
+    raise ValueError(f"{where}: expected true/false, got {value!r}")
+
+
+def _coerce_number(value: Any, tp: type, where: str) -> int | float:
+    try:
+        if isinstance(value, bool) or isinstance(value, (dict, list)):
+            raise ValueError
+        if tp is float:
+            return float(value)
+        f = float(value)
+        if not f.is_integer():
+            raise ValueError
+        return int(f)
+    except (TypeError, ValueError):
+        kind = "a number" if tp is float else "an integer"
+        raise ValueError(f"{where}: expected {kind}, got {value!r}") from None
+
+
 def _coerce(value: Any, tp: Any, where: str) -> Any:
     """Coerce a YAML value to the annotated type ``tp`` (raises ValueError naming ``where``)."""
     origin = typing.get_origin(tp)
@@ -202,41 +243,15 @@ def _coerce(value: Any, tp: Any, where: str) -> Any:
             raise ValueError(f"{where}: expected a mapping, got {value!r}")
         return _build(tp, value, where)
     if origin is tuple:
-        args = typing.get_args(tp)
-        if isinstance(value, str):
-            value = [v.strip() for v in value.split(",") if v.strip()]
-        if not isinstance(value, (list, tuple)):
-            value = [value]
-        if len(args) == 2 and args[1] is Ellipsis:
-            return tuple(_coerce(v, args[0], f"{where}[{i}]") for i, v in enumerate(value))
-        if len(value) != len(args):
-            raise ValueError(f"{where}: expected {len(args)} values, got {list(value)!r}")
-        return tuple(_coerce(v, a, f"{where}[{i}]") for i, (v, a) in enumerate(zip(value, args)))
+        return _coerce_tuple(value, typing.get_args(tp), where)
     if origin in (typing.Union, types.UnionType):
-        args = [a for a in typing.get_args(tp) if a is not type(None)]
         if value is None or value == "null":
             return None
-        return _coerce(value, args[0], where)
+        return _coerce(value, next(a for a in typing.get_args(tp) if a is not type(None)), where)
     if tp is bool:
-        if isinstance(value, bool):
-            return value
-        if isinstance(value, str) and value.lower() in ("true", "yes", "1", "on", "false", "no", "0", "off"):
-            return value.lower() in ("true", "yes", "1", "on")
-        if isinstance(value, int) and value in (0, 1):
-            return bool(value)
-        raise ValueError(f"{where}: expected true/false, got {value!r}")
-    if tp is int:
-        try:
-            if isinstance(value, float) and not value.is_integer():
-                raise ValueError
-            return int(float(value)) if isinstance(value, str) else int(value)
-        except (TypeError, ValueError):
-            raise ValueError(f"{where}: expected an integer, got {value!r}") from None
-    if tp is float:
-        try:
-            return float(value)
-        except (TypeError, ValueError):
-            raise ValueError(f"{where}: expected a number, got {value!r}") from None
+        return _coerce_bool(value, where)
+    if tp in (int, float):
+        return _coerce_number(value, tp, where)
     if tp is str:
         if isinstance(value, (dict, list)):
             raise ValueError(f"{where}: expected a string, got {value!r}")
@@ -258,46 +273,61 @@ def _build(cls: type, data: dict, where: str = "") -> Any:
     return obj
 
 
+def _model_problems(m: ModelConfig) -> list[tuple[str, str]]:
+    from catpose.structures import CATEGORIES  # structures imports only geometry/numpy
+
+    out = []
+    if not m.categories:
+        out.append(("categories", "expected at least one category"))
+    out += [("categories", f"unknown category {c!r}{_suggest(c, list(CATEGORIES))}")
+            for c in m.categories if c not in CATEGORIES]
+    out += [("heads", f"unknown head {h!r}{_suggest(h, list(ALL_HEADS))}")
+            for h in m.heads if h not in ALL_HEADS]
+    if "hm" not in m.heads:
+        out.append(("heads", "the centre heatmap head 'hm' is required"))
+    w, h = m.input_size
+    if w % 32 or h % 32 or w <= 0 or h <= 0:
+        out.append(("input_size", f"expected (W, H) positive multiples of 32, got {m.input_size}"))
+    if m.neck not in ("dla_up", "fpn"):
+        out.append(("neck", f"expected 'dla_up' or 'fpn', got {m.neck!r}"))
+    if m.max_stride not in (8, 16, 32):
+        out.append(("max_stride", f"expected 8, 16 or 32, got {m.max_stride}"))
+    if m.gru and m.head_conv % 32:
+        out.append(("head_conv", f"GroupNorm(32) with the convGRU needs a multiple of 32, got {m.head_conv}"))
+    return out
+
+
+def _train_problems(t: TrainConfig) -> list[tuple[str, str]]:
+    out = []
+    if t.optimizer not in ("adam", "adamw", "sgd"):
+        out.append(("optimizer", f"expected adam, adamw or sgd, got {t.optimizer!r}"))
+    if t.schedule not in ("step", "cosine", "constant"):
+        out.append(("schedule", f"expected step, cosine or constant, got {t.schedule!r}"))
+    if t.batch_size <= 0 or t.lr <= 0:
+        out.append(("batch_size/lr", "must be > 0"))
+    return out
+
+
+def _data_problems(d: DataConfig) -> list[tuple[str, str]]:
+    out = []
+    if d.symmetry_variants < 1:
+        out.append(("symmetry_variants", f"expected >= 1, got {d.symmetry_variants}"))
+    if not 0 < d.scale_min <= d.scale_max:
+        out.append(("scale_min", f"expected 0 < scale_min <= scale_max, got {d.scale_min}, {d.scale_max}"))
+    if d.max_objects < 1:
+        out.append(("max_objects", f"expected >= 1, got {d.max_objects}"))
+    return out
+
+
+_CHECKS = {ModelConfig: _model_problems, TrainConfig: _train_problems, DataConfig: _data_problems}
+
+
 def _validate(obj: Any, where: str) -> None:
-    def fail(field_name: str, msg: str) -> None:
-        raise ValueError(f"{where + '.' if where else ''}{field_name}: {msg}")
-
-    if isinstance(obj, ModelConfig):
-        from catpose.structures import CATEGORIES  # structures imports only geometry/numpy
-
-        if not obj.categories:
-            fail("categories", "expected at least one category")
-        for c in obj.categories:
-            if c not in CATEGORIES:
-                fail("categories", f"unknown category {c!r}{_suggest(c, list(CATEGORIES))}")
-        for h in obj.heads:
-            if h not in ALL_HEADS:
-                fail("heads", f"unknown head {h!r}{_suggest(h, list(ALL_HEADS))}")
-        if "hm" not in obj.heads:
-            fail("heads", "the centre heatmap head 'hm' is required")
-        w, h = obj.input_size
-        if w % 32 or h % 32 or w <= 0 or h <= 0:
-            fail("input_size", f"expected (W, H) positive multiples of 32, got {obj.input_size}")
-        if obj.neck not in ("dla_up", "fpn"):
-            fail("neck", f"expected 'dla_up' or 'fpn', got {obj.neck!r}")
-        if obj.max_stride not in (8, 16, 32):
-            fail("max_stride", f"expected 8, 16 or 32, got {obj.max_stride}")
-        if obj.gru and obj.head_conv % 32:
-            fail("head_conv", f"GroupNorm(32) with the convGRU needs a multiple of 32, got {obj.head_conv}")
-    elif isinstance(obj, TrainConfig):
-        if obj.optimizer not in ("adam", "adamw", "sgd"):
-            fail("optimizer", f"expected adam, adamw or sgd, got {obj.optimizer!r}")
-        if obj.schedule not in ("step", "cosine", "constant"):
-            fail("schedule", f"expected step, cosine or constant, got {obj.schedule!r}")
-        if obj.batch_size <= 0 or obj.lr <= 0:
-            fail("batch_size/lr", "must be > 0")
-    elif isinstance(obj, DataConfig):
-        if obj.symmetry_variants < 1:
-            fail("symmetry_variants", f"expected >= 1, got {obj.symmetry_variants}")
-        if not 0 < obj.scale_min <= obj.scale_max:
-            fail("scale_min", f"expected 0 < scale_min <= scale_max, got {obj.scale_min}, {obj.scale_max}")
-        if obj.max_objects < 1:
-            fail("max_objects", f"expected >= 1, got {obj.max_objects}")
+    check = _CHECKS.get(type(obj))
+    problems = check(obj) if check else []
+    if problems:
+        name, msg = problems[0]
+        raise ValueError(f"{where + '.' if where else ''}{name}: {msg}")
 
 
 def _parse_override(text: str) -> tuple[list[str], Any]:

@@ -8,7 +8,7 @@ import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from catpose.config import DataConfig, IMAGENET_MEAN, IMAGENET_STD
+from catpose.config import IMAGENET_MEAN, IMAGENET_STD, DataConfig
 from catpose.data.fixtures import make_fixture_samples
 from catpose.data.transforms import (
     Augmenter,

@@ -34,6 +34,7 @@ def test_train_resume_and_outputs(painted, tmp_path):
     r = train(cfg, train_frames=frames, val_frames=frames[:2])
     run = tmp_path / "t"
     assert r.steps == 3 and (run / "last.pt").exists() and (run / "config.yaml").exists()
+    assert (run / "model.pt").exists() and "optimizer" not in torch.load(run / "model.pt", weights_only=True)
     assert (run / "best.pt").exists() or "ap_iou50" in r.metrics
     rows = list(csv.DictReader((run / "train_log.csv").open()))
     assert [int(x["step"]) for x in rows] == [1, 2, 3] and float(rows[0]["loss"]) > 0

@@ -34,7 +34,7 @@ def test_backbone_registry_forward(name):
     bb = create_backbone(name, max_stride=32)
     assert bb.strides == (4, 8, 16, 32)
     feats = bb(torch.zeros(1, 3, 64, 96))
-    for f, c, s in zip(feats, bb.channels, bb.strides):
+    for f, c, s in zip(feats, bb.channels, bb.strides, strict=True):
         assert f.shape == (1, c, 64 // s, 96 // s)
 
 

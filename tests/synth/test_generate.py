@@ -154,3 +154,23 @@ def test_config_validation():
     with pytest.raises(ValueError, match="image_format"):
         SynthConfig(image_format="bmp")
     assert os.environ.get("LP_NUM_THREADS")
+
+
+def test_sequence_shards_hold_whole_videos_in_order(tmp_path, renderer):
+    from catpose.data import read_sequences
+
+    cfg = SynthConfig(categories=("camera",), videos=3, frames=3, size=(48, 64), sequences=True,
+                      max_distractors=0, videos_per_shard=2)
+    generate_dataset(cfg, tmp_path, workers=1, progress=False)
+    videos = list(read_sequences(tmp_path / "sequences" / "train"))
+    assert len(videos) == 1 and [s.frame_id for s in videos[0]] == [0, 1, 2]
+    frames = {(s.sequence_id, s.frame_id): s for s in read_samples(tmp_path / "train")}
+    for s in videos[0]:
+        assert np.array_equal(frames[(s.sequence_id, s.frame_id)].image, s.image)
+
+
+def test_config_limits():
+    with pytest.raises(ValueError, match="occluder_prob"):
+        SynthConfig(occluder_prob=1.5)
+    with pytest.raises(ValueError, match="at most 8"):
+        SynthConfig(max_objects=9)

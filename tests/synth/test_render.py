@@ -85,3 +85,9 @@ def test_look_at_many_matches_look_at():
         assert np.allclose(T[:3, :3] @ eyes[i] + T[:3, 3], 0)
         p = T[:3, :3] @ targets[i] + T[:3, 3]
         assert np.allclose(p[:2], 0, atol=1e-9) and p[2] > 0
+
+
+def test_a_context_inherited_through_fork_is_refused_clearly(renderer, monkeypatch):
+    monkeypatch.setattr(render_mod, "_CONTEXT_PID", -12345)
+    with pytest.raises(RendererUnavailableError, match="forked.*spawn"):
+        render_mod.get_context()

@@ -8,10 +8,10 @@ import pytest
 from catpose.data.synth.scene import SceneOptions
 from catpose.data.synth.video import (
     VideoSpec,
-    render_instance_views,
     build_scene,
     generate_video,
     instance_seed,
+    render_instance_views,
     render_scene,
     split_of_instance_seed,
 )

@@ -101,6 +101,8 @@ def run_synth(args) -> int:
     if config.size[0] * 4 != config.size[1] * 3:
         log.info("size %dx%d is not Objectron's 3:4 portrait: intrinsics are stored for a virtual landscape "
                  "sensor of width 1440/W·H (see docs/synthetic.md)", *config.size)
+    if args.workers < 1:
+        raise CatposeError(f"--workers: expected >= 1, got {args.workers}")
     t0 = time.perf_counter()
     try:
         result = generate_dataset(config, args.out, workers=args.workers, overwrite=args.overwrite,

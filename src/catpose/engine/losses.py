@@ -123,13 +123,14 @@ def select_variants(out: dict, t: dict, weights: LossWeights) -> tuple[dict, tor
 
 
 def centerpose_loss(out: dict[str, torch.Tensor], targets: dict[str, torch.Tensor],
-                    weights: LossWeights = LossWeights()) -> tuple[torch.Tensor, dict[str, float]]:
+                    weights: LossWeights | None = None) -> tuple[torch.Tensor, dict[str, float]]:
     """Total weighted loss and its terms (floats, for logging).
 
     Args:
         out: model outputs (heads may be missing: their terms are skipped).
         targets: batched :func:`catpose.data.targets.build_targets` arrays as tensors.
     """
+    weights = weights if weights is not None else LossWeights()
     t = targets
     if "hps_v" in t:
         t, _ = select_variants(out, t, weights)

@@ -135,7 +135,7 @@ class _TensorBoard:
 def make_optimizer(cfg: ExperimentConfig, model: torch.nn.Module) -> torch.optim.Optimizer:
     t = cfg.train
     decay, no_decay = [], []
-    for n, p in model.named_parameters():
+    for p in model.parameters():
         if p.requires_grad:
             (no_decay if p.ndim <= 1 else decay).append(p)
     groups = [{"params": decay, "weight_decay": t.weight_decay}, {"params": no_decay, "weight_decay": 0.0}]
@@ -321,6 +321,151 @@ def _setup_device(cfg: ExperimentConfig, info: DistInfo) -> torch.device:
     return torch.device("cpu")
 
 
+@dataclass(frozen=True)
+class _Precision:
+    amp: bool
+    dtype: torch.dtype
+    channels_last: bool
+
+
+def _prepare_run_dir(cfg: ExperimentConfig, info: DistInfo, resume: bool) -> Path:
+    run_dir = cfg.run_dir
+    if info.is_main:
+        run_dir.mkdir(parents=True, exist_ok=True)
+        if not resume and (run_dir / LAST).exists():
+            raise ValueError(f"{run_dir / LAST} exists: pass --resume to continue it, or choose another name=")
+        save_config(cfg, run_dir / "config.yaml")
+    return run_dir
+
+
+def _make_loader(cfg: ExperimentConfig, frames, info: DistInfo, device: torch.device):
+    t = cfg.train
+    if len(frames) < t.batch_size:
+        raise ValueError(f"only {len(frames)} training frames for batch size {t.batch_size}")
+    dataset = TrainingDataset(frames, cfg, train=True)
+    sampler = None
+    if info.enabled:
+        from torch.utils.data.distributed import DistributedSampler
+
+        sampler = DistributedSampler(dataset, info.world_size, info.rank, shuffle=True, seed=t.seed)
+    loader = DataLoader(
+        dataset, batch_size=t.batch_size, shuffle=sampler is None, sampler=sampler,
+        num_workers=cfg.data.workers, drop_last=True, pin_memory=device.type == "cuda",
+        persistent_workers=cfg.data.workers > 0,
+    )  # fmt: skip
+    return loader, sampler
+
+
+def _restore(state: LoopState, path: Path) -> None:
+    if not path.exists():
+        raise FileNotFoundError(f"--resume: no checkpoint {path}")
+    saved = load_training_state(path, state.model, state.optimizer, state.scaler, map_location=state.device)
+    for k in ("step", "epoch", "images", "train_time_s", "wall_time_s", "best_metric"):
+        setattr(state, k, saved.get(k, getattr(state, k)))
+    state.last_metrics = saved.get("metrics") or {}
+    log.info("resumed %s at step %d, epoch %d, %.1f training minutes", path, state.step,
+             state.epoch, state.train_time_s / 60)
+
+
+def _train_step(state: LoopState, batch: dict, prec: _Precision) -> tuple[float, dict, float]:
+    """One optimisation step; returns (loss, loss terms, lr)."""
+    cfg, t = state.cfg, state.cfg.train
+    lr = t.lr * lr_factor(cfg, state)
+    for g in state.optimizer.param_groups:
+        g["lr"] = lr
+    batch = _to_device(batch, state.device, prec.channels_last)
+    with torch.autocast(state.device.type, dtype=prec.dtype, enabled=prec.amp):
+        out = state.model(batch["image"])
+    loss, terms = centerpose_loss(out, batch, t.loss_weights)
+    state.optimizer.zero_grad(set_to_none=True)
+    state.scaler.scale(loss).backward()
+    if t.grad_clip > 0:
+        state.scaler.unscale_(state.optimizer)
+        torch.nn.utils.clip_grad_norm_(state.model.parameters(), t.grad_clip)
+    state.scaler.step(state.optimizer)
+    state.scaler.update()
+    value = float(loss.detach())
+    if not math.isfinite(value):
+        raise FloatingPointError(f"loss is {value} at step {state.step}: {terms}")
+    return value, terms, lr
+
+
+def _stop_reached(state: LoopState) -> bool:
+    """Stop condition; under DDP the ranks agree (any rank's time budget or SIGTERM stops all)."""
+    t = state.cfg.train
+    stop = (
+        state.stop or state.epoch >= t.epochs
+        or (t.max_steps > 0 and state.step >= t.max_steps)
+        or (t.time_budget_min > 0 and state.train_time_s >= 60.0 * t.time_budget_min)
+    )  # fmt: skip
+    if state.dist.enabled:
+        stop = all_reduce_mean(float(stop), state.dist, state.device) > 0
+    return stop
+
+
+class _StepLogger:
+    """Per-step bookkeeping: counters, CSV/TensorBoard rows every ``log_every``, tqdm bar."""
+
+    def __init__(self, state: LoopState, csv_log: CsvLog | None, tb: _TensorBoard, steps_per_epoch: int):
+        t = state.cfg.train
+        self.state, self.csv, self.tb = state, csv_log, tb
+        self.by_time = t.time_budget_min > 0 and t.max_steps <= 0
+        if self.by_time:  # progress in training minutes of the budget
+            self.bar = _progress(t.time_budget_min, state.train_time_s / 60, state.dist.is_main, "min")
+        else:
+            total = t.max_steps if t.max_steps > 0 else t.epochs * steps_per_epoch
+            self.bar = _progress(total, state.step, state.dist.is_main, "step")
+        self.window_imgs, self.window_t, self.loss = 0, 0.0, math.nan
+
+    def record(self, n: int, dt: float, loss: float, terms: dict, lr: float, wall0: float) -> None:
+        s, t = self.state, self.state.cfg.train
+        s.step += 1
+        s.images += n
+        s.train_time_s += dt
+        s.wall_time_s = time.monotonic() - wall0
+        self.window_imgs += n
+        self.window_t += dt
+        self.loss = loss
+        if s.step % t.log_every == 0 or s.step == 1:
+            self.loss = all_reduce_mean(loss, s.dist, s.device)
+            row = {"step": s.step, "epoch": s.epoch, "train_min": s.train_time_s / 60,
+                   "wall_min": s.wall_time_s / 60, "images": s.images, "lr": lr,
+                   "img_per_s": self.window_imgs / max(self.window_t, 1e-9), "loss": self.loss, **terms}
+            if self.csv is not None:
+                self.csv.write(row)
+            self.tb.scalars("train", {k: v for k, v in row.items() if k != "step"}, s.step)
+            self.window_imgs, self.window_t = 0, 0.0
+        if self.bar is not None:
+            self.bar.update(dt / 60.0 if self.by_time else 1)
+            self.bar.set_postfix({"loss": f"{self.loss:.3f}", "ep": s.epoch, "step": s.step}, refresh=False)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
+
+
+def _run_epochs(state: LoopState, loader, sampler, prec: _Precision, hooks: list[Hook],
+                logger: _StepLogger, wall0: float) -> None:
+    state.model.train()
+    while not _stop_reached(state):
+        if sampler is not None:
+            sampler.set_epoch(state.epoch)
+        t0 = time.monotonic()
+        for batch in loader:  # step time includes waiting for data, excludes hooks
+            loss, terms, lr = _train_step(state, batch, prec)
+            n = batch["image"].shape[0] * state.dist.world_size
+            logger.record(n, time.monotonic() - t0, loss, terms, lr, wall0)
+            for h in hooks:
+                h.after_step(state)
+            if _stop_reached(state):
+                return
+            t0 = time.monotonic()
+        state.epoch += 1
+        for h in hooks:
+            h.after_epoch(state)
+
+
 def train(cfg: ExperimentConfig, resume: bool = False, hooks: list[Hook] | None = None,
           train_frames=None, val_frames=None) -> TrainResult:
     """Train ``cfg`` into ``cfg.run_dir`` (see module docstring).
@@ -337,164 +482,70 @@ def train(cfg: ExperimentConfig, resume: bool = False, hooks: list[Hook] | None 
         torch.set_num_threads(t.num_threads)
     torch.manual_seed(t.seed + info.rank)
     np.random.seed(t.seed + info.rank)
-    run_dir = cfg.run_dir
-    last_path = run_dir / LAST
-    if info.is_main:
-        run_dir.mkdir(parents=True, exist_ok=True)
-        if not resume and last_path.exists():
-            raise ValueError(f"{last_path} exists: pass --resume to continue it, or choose another name=")
-        save_config(cfg, run_dir / "config.yaml")
-
+    run_dir = _prepare_run_dir(cfg, info, resume)
     if train_frames is None:
         if not cfg.data.train:
             raise ValueError("data.train: no training data given (set data.train=[path, ...])")
         train_frames = load_frames(cfg.data.train)
     if val_frames is None and cfg.data.val and info.is_main:
         val_frames = load_frames(cfg.data.val, max_frames=cfg.data.val_max_frames)
-    if len(train_frames) < t.batch_size:
-        raise ValueError(f"only {len(train_frames)} training frames for batch size {t.batch_size}")
-    dataset = TrainingDataset(train_frames, cfg, train=True)
-    sampler = None
-    if info.enabled:
-        from torch.utils.data.distributed import DistributedSampler
-
-        sampler = DistributedSampler(dataset, info.world_size, info.rank, shuffle=True, seed=t.seed)
-    loader = DataLoader(
-        dataset, batch_size=t.batch_size, shuffle=sampler is None, sampler=sampler,
-        num_workers=cfg.data.workers, drop_last=True, pin_memory=device.type == "cuda",
-        persistent_workers=cfg.data.workers > 0,
-    )  # fmt: skip
+    loader, sampler = _make_loader(cfg, train_frames, info, device)
 
     cuda = device.type == "cuda"
-    channels_last = cuda and t.channels_last
+    prec = _Precision(
+        amp=cuda and t.amp,
+        dtype=torch.bfloat16 if cuda and torch.cuda.is_bf16_supported() else torch.float16,
+        channels_last=cuda and t.channels_last,
+    )
     model = build_model(cfg.model).to(device)
-    if channels_last:
+    if prec.channels_last:
         model = model.to(memory_format=torch.channels_last)
     optimizer = make_optimizer(cfg, model)
-    amp_dtype = torch.bfloat16 if cuda and torch.cuda.is_bf16_supported() else torch.float16
-    use_amp = cuda and t.amp
-    scaler = torch.amp.GradScaler("cuda", enabled=use_amp and amp_dtype == torch.float16)
-
+    scaler = torch.amp.GradScaler("cuda", enabled=prec.amp and prec.dtype == torch.float16)
     state = LoopState(cfg, model, optimizer, scaler, device, info, run_dir, len(loader))
     if resume:
-        if not last_path.exists():
-            raise FileNotFoundError(f"--resume: no checkpoint {last_path}")
-        saved = load_training_state(last_path, model, optimizer, scaler, map_location=device)
-        for k in ("step", "epoch", "images", "train_time_s", "wall_time_s", "best_metric"):
-            setattr(state, k, saved.get(k, getattr(state, k)))
-        state.last_metrics = saved.get("metrics") or {}
-        log.info("resumed %s at step %d, epoch %d, %.1f training minutes", last_path, state.step,
-                 state.epoch, state.train_time_s / 60)
+        _restore(state, run_dir / LAST)
     if info.enabled:
-        model = torch.nn.parallel.DistributedDataParallel(
+        state.model = torch.nn.parallel.DistributedDataParallel(
             model, device_ids=[info.local_rank] if cuda else None
         )
-        state.model = model
 
-    train_csv = CsvLog(run_dir / "train_log.csv") if info.is_main else None
     tb = _TensorBoard(run_dir / "tb", t.tensorboard and info.is_main)
     ckpt_hook = CheckpointHook(t.checkpoint_every_min)
     val_hook = ValidationHook(val_frames or [], CsvLog(run_dir / "val_log.csv"), tb)
     all_hooks: list[Hook] = [ckpt_hook, val_hook, *(hooks or [])]
-
-    total_steps = t.max_steps if t.max_steps > 0 else t.epochs * len(loader)
-    budget_s = 60.0 * t.time_budget_min
-    if budget_s > 0 and t.max_steps <= 0:  # progress in training minutes of the budget
-        progress = _progress(t.time_budget_min, state.train_time_s / 60, info.is_main, "min")
-    else:
-        progress = _progress(total_steps, state.step, info.is_main, "step")
+    logger = _StepLogger(state, CsvLog(run_dir / "train_log.csv") if info.is_main else None, tb,
+                         len(loader))
     log.info("training %s: %d frames, %d steps/epoch, batch %d, device %s, run folder %s",
              cfg.name, len(train_frames), len(loader), t.batch_size, device, run_dir)
-
-    def done() -> bool:
-        return (
-            state.stop or state.epoch >= t.epochs
-            or (t.max_steps > 0 and state.step >= t.max_steps)
-            or (budget_s > 0 and state.train_time_s >= budget_s)
-        )  # fmt: skip
 
     def on_sigterm(signum, frame):  # graceful stop: finish the step, checkpoint, exit
         log.warning("SIGTERM: stopping after this step (checkpoint will be written)")
         state.stop = True
 
-    old_handler = signal.signal(signal.SIGTERM, on_sigterm) if _main_thread() else signal.getsignal(signal.SIGTERM)
-    model.train()
-    window_imgs, window_t, loss_val = 0, 0.0, math.nan
+    old_handler = signal.getsignal(signal.SIGTERM)
+    if _main_thread():
+        signal.signal(signal.SIGTERM, on_sigterm)
     wall0 = time.monotonic() - state.wall_time_s
     try:
-        while not done():
-            if sampler is not None:
-                sampler.set_epoch(state.epoch)
-            t0 = time.monotonic()
-            for batch in loader:  # step time includes waiting for data, excludes hooks
-                factor = lr_factor(cfg, state)
-                for g in optimizer.param_groups:
-                    g["lr"] = t.lr * factor
-                batch = _to_device(batch, device, channels_last)
-                with torch.autocast(device.type, dtype=amp_dtype, enabled=use_amp):
-                    out = model(batch["image"])
-                loss, terms = centerpose_loss(out, batch, t.loss_weights)
-                optimizer.zero_grad(set_to_none=True)
-                scaler.scale(loss).backward()
-                if t.grad_clip > 0:
-                    scaler.unscale_(optimizer)
-                    torch.nn.utils.clip_grad_norm_(model.parameters(), t.grad_clip)
-                scaler.step(optimizer)
-                scaler.update()
-                if not math.isfinite(float(loss.detach())):
-                    raise FloatingPointError(f"loss is {float(loss)} at step {state.step}: {terms}")
-                dt = time.monotonic() - t0
-                n = batch["image"].shape[0] * info.world_size
-                state.step += 1
-                state.images += n
-                state.train_time_s += dt
-                state.wall_time_s = time.monotonic() - wall0
-                window_imgs += n
-                window_t += dt
-                loss_val = float(loss.detach())
-                if state.step % t.log_every == 0 or state.step == 1:
-                    loss_val = all_reduce_mean(loss_val, info, device)
-                    row = {"step": state.step, "epoch": state.epoch,
-                           "train_min": state.train_time_s / 60, "wall_min": state.wall_time_s / 60,
-                           "images": state.images, "lr": t.lr * factor,
-                           "img_per_s": window_imgs / max(window_t, 1e-9), "loss": loss_val, **terms}
-                    if train_csv is not None:
-                        train_csv.write(row)
-                    tb.scalars("train", {k: v for k, v in row.items() if k not in ("step",)}, state.step)
-                    window_imgs, window_t = 0, 0.0
-                if progress is not None:
-                    progress.update(dt / 60.0 if budget_s > 0 and t.max_steps <= 0 else 1)
-                    post = {"loss": f"{loss_val:.3f}", "ep": state.epoch, "step": state.step}
-                    progress.set_postfix(post, refresh=False)
-                for h in all_hooks:
-                    h.after_step(state)
-                if done():
-                    break
-                t0 = time.monotonic()
-            else:
-                state.epoch += 1
-                for h in all_hooks:
-                    h.after_epoch(state)
-        if progress is not None:
-            progress.close()
-            progress = None
-        if val_hook.last_step != state.step:
+        _run_epochs(state, loader, sampler, prec, all_hooks, logger, wall0)
+        logger.close()
+        if val_hook.last_step != state.step and not state.stop:
             val_hook.run(state)
     finally:
-        if progress is not None:
-            progress.close()
+        logger.close()
         if _main_thread():
             signal.signal(signal.SIGTERM, old_handler)
         state.wall_time_s = time.monotonic() - wall0
         if info.is_main and state.step > 0:
             ckpt_hook.save(state)
-            save_checkpoint(run_dir / FINAL, model, cfg, half=t.save_half, **state.snapshot())
+            save_checkpoint(run_dir / FINAL, state.model, cfg, half=t.save_half, **state.snapshot())
         tb.close()
     shutdown(info)
     ips = state.images / max(state.train_time_s, 1e-9)
     log.info("done: %d steps, %.1f training min, %.2f img/s, checkpoint %s", state.step,
-             state.train_time_s / 60, ips, last_path)
-    return TrainResult(run_dir, state.step, state.epoch, state.train_time_s, ips, loss_val,
+             state.train_time_s / 60, ips, run_dir / LAST)
+    return TrainResult(run_dir, state.step, state.epoch, state.train_time_s, ips, logger.loss,
                        dict(state.last_metrics))
 
 

@@ -2,7 +2,12 @@
 
 from catpose.models.backbones import BACKBONES, Backbone, create_backbone
 from catpose.models.centerpose import CenterPoseNet, build_model
-from catpose.models.checkpoint import CheckpointError, load_checkpoint, read_checkpoint, save_checkpoint
+from catpose.models.checkpoint import (
+    CheckpointError,
+    load_checkpoint,
+    read_checkpoint,
+    save_checkpoint,
+)
 from catpose.models.heads import HEAD_SPECS, HeadSpec
 
 __all__ = [

@@ -35,6 +35,10 @@ BACKBONES = {
 _STRIDE_INDICES = {"dla34": (1, 2, 3, 4, 5)}
 
 
+class PretrainedWeightsError(RuntimeError, ValueError):
+    """ImageNet weights could not be loaded (offline, no cache): a user-facing error."""
+
+
 class Backbone(nn.Module):
     """A timm feature extractor.
 
@@ -50,7 +54,7 @@ class Backbone(nn.Module):
 
         if max_stride not in (8, 16, 32):
             raise ValueError(f"backbone {name!r}: max_stride must be 8, 16 or 32, got {max_stride}")
-        by_stride = dict(zip((2, 4, 8, 16, 32), _STRIDE_INDICES.get(name, (0, 1, 2, 3, 4))))
+        by_stride = dict(zip((2, 4, 8, 16, 32), _STRIDE_INDICES.get(name, (0, 1, 2, 3, 4)), strict=True))
         out_indices = tuple(by_stride[s] for s in (4, 8, 16, 32) if s <= max_stride)
         try:
             self.body = timm.create_model(
@@ -58,7 +62,7 @@ class Backbone(nn.Module):
             )
         except Exception as exc:  # hub download failures come in many types
             if pretrained:
-                raise RuntimeError(
+                raise PretrainedWeightsError(
                     f"backbone {name!r}: could not load ImageNet weights ({type(exc).__name__}: "
                     f"{exc}). They are downloaded from the Hugging Face hub; offline, set "
                     f"model.pretrained=false (random init) or pre-populate the timm/HF cache."

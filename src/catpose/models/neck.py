@@ -87,7 +87,7 @@ class IDAUp(nn.Module):
         self.proj = nn.ModuleList()
         self.up = nn.ModuleList()
         self.node = nn.ModuleList()
-        for c, f in zip(in_channels[1:], up_factors[1:]):
+        for c, f in zip(in_channels[1:], up_factors[1:], strict=True):
             self.proj.append(_node(c, out_channels, deform))
             self.up.append(BilinearUp(out_channels, int(f)) if f > 1 else nn.Identity())
             self.node.append(_node(out_channels, out_channels, deform))

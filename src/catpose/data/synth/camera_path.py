@@ -133,7 +133,10 @@ def orbit_path(rng: np.random.Generator, target: np.ndarray, radius: float, n_fr
         [np.cos(elev) * np.sin(az), np.sin(elev), np.cos(elev) * np.cos(az)], -1)
     eye += radius * rng.uniform(0.0, 0.06) * _wobble(rng, t, 3, (0.3, 2.0))
     eye[:, 1] = np.maximum(eye[:, 1], 0.05)
-    aim = target[None] + radius * rng.uniform(0.0, 0.15) * _wobble(rng, t, 3, (0.1, 1.0))
+    # Aim jitter; one video in five frames loosely, so the object drifts towards the borders
+    # and is sometimes cut by them (as in hand-held captures).
+    sloppy = rng.random() < 0.2
+    aim = target[None] + radius * rng.uniform(*((0.25, 0.6) if sloppy else (0.0, 0.15))) * _wobble(rng, t, 3, (0.1, 1.0))
     roll = np.deg2rad(rng.uniform(0.0, 4.0)) * _wobble(rng, t, 1, (0.1, 1.0))[:, 0]
     T = look_at_many(eye, aim, roll)
     return CameraPath(cam, T, np.round(t * 1e6))

@@ -110,6 +110,11 @@ class SynthConfig:
             raise ValueError(f"split_fractions: expected 3 non-negative numbers, got {self.split_fractions}")
         if self.image_format not in ("jpeg", "png"):
             raise ValueError(f"image_format: expected 'jpeg' or 'png', got {self.image_format!r}")
+        if not 0.0 <= self.occluder_prob <= 1.0:
+            raise ValueError(f"occluder_prob: expected a probability in [0, 1], got {self.occluder_prob}")
+        if self.max_objects > 8 or self.max_distractors > 16:
+            raise ValueError(f"at most 8 annotated objects and 16 distractors per video, got "
+                             f"max_objects={self.max_objects}, max_distractors={self.max_distractors}")
         if self.videos_per_shard < 1 or self.max_objects < 1 or self.max_distractors < 0 or self.seed < 0:
             raise ValueError("videos_per_shard and max_objects must be >= 1, max_distractors and seed >= 0")
 
@@ -188,7 +193,7 @@ class ShardJob:
 def plan(config: SynthConfig) -> list[ShardJob]:
     """Every shard of the run, in a fixed order."""
     jobs = []
-    for ci, cat in enumerate(config.categories):
+    for cat in config.categories:
         mesh_ids = [i for i, m in enumerate(config.meshes) if m.category == cat]
         counts = split_counts(config.videos, config.split_fractions)
         mesh_split = {}
@@ -219,7 +224,6 @@ def plan(config: SynthConfig) -> list[ShardJob]:
             for s in range(n_shards):
                 chunk = tuple(vids[s * config.videos_per_shard:(s + 1) * config.videos_per_shard])
                 jobs.append(ShardJob(cat, split, s, n_shards, chunk))
-        del ci
     return jobs
 
 

@@ -50,9 +50,14 @@ def get_context(threads: int | None = None):
         RendererUnavailableError: EGL is missing or cannot create an OpenGL 3.3 context.
     """
     global _CONTEXT, _CONTEXT_PID
-    if _CONTEXT is not None and _CONTEXT_PID == os.getpid():
-        return _CONTEXT
-    # A context inherited through fork() is unusable in the child: make a new one.
+    if _CONTEXT is not None:
+        if _CONTEXT_PID == os.getpid():
+            return _CONTEXT
+        # Mesa's state inherited through fork() is unusable (a new context would hang).
+        raise RendererUnavailableError(
+            f"this process (pid {os.getpid()}) was forked from pid {_CONTEXT_PID} after that one "
+            "created its OpenGL context; render in processes started with 'spawn' or 'forkserver' "
+            "(e.g. DataLoader(multiprocessing_context='spawn')), or fork before rendering anything")
     if threads is not None:
         os.environ["LP_NUM_THREADS"] = str(int(threads))
     try:
@@ -110,7 +115,7 @@ uniform vec3 u_fill_dir;
 uniform vec3 u_fill_color;
 uniform vec3 u_ambient;
 uniform vec3 u_eye;
-uniform int u_mode;          // 0 lit, 1 unlit (backdrop), 2 ground (lit + soft shadows)
+const int u_mode = MODE;     // 0 lit, 1 unlit (backdrop), 2 ground (lit + soft shadows)
 uniform float u_objid;
 uniform int u_ncast;
 uniform vec4 u_cast[8];      // centre x, centre z, half x, half z (world)
@@ -251,6 +256,34 @@ def projection_from_intrinsics(camera: Camera, near: float, far: float) -> np.nd
     return P
 
 
+def _set(prog, name: str, value) -> None:
+    """Set a uniform if the program uses it (the compiler drops unused ones)."""
+    u = prog.get(name, None)
+    if u is not None:
+        u.value = value
+
+
+def _write(prog, name: str, data: bytes) -> None:
+    u = prog.get(name, None)
+    if u is not None:
+        n = getattr(u, "array_length", 1)
+        full = 4 * u.dimension * n
+        u.write(data[:full] if len(data) > full else data)
+
+
+def _vertex_array(ctx, prog, vbo, ibo):
+    """A VAO over the interleaved (pos 3, normal 3, uv 2, material 1) floats, binding only the
+    attributes ``prog`` uses."""
+    fmt, names = [], []
+    for name, n in (("in_pos", 3), ("in_normal", 3), ("in_uv", 2), ("in_mat", 1)):
+        if prog.get(name, None) is not None:
+            fmt.append(f"{n}f")
+            names.append(name)
+        else:
+            fmt.append(f"{4 * n}x")
+    return ctx.vertex_array(prog, [(vbo, " ".join(fmt), *names)], index_buffer=ibo, index_element_size=4)
+
+
 def _f4(m: np.ndarray) -> bytes:
     return np.ascontiguousarray(np.asarray(m, dtype=np.float64).T, dtype=np.float32).tobytes()
 
@@ -267,7 +300,10 @@ class GLRenderer:
     def __init__(self, threads: int | None = None) -> None:
         self.ctx = get_context(threads)
         self.pid = os.getpid()
-        self.prog = self.ctx.program(vertex_shader=_VERTEX, fragment_shader=_FRAGMENT)
+        # One program per mode, so that llvmpipe compiles the mode's code path alone.
+        self.progs = {mode: self.ctx.program(vertex_shader=_VERTEX,
+                                             fragment_shader=_FRAGMENT.replace("MODE", str(mode)))
+                      for mode in (0, 1, 2)}
         self.id_prog = self.ctx.program(vertex_shader=_ID_VERTEX, fragment_shader=_ID_FRAGMENT)
         self._fbos: dict = {}
         self._scene: list = []
@@ -323,8 +359,8 @@ class GLRenderer:
             verts = np.concatenate([m.positions, m.normals, m.uvs, m.material[:, None].astype(np.float32)], axis=1)
             vbo = self.ctx.buffer(np.ascontiguousarray(verts, dtype=np.float32).tobytes())
             ibo = self.ctx.buffer(np.ascontiguousarray(m.faces, dtype=np.int32).tobytes())
-            vao = self.ctx.vertex_array(self.prog, [(vbo, "3f 3f 2f 1f", "in_pos", "in_normal", "in_uv", "in_mat")],
-                                        index_buffer=ibo, index_element_size=4)
+            mode = {"lit": 0, "unlit": 1, "ground": 2}[d.mode]
+            vao = _vertex_array(self.ctx, self.progs[mode], vbo, ibo)
             id_vao = self.ctx.vertex_array(self.id_prog, [(vbo, "3f 24x", "in_pos")], index_buffer=ibo,
                                            index_element_size=4)
             mats = list(d.materials) + [Material(np.ones(3))] * (MAX_MATERIALS - len(d.materials))
@@ -337,7 +373,6 @@ class GLRenderer:
                                     np.float32).tobytes(),
                 "u_texscale": np.array([mt.tex_scale for mt in mats], np.float32).tobytes(),
             }
-            mode = {"lit": 0, "unlit": 1, "ground": 2}[d.mode]
             self._scene.append(dict(vao=vao, id_vao=id_vao, vbo=vbo, ibo=ibo, uniforms=uniforms, mode=mode,
                                     T=np.asarray(d.T_world_from_obj, np.float64), id=int(d.object_id)))
         self._lighting = lighting
@@ -347,21 +382,26 @@ class GLRenderer:
     def _set_frame_uniforms(self, T_cv_from_world: np.ndarray) -> None:
         lt = self._lighting
         eye = -T_cv_from_world[:3, :3].T @ T_cv_from_world[:3, 3]
-        p = self.prog
-        p["u_light_dir"].value = tuple(np.asarray(lt.direction, float))
-        p["u_light_color"].value = tuple(np.asarray(lt.color, float))
-        p["u_fill_dir"].value = tuple(np.asarray(lt.fill_direction, float))
-        p["u_fill_color"].value = tuple(np.asarray(lt.fill_color, float))
-        p["u_eye"].value = tuple(eye)
-        p["u_tex"].value = 0
         cast = np.zeros((MAX_CASTERS, 4), np.float32)
         cast2 = np.zeros((MAX_CASTERS, 4), np.float32)
         for i, c in enumerate(self._casters):
             cast[i] = [c.center_xz[0], c.center_xz[1], c.half_xz[0], c.half_xz[1]]
             cast2[i] = [np.cos(c.yaw), np.sin(c.yaw), c.height, c.strength]
-        p["u_ncast"].value = len(self._casters)
-        p["u_cast"].write(cast.tobytes())
-        p["u_cast2"].write(cast2.tobytes())
+        values = {
+            "u_light_dir": tuple(np.asarray(lt.direction, float)),
+            "u_light_color": tuple(np.asarray(lt.color, float)),
+            "u_fill_dir": tuple(np.asarray(lt.fill_direction, float)),
+            "u_fill_color": tuple(np.asarray(lt.fill_color, float)),
+            "u_eye": tuple(eye),
+            "u_tex": 0,
+            "u_ncast": len(self._casters),
+        }
+        for mode, p in self.progs.items():
+            for name, v in values.items():
+                _set(p, name, v)
+            _set(p, "u_ambient", (lt.backdrop_gain,) * 3 if mode == 1 else tuple(np.asarray(lt.ambient, float)))
+            _write(p, "u_cast", cast.tobytes())
+            _write(p, "u_cast2", cast2.tobytes())
 
     def render(self, camera: Camera, T_cv_from_world: np.ndarray, near: float = 0.02,
                far: float = 60.0) -> tuple[np.ndarray, np.ndarray]:
@@ -385,17 +425,13 @@ class GLRenderer:
         VP = projection_from_intrinsics(camera, near, far) @ GL_FROM_CV @ T_cv_from_world
         self._set_frame_uniforms(T_cv_from_world)
         self._tex.use(0)
-        lt = self._lighting
         for item in self._scene:
-            p = self.prog
+            p = self.progs[item["mode"]]
             for k, v in item["uniforms"].items():
-                p[k].write(v)
-            p["u_mvp"].write(_f4(VP @ item["T"]))
-            p["u_model"].write(_f4(item["T"]))
-            p["u_mode"].value = item["mode"]
-            p["u_objid"].value = float(item["id"])
-            amb = (lt.backdrop_gain,) * 3 if item["mode"] == 1 else tuple(np.asarray(lt.ambient, float))
-            p["u_ambient"].value = amb
+                _write(p, k, v)
+            _write(p, "u_mvp", _f4(VP @ item["T"]))
+            _write(p, "u_model", _f4(item["T"]))
+            _set(p, "u_objid", float(item["id"]))
             item["vao"].render(moderngl.TRIANGLES)
         rgba = np.frombuffer(fbo.read(components=4), np.uint8).reshape(size[1], size[0], 4)[::-1]
         return np.ascontiguousarray(rgba[..., :3]), np.ascontiguousarray(rgba[..., 3])
@@ -428,5 +464,5 @@ def get_renderer(threads: int | None = None) -> GLRenderer:
     """The process-wide :class:`GLRenderer` (one GL context per process)."""
     global _RENDERER
     if _RENDERER is None or _RENDERER.pid != os.getpid():
-        _RENDERER = GLRenderer(threads)
+        _RENDERER = GLRenderer(threads)  # raises in a child forked after GL initialisation
     return _RENDERER

@@ -20,7 +20,15 @@ from catpose.data.synth.materials import (
     sample_material,
     surface_texture,
 )
-from catpose.data.synth.primitives import Mesh, cylinder, grid_faces, make_mesh, merge, rounded_box
+from catpose.data.synth.primitives import (
+    Mesh,
+    cylinder,
+    disc,
+    grid_faces,
+    make_mesh,
+    merge,
+    rounded_box,
+)
 from catpose.data.synth.render import Drawable, Lighting, ShadowCaster
 from catpose.data.synth.shapes import ObjectModel, rot_y
 from catpose.structures import CATEGORIES
@@ -164,7 +172,7 @@ def _table(rng: np.random.Generator, placed: list[PlacedObject], target: np.ndar
 
 
 def _backdrop(rng: np.random.Generator, center: np.ndarray, radius: float, floor_y: float = 0.0) -> Drawable:
-    segments, height = 48, radius * 1.5
+    segments, height = 48, radius * 2.0
     theta = np.linspace(0, 2 * np.pi, segments + 1)
     ys = np.array([floor_y - 0.01, height])
     pos = np.stack(np.broadcast_arrays(radius * np.sin(theta)[None], ys[:, None], radius * np.cos(theta)[None]), -1)
@@ -173,7 +181,12 @@ def _backdrop(rng: np.random.Generator, center: np.ndarray, radius: float, floor
     normals = -pos * np.array([1.0, 0.0, 1.0]) / radius
     mesh = make_mesh(pos.reshape(-1, 3), grid_faces(2, segments + 1), uv.reshape(-1, 2), 0, normals=normals.reshape(-1, 3))
     uvs = mesh.uvs * np.array([repeats, 1.0], np.float32)
-    mesh = Mesh(mesh.positions, mesh.normals, uvs, mesh.faces, mesh.material)
+    wall = Mesh(mesh.positions, mesh.normals, uvs, mesh.faces, mesh.material)
+    # A ceiling closes the top (seen when the camera is near the wall and low).
+    ceiling = disc(radius, height, False, 0, segments)
+    ceiling = Mesh(ceiling.positions, ceiling.normals, ceiling.uvs * np.float32(repeats / 2), ceiling.faces,
+                   ceiling.material)
+    mesh = merge([wall, ceiling])
     mat = Material(np.ones(3), background_texture(rng), 1.0, 1.0, 0.0, 1.0)
     T = np.eye(4)
     T[[0, 2], 3] = center[[0, 2]]

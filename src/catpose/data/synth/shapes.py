@@ -346,8 +346,43 @@ def _chair_legs(b: _Builder, rng, W, D, hs, style: str) -> None:
             b.add(segment(a, c, r_leg * 0.55, leg, 8))
 
 
+def _make_armchair(rng: np.random.Generator, seed: int) -> ObjectModel:
+    """An upholstered armchair: cushion seat on a plinth or short legs, box arms, a thick back."""
+    W, D = _u(rng, 0.6, 0.85), _u(rng, 0.6, 0.8)
+    hs, ts = _u(rng, 0.38, 0.46), _u(rng, 0.1, 0.18)
+    arm_w, arm_h = _u(rng, 0.07, 0.16), _u(rng, 0.55, 0.68)
+    tb, top = _u(rng, 0.1, 0.2), _u(rng, 0.75, 0.98)
+    r = _u(rng, 0.01, 0.04)
+    b = _Builder()
+    fabric, legs = b.slot("seat"), b.slot("legs")
+    base_h = hs - ts
+    plinth = rng.random() < 0.5
+    if plinth:
+        b.add(rounded_box([W, base_h, D], min(r, base_h / 3), fabric, center=[0, base_h / 2, 0]))
+    else:
+        leg_h = _u(rng, 0.08, 0.16)
+        b.add(rounded_box([W, base_h - leg_h, D], min(r, (base_h - leg_h) / 3), fabric,
+                          center=[0, leg_h + (base_h - leg_h) / 2, 0]))
+        for sx in (-1, 1):
+            for sz in (-1, 1):
+                b.add(tube([[sx * (W / 2 - 0.05), leg_h, sz * (D / 2 - 0.05)],
+                            [sx * (W / 2 - 0.04), 0.0, sz * (D / 2 - 0.04)]], [0.02, 0.012], legs, 8))
+    b.add(rounded_box([W - 2 * arm_w, ts, D - tb], min(r * 1.5, ts / 3), fabric, center=[0, hs - ts / 2, tb / 2]))
+    for sx in (-1, 1):
+        b.add(rounded_box([arm_w, arm_h - base_h, D], min(r, arm_w / 3), fabric,
+                          center=[sx * (W / 2 - arm_w / 2), base_h + (arm_h - base_h) / 2, 0]))
+    lean = np.deg2rad(_u(rng, 0.0, 10.0))
+    back = rounded_box([W - 2 * arm_w * _u(rng, 0.0, 1.0), top - base_h, tb], min(r * 1.5, tb / 3), fabric,
+                       center=[0, (top - base_h) / 2, 0])
+    b.add(back.transformed(rot_x(-lean), [0, base_h, -D / 2 + tb / 2]))
+    return b.build("chair", "armchair" + ("_plinth" if plinth else "_legs"), seed)
+
+
 def make_chair(rng: np.random.Generator, seed: int = -1) -> ObjectModel:
-    """Seat + back (panel, slats or spindles) + legs (4 straight/square/splayed, sled, 5-star)."""
+    """Seat + back (panel, slats or spindles) + legs (4 straight/square/splayed, sled, 5-star),
+    or an upholstered armchair (15 %)."""
+    if rng.random() < 0.15:
+        return _make_armchair(rng, seed)
     style = str(rng.choice(["round", "square", "sled", "pedestal"]))
     back_style = str(rng.choice(["panel", "slats", "spindles"])) if style != "pedestal" else "cushion"
     W, D = _u(rng, 0.38, 0.55), _u(rng, 0.38, 0.52)
