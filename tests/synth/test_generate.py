@@ -56,18 +56,22 @@ def test_resume_skips_complete_shards_and_rebuilds_missing_ones(tmp_path, render
 
 @pytest.mark.slow
 def test_a_killed_run_resumes_to_identical_bytes(tmp_path, renderer):
-    args = ["--categories", "cup", "--videos", "6", "--frames", "6", "--size", "96,128", "--seed", "5",
+    args = ["--categories", "cup", "--videos", "6", "--frames", "16", "--size", "96,128", "--seed", "5",
             "--videos-per-shard", "1", "--workers", "1", "--no-progress"]
     ref = tmp_path / "ref"
     subprocess.run([*CLI, "synth", *args, "--out", str(ref)], check=True)
-    out = tmp_path / "killed"
-    proc = subprocess.Popen([*CLI, "synth", *args, "--out", str(out)])
-    deadline = time.time() + 120
-    while time.time() < deadline and not list((out / "train").rglob("cup_train-*")):
-        time.sleep(0.05)
-    proc.kill()
-    proc.wait()
-    done = [p for p in (out / "train").rglob("cup_train-*") if not p.name.endswith(".tmp")]
+    for attempt in range(3):  # kill it after its first shard (retry if the machine was too slow to)
+        out = tmp_path / f"killed{attempt}"
+        proc = subprocess.Popen([*CLI, "synth", *args, "--out", str(out)])
+        deadline = time.time() + 120
+        while time.time() < deadline and not [
+                p for p in (out / "train").rglob("cup_train-*") if not p.name.endswith(".tmp")]:
+            time.sleep(0.01)
+        proc.kill()
+        proc.wait()
+        done = [p for p in (out / "train").rglob("cup_train-*") if not p.name.endswith(".tmp")]
+        if 0 < len(done) < 6:
+            break
     assert 0 < len(done) < 6
     subprocess.run([*CLI, "synth", *args, "--out", str(out)], check=True)
     assert _digest(out) == _digest(ref)

@@ -301,10 +301,10 @@ def write_raw_sequence(
                 q = pts.point.add()
                 q.x, q.y, q.z = (float(v) for v in p)
         pts.count = len(pts.point)
-        data = ar.SerializeToString()
+        data = ar.SerializeToString(deterministic=True)
         geometry += struct.pack("<I", len(data)) + data
 
-    _atomic_write(paths.annotation, seq.SerializeToString())
+    _atomic_write(paths.annotation, seq.SerializeToString(deterministic=True))
     _atomic_write(paths.geometry, bytes(geometry))
     _write_video(paths.video, samples, codec, fps)
     return paths

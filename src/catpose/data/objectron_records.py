@@ -134,7 +134,7 @@ def encode_example(sample: Sample, image_format: str = "png") -> bytes:
     """Serialised ``tf.train.Example`` of one frame."""
     ex = example_pb2.Example()
     fill_features(ex.features.feature, frame_features(sample, image_format))
-    return ex.SerializeToString()
+    return ex.SerializeToString(deterministic=True)
 
 
 def encode_sequence_example(samples: Sequence[Sample], image_format: str = "png") -> bytes:
@@ -156,7 +156,7 @@ def encode_sequence_example(samples: Sequence[Sample], image_format: str = "png"
             if name in feats:
                 kind, vals = feats[name]
                 fill_feature(feat, kind, vals)
-    return seq.SerializeToString()
+    return seq.SerializeToString(deterministic=True)
 
 
 def write_example_shard(

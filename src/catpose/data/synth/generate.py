@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+from catpose.data.objectron_records import write_example_shard, write_sequence_shard
 from catpose.data.synth.scene import SceneOptions
 from catpose.data.synth.video import VideoSpec, build_scene, instance_seed, render_scene
 from catpose.structures import CATEGORIES, Sample
@@ -242,38 +243,6 @@ def render_video_job(config: SynthConfig, job: VideoJob) -> list[Sample]:
         m = config.meshes[job.mesh]
         models = [load_user_mesh(m.path, m.category, m.up, m.front, m.scale, instance=job.mesh)]
     return render_scene(build_scene(spec, models), spec)
-
-
-def _canonical(message_cls, data: bytes) -> bytes:
-    """Re-serialise a proto with sorted map keys: protobuf's map order varies between processes,
-    and the same seed must give the same bytes."""
-    msg = message_cls()
-    msg.ParseFromString(data)
-    return msg.SerializeToString(deterministic=True)
-
-
-def write_example_shard(path: Path, samples: Sequence[Sample], image_format: str) -> int:
-    """The data layer's Example shard writer, with byte-deterministic records (atomic)."""
-    from catpose.data.objectron_records import encode_example
-    from catpose.data.proto import example_pb2
-    from catpose.data.tfrecord import TFRecordWriter
-
-    with TFRecordWriter(path) as w:
-        for s in samples:
-            w.write(_canonical(example_pb2.Example, encode_example(s, image_format)))
-        return w.count
-
-
-def write_sequence_shard(path: Path, videos: Sequence[Sequence[Sample]], image_format: str) -> int:
-    """The data layer's SequenceExample shard writer, byte-deterministic (atomic)."""
-    from catpose.data.objectron_records import encode_sequence_example
-    from catpose.data.proto import example_pb2
-    from catpose.data.tfrecord import TFRecordWriter
-
-    with TFRecordWriter(path) as w:
-        for v in videos:
-            w.write(_canonical(example_pb2.SequenceExample, encode_sequence_example(list(v), image_format)))
-    return sum(len(v) for v in videos)
 
 
 def render_shard(config: SynthConfig, job: ShardJob, out: Path) -> int:
