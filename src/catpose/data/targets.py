@@ -112,6 +112,13 @@ def _corners_px(obj: ObjectAnnotation, sample: Sample, angle: float, stride: int
     return np.asarray(kp, dtype=np.float64) / stride
 
 
+def _to_half_keep_peaks(a: np.ndarray) -> np.ndarray:
+    """float32 → float16 where only the exact peaks are 1 (the focal loss's positives)."""
+    h = a.astype(np.float16)
+    h[(a < 1) & (h == 1)] = np.float16(1 - 2**-11)
+    return h
+
+
 def build_targets(sample: Sample, cfg: ExperimentConfig) -> dict[str, np.ndarray]:
     """Targets for ``sample`` whose image is the network input (see module docstring)."""
     W, H = cfg.model.input_size
@@ -136,7 +143,7 @@ def build_targets(sample: Sample, cfg: ExperimentConfig) -> dict[str, np.ndarray
         "sym": np.zeros(K, np.float32),
     }
     vt = {
-        "hm_hp_v": np.zeros((V, 8, h, w), np.float16 if V > 1 else np.float32),
+        "hm_hp_v": np.zeros((V, 8, h, w), np.float32),
         "hps_v": np.zeros((V, K, 16), np.float32),
         "hps_mask_v": np.zeros((V, K, 16), np.float32),
         "hp_ind_v": np.zeros((V, K, 8), np.int64),
@@ -191,7 +198,8 @@ def build_targets(sample: Sample, cfg: ExperimentConfig) -> dict[str, np.ndarray
             vt["hp_offset_v"][v, k][~vis] = 0
         k += 1
     for key, arr in vt.items():
-        t[key[:-2]] = arr[0].astype(np.float32) if arr.dtype == np.float16 else arr[0]
+        t[key[:-2]] = arr[0]
     if V > 1:
         t.update(vt)
+        t["hm_hp_v"] = _to_half_keep_peaks(vt["hm_hp_v"])
     return t

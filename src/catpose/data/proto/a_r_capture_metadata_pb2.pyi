@@ -1,11 +1,9 @@
-from collections.abc import Iterable as _Iterable
-from collections.abc import Mapping as _Mapping
-from typing import ClassVar as _ClassVar
-
-from google.protobuf import descriptor as _descriptor
-from google.protobuf import message as _message
 from google.protobuf.internal import containers as _containers
 from google.protobuf.internal import enum_type_wrapper as _enum_type_wrapper
+from google.protobuf import descriptor as _descriptor
+from google.protobuf import message as _message
+from collections.abc import Iterable as _Iterable, Mapping as _Mapping
+from typing import ClassVar as _ClassVar, Optional as _Optional, Union as _Union
 
 DESCRIPTOR: _descriptor.FileDescriptor
 
@@ -43,7 +41,7 @@ class ARCamera(_message.Message):
         roll: float
         pitch: float
         yaw: float
-        def __init__(self, roll: float | None = ..., pitch: float | None = ..., yaw: float | None = ...) -> None: ...
+        def __init__(self, roll: _Optional[float] = ..., pitch: _Optional[float] = ..., yaw: _Optional[float] = ...) -> None: ...
     TRACKING_STATE_FIELD_NUMBER: _ClassVar[int]
     TRACKING_STATE_REASON_FIELD_NUMBER: _ClassVar[int]
     TRANSFORM_FIELD_NUMBER: _ClassVar[int]
@@ -62,7 +60,7 @@ class ARCamera(_message.Message):
     intrinsics: _containers.RepeatedScalarFieldContainer[float]
     projection_matrix: _containers.RepeatedScalarFieldContainer[float]
     view_matrix: _containers.RepeatedScalarFieldContainer[float]
-    def __init__(self, tracking_state: ARCamera.TrackingState | str | None = ..., tracking_state_reason: ARCamera.TrackingStateReason | str | None = ..., transform: _Iterable[float] | None = ..., euler_angles: ARCamera.EulerAngles | _Mapping | None = ..., image_resolution_width: int | None = ..., image_resolution_height: int | None = ..., intrinsics: _Iterable[float] | None = ..., projection_matrix: _Iterable[float] | None = ..., view_matrix: _Iterable[float] | None = ...) -> None: ...
+    def __init__(self, tracking_state: _Optional[_Union[ARCamera.TrackingState, str]] = ..., tracking_state_reason: _Optional[_Union[ARCamera.TrackingStateReason, str]] = ..., transform: _Optional[_Iterable[float]] = ..., euler_angles: _Optional[_Union[ARCamera.EulerAngles, _Mapping]] = ..., image_resolution_width: _Optional[int] = ..., image_resolution_height: _Optional[int] = ..., intrinsics: _Optional[_Iterable[float]] = ..., projection_matrix: _Optional[_Iterable[float]] = ..., view_matrix: _Optional[_Iterable[float]] = ...) -> None: ...
 
 class ARPlaneAnchor(_message.Message):
     __slots__ = ("identifier", "transform", "alignment", "center", "extent")
@@ -82,7 +80,7 @@ class ARPlaneAnchor(_message.Message):
         x: float
         y: float
         z: float
-        def __init__(self, x: float | None = ..., y: float | None = ..., z: float | None = ...) -> None: ...
+        def __init__(self, x: _Optional[float] = ..., y: _Optional[float] = ..., z: _Optional[float] = ...) -> None: ...
     IDENTIFIER_FIELD_NUMBER: _ClassVar[int]
     TRANSFORM_FIELD_NUMBER: _ClassVar[int]
     ALIGNMENT_FIELD_NUMBER: _ClassVar[int]
@@ -93,7 +91,7 @@ class ARPlaneAnchor(_message.Message):
     alignment: ARPlaneAnchor.Alignment
     center: ARPlaneAnchor.PlaneVector
     extent: ARPlaneAnchor.PlaneVector
-    def __init__(self, identifier: str | None = ..., transform: _Iterable[float] | None = ..., alignment: ARPlaneAnchor.Alignment | str | None = ..., center: ARPlaneAnchor.PlaneVector | _Mapping | None = ..., extent: ARPlaneAnchor.PlaneVector | _Mapping | None = ...) -> None: ...
+    def __init__(self, identifier: _Optional[str] = ..., transform: _Optional[_Iterable[float]] = ..., alignment: _Optional[_Union[ARPlaneAnchor.Alignment, str]] = ..., center: _Optional[_Union[ARPlaneAnchor.PlaneVector, _Mapping]] = ..., extent: _Optional[_Union[ARPlaneAnchor.PlaneVector, _Mapping]] = ...) -> None: ...
 
 class ARPointCloud(_message.Message):
     __slots__ = ("count", "point", "identifier")
@@ -105,14 +103,14 @@ class ARPointCloud(_message.Message):
         x: float
         y: float
         z: float
-        def __init__(self, x: float | None = ..., y: float | None = ..., z: float | None = ...) -> None: ...
+        def __init__(self, x: _Optional[float] = ..., y: _Optional[float] = ..., z: _Optional[float] = ...) -> None: ...
     COUNT_FIELD_NUMBER: _ClassVar[int]
     POINT_FIELD_NUMBER: _ClassVar[int]
     IDENTIFIER_FIELD_NUMBER: _ClassVar[int]
     count: int
     point: _containers.RepeatedCompositeFieldContainer[ARPointCloud.Point]
     identifier: _containers.RepeatedScalarFieldContainer[int]
-    def __init__(self, count: int | None = ..., point: _Iterable[ARPointCloud.Point | _Mapping] | None = ..., identifier: _Iterable[int] | None = ...) -> None: ...
+    def __init__(self, count: _Optional[int] = ..., point: _Optional[_Iterable[_Union[ARPointCloud.Point, _Mapping]]] = ..., identifier: _Optional[_Iterable[int]] = ...) -> None: ...
 
 class ARFrame(_message.Message):
     __slots__ = ("timestamp", "camera", "plane_anchor", "raw_feature_points")
@@ -124,4 +122,4 @@ class ARFrame(_message.Message):
     camera: ARCamera
     plane_anchor: _containers.RepeatedCompositeFieldContainer[ARPlaneAnchor]
     raw_feature_points: ARPointCloud
-    def __init__(self, timestamp: float | None = ..., camera: ARCamera | _Mapping | None = ..., plane_anchor: _Iterable[ARPlaneAnchor | _Mapping] | None = ..., raw_feature_points: ARPointCloud | _Mapping | None = ...) -> None: ...
+    def __init__(self, timestamp: _Optional[float] = ..., camera: _Optional[_Union[ARCamera, _Mapping]] = ..., plane_anchor: _Optional[_Iterable[_Union[ARPlaneAnchor, _Mapping]]] = ..., raw_feature_points: _Optional[_Union[ARPointCloud, _Mapping]] = ...) -> None: ...

@@ -1,10 +1,8 @@
-from collections.abc import Iterable as _Iterable
-from collections.abc import Mapping as _Mapping
-from typing import ClassVar as _ClassVar
-
+from google.protobuf.internal import containers as _containers
 from google.protobuf import descriptor as _descriptor
 from google.protobuf import message as _message
-from google.protobuf.internal import containers as _containers
+from collections.abc import Iterable as _Iterable, Mapping as _Mapping
+from typing import ClassVar as _ClassVar, Optional as _Optional, Union as _Union
 
 DESCRIPTOR: _descriptor.FileDescriptor
 
@@ -12,19 +10,19 @@ class BytesList(_message.Message):
     __slots__ = ("value",)
     VALUE_FIELD_NUMBER: _ClassVar[int]
     value: _containers.RepeatedScalarFieldContainer[bytes]
-    def __init__(self, value: _Iterable[bytes] | None = ...) -> None: ...
+    def __init__(self, value: _Optional[_Iterable[bytes]] = ...) -> None: ...
 
 class FloatList(_message.Message):
     __slots__ = ("value",)
     VALUE_FIELD_NUMBER: _ClassVar[int]
     value: _containers.RepeatedScalarFieldContainer[float]
-    def __init__(self, value: _Iterable[float] | None = ...) -> None: ...
+    def __init__(self, value: _Optional[_Iterable[float]] = ...) -> None: ...
 
 class Int64List(_message.Message):
     __slots__ = ("value",)
     VALUE_FIELD_NUMBER: _ClassVar[int]
     value: _containers.RepeatedScalarFieldContainer[int]
-    def __init__(self, value: _Iterable[int] | None = ...) -> None: ...
+    def __init__(self, value: _Optional[_Iterable[int]] = ...) -> None: ...
 
 class Feature(_message.Message):
     __slots__ = ("bytes_list", "float_list", "int64_list")
@@ -34,7 +32,7 @@ class Feature(_message.Message):
     bytes_list: BytesList
     float_list: FloatList
     int64_list: Int64List
-    def __init__(self, bytes_list: BytesList | _Mapping | None = ..., float_list: FloatList | _Mapping | None = ..., int64_list: Int64List | _Mapping | None = ...) -> None: ...
+    def __init__(self, bytes_list: _Optional[_Union[BytesList, _Mapping]] = ..., float_list: _Optional[_Union[FloatList, _Mapping]] = ..., int64_list: _Optional[_Union[Int64List, _Mapping]] = ...) -> None: ...
 
 class Features(_message.Message):
     __slots__ = ("feature",)
@@ -44,16 +42,16 @@ class Features(_message.Message):
         VALUE_FIELD_NUMBER: _ClassVar[int]
         key: str
         value: Feature
-        def __init__(self, key: str | None = ..., value: Feature | _Mapping | None = ...) -> None: ...
+        def __init__(self, key: _Optional[str] = ..., value: _Optional[_Union[Feature, _Mapping]] = ...) -> None: ...
     FEATURE_FIELD_NUMBER: _ClassVar[int]
     feature: _containers.MessageMap[str, Feature]
-    def __init__(self, feature: _Mapping[str, Feature] | None = ...) -> None: ...
+    def __init__(self, feature: _Optional[_Mapping[str, Feature]] = ...) -> None: ...
 
 class FeatureList(_message.Message):
     __slots__ = ("feature",)
     FEATURE_FIELD_NUMBER: _ClassVar[int]
     feature: _containers.RepeatedCompositeFieldContainer[Feature]
-    def __init__(self, feature: _Iterable[Feature | _Mapping] | None = ...) -> None: ...
+    def __init__(self, feature: _Optional[_Iterable[_Union[Feature, _Mapping]]] = ...) -> None: ...
 
 class FeatureLists(_message.Message):
     __slots__ = ("feature_list",)
@@ -63,16 +61,16 @@ class FeatureLists(_message.Message):
         VALUE_FIELD_NUMBER: _ClassVar[int]
         key: str
         value: FeatureList
-        def __init__(self, key: str | None = ..., value: FeatureList | _Mapping | None = ...) -> None: ...
+        def __init__(self, key: _Optional[str] = ..., value: _Optional[_Union[FeatureList, _Mapping]] = ...) -> None: ...
     FEATURE_LIST_FIELD_NUMBER: _ClassVar[int]
     feature_list: _containers.MessageMap[str, FeatureList]
-    def __init__(self, feature_list: _Mapping[str, FeatureList] | None = ...) -> None: ...
+    def __init__(self, feature_list: _Optional[_Mapping[str, FeatureList]] = ...) -> None: ...
 
 class Example(_message.Message):
     __slots__ = ("features",)
     FEATURES_FIELD_NUMBER: _ClassVar[int]
     features: Features
-    def __init__(self, features: Features | _Mapping | None = ...) -> None: ...
+    def __init__(self, features: _Optional[_Union[Features, _Mapping]] = ...) -> None: ...
 
 class SequenceExample(_message.Message):
     __slots__ = ("context", "feature_lists")
@@ -80,4 +78,4 @@ class SequenceExample(_message.Message):
     FEATURE_LISTS_FIELD_NUMBER: _ClassVar[int]
     context: Features
     feature_lists: FeatureLists
-    def __init__(self, context: Features | _Mapping | None = ..., feature_lists: FeatureLists | _Mapping | None = ...) -> None: ...
+    def __init__(self, context: _Optional[_Union[Features, _Mapping]] = ..., feature_lists: _Optional[_Union[FeatureLists, _Mapping]] = ...) -> None: ...

@@ -1,11 +1,9 @@
-from collections.abc import Iterable as _Iterable
-from collections.abc import Mapping as _Mapping
-from typing import ClassVar as _ClassVar
-
-from google.protobuf import descriptor as _descriptor
-from google.protobuf import message as _message
 from google.protobuf.internal import containers as _containers
 from google.protobuf.internal import enum_type_wrapper as _enum_type_wrapper
+from google.protobuf import descriptor as _descriptor
+from google.protobuf import message as _message
+from collections.abc import Iterable as _Iterable, Mapping as _Mapping
+from typing import ClassVar as _ClassVar, Optional as _Optional, Union as _Union
 
 DESCRIPTOR: _descriptor.FileDescriptor
 
@@ -23,7 +21,7 @@ class KeyPoint(_message.Message):
     confidence_radius: float
     name: str
     hidden: bool
-    def __init__(self, x: float | None = ..., y: float | None = ..., z: float | None = ..., confidence_radius: float | None = ..., name: str | None = ..., hidden: bool | None = ...) -> None: ...
+    def __init__(self, x: _Optional[float] = ..., y: _Optional[float] = ..., z: _Optional[float] = ..., confidence_radius: _Optional[float] = ..., name: _Optional[str] = ..., hidden: _Optional[bool] = ...) -> None: ...
 
 class Object(_message.Message):
     __slots__ = ("id", "category", "type", "rotation", "translation", "scale", "keypoints", "method")
@@ -61,4 +59,4 @@ class Object(_message.Message):
     scale: _containers.RepeatedScalarFieldContainer[float]
     keypoints: _containers.RepeatedCompositeFieldContainer[KeyPoint]
     method: Object.Method
-    def __init__(self, id: int | None = ..., category: str | None = ..., type: Object.Type | str | None = ..., rotation: _Iterable[float] | None = ..., translation: _Iterable[float] | None = ..., scale: _Iterable[float] | None = ..., keypoints: _Iterable[KeyPoint | _Mapping] | None = ..., method: Object.Method | str | None = ...) -> None: ...
+    def __init__(self, id: _Optional[int] = ..., category: _Optional[str] = ..., type: _Optional[_Union[Object.Type, str]] = ..., rotation: _Optional[_Iterable[float]] = ..., translation: _Optional[_Iterable[float]] = ..., scale: _Optional[_Iterable[float]] = ..., keypoints: _Optional[_Iterable[_Union[KeyPoint, _Mapping]]] = ..., method: _Optional[_Union[Object.Method, str]] = ...) -> None: ...
