@@ -233,3 +233,15 @@ def test_viewpoint_recovers_the_ray(rotvec, ray, scale):
     if np.hypot(x, z) > 1e-3:
         assert angle_errors(az, 0.0, np.degrees(np.arctan2(z, x)), 0.0)[0] < 1e-6
     assert el == pytest.approx(np.degrees(np.arctan2(y, np.hypot(x, z))), abs=1e-6)
+
+
+def test_viewpoint_of_degenerate_box_is_nan_not_an_exception():
+    from catpose.geometry import UNIT_KEYPOINTS, viewpoint_error
+    from catpose.geometry.metrics import viewpoint_batch
+
+    flat = UNIT_KEYPOINTS * [1.0, 0.0, 1.0] + [0.0, 0.0, -2.0]  # zero height
+    good = UNIT_KEYPOINTS + [0.0, 0.0, -2.0]
+    out = viewpoint_batch(np.stack([flat, good]))
+    assert np.isnan(out[0]).all() and np.allclose(out[1], [90.0, 0.0])
+    d_az, d_el = viewpoint_error(flat, good)
+    assert np.isnan(d_az) and np.isnan(d_el)

@@ -94,7 +94,7 @@ def camera_ray_batch(boxes: np.ndarray) -> np.ndarray:
         boxes: (N, 9, 3) keypoints in the camera frame.
 
     Returns:
-        (N, 3) rays (x, y, z) in the box frame (+y up, +z front).
+        (N, 3) rays (x, y, z) in the box frame (+y up, +z front); NaN for a degenerate box.
 
     Example:
         >>> camera_ray_batch(UNIT_KEYPOINTS[None] + [0.0, 0.0, -2.0]).round(12).tolist()
@@ -109,8 +109,14 @@ def camera_ray_batch(boxes: np.ndarray) -> np.ndarray:
     cam_h = np.concatenate([kp, ones], axis=-1)
     A = obj_h.transpose(0, 2, 1) @ cam_h  # (S·Vo)_h · Vc_hᵀ
     B = cam_h.transpose(0, 2, 1) @ cam_h  # Vc_h · Vc_hᵀ (symmetric)
-    M = np.linalg.solve(B, A.transpose(0, 2, 1)).transpose(0, 2, 1)  # A · B⁻¹
-    return M[:, :3, 3]
+    # Degenerate (flat or collapsed) boxes have a singular system: their ray is undefined (NaN),
+    # so a viewpoint error computed from it is a miss at every threshold.
+    ok = np.linalg.cond(B) < 1e12
+    rays = np.full((len(kp), 3), np.nan)
+    if np.any(ok):
+        M = np.linalg.solve(B[ok], A[ok].transpose(0, 2, 1)).transpose(0, 2, 1)  # A · B⁻¹
+        rays[ok] = M[:, :3, 3]
+    return rays
 
 
 def viewpoint_batch(boxes: np.ndarray) -> np.ndarray:

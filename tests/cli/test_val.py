@@ -1,0 +1,68 @@
+"""`catpose val`: a checkpoint scored on an Objectron-format shard, with an ablation table."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+import torch
+
+from catpose.cli import main
+
+
+@pytest.fixture(scope="module")
+def tiny_ckpt(tmp_path_factory):
+    from catpose.config import config_from_dict
+    from catpose.models.centerpose import build_model
+    from catpose.models.checkpoint import save_checkpoint
+
+    torch.manual_seed(0)
+    torch.set_num_threads(1)
+    cfg = config_from_dict({"model": {
+        "backbone": "mobilenetv3_small_100", "neck": "fpn", "deform": False, "neck_channels": 16,
+        "head_conv": 16, "gru": False, "input_size": [64, 96], "categories": ["cup", "shoe"],
+    }})
+    model = build_model(cfg.model).eval()
+    path = tmp_path_factory.mktemp("ckpt") / "tiny.pt"
+    save_checkpoint(path, model, cfg, step=0)
+    return path
+
+
+@pytest.fixture(scope="module")
+def shard(tmp_path_factory):
+    from catpose.data import write_example_shard
+    from catpose.data.fixtures import make_fixture_samples
+
+    samples = make_fixture_samples(4, 2, seed=0, size=(48, 64), categories=["cup", "shoe"])
+    path = tmp_path_factory.mktemp("data") / "cup_test-00000-of-00001"
+    assert write_example_shard(path, samples, image_format="png") == 4
+    return path
+
+
+def test_val_writes_reports_and_ablation(tiny_ckpt, shard, tmp_path, capsys):
+    out = tmp_path / "val"
+    rc = main(["val", "--weights", str(tiny_ckpt), "--data", str(shard), "--out", str(out),
+               "--strategy", "displacement,heatmap", "--dims", "predicted,lifting",
+               "--threshold", "0.0"])
+    assert rc == 0
+    gt = (out / "gt.jsonl").read_text().splitlines()
+    assert len(gt) == 4 and len(json.loads(gt[0])["objects"]) == 2
+    for name in ("displacement", "heatmap", "displacement+lifting", "heatmap+lifting"):
+        preds = [json.loads(line) for line in (out / f"pred_{name}.jsonl").read_text().splitlines()]
+        assert len(preds) == 4
+        assert sum(len(p["objects"]) for p in preds) > 0  # threshold 0 → detections
+        assert (out / name / "metrics.json").is_file()
+    table = (out / "ablation.md").read_text()
+    assert "| heatmap+lifting |" in table and "| cup | shoe | Mean |" in table
+    assert "AP @ 0.5 3D IoU" in capsys.readouterr().out
+
+
+def test_val_bad_arguments(tiny_ckpt, shard, tmp_path, capsys):
+    assert main(["val", "--weights", str(tiny_ckpt), "--data", str(shard), "--out", str(tmp_path),
+                 "--strategy", "nearest"]) == 2
+    assert "unknown 'nearest'" in capsys.readouterr().err
+    assert main(["val", "--weights", str(tiny_ckpt), "--data", str(tmp_path / "nope"),
+                 "--out", str(tmp_path)]) == 2
+    assert "no such file or folder" in capsys.readouterr().err
+    assert main(["val", "--weights", str(tmp_path / "missing.pt"), "--data", str(shard),
+                 "--out", str(tmp_path)]) == 2
