@@ -56,7 +56,7 @@ def test_eval_cli_bad_input_exits_2(tmp_path, capsys):
 
 
 def test_demo_runs(tmp_path, capsys):
-    assert run_demo(tmp_path / "demo") == 0
+    assert run_demo(tmp_path / "demo", estimator=False) == 0
     out = capsys.readouterr().out
     assert "Mean" in out and "AP @ 10° elevation" in out
-    assert (tmp_path / "demo" / "metrics.json").is_file()
+    assert (tmp_path / "demo" / "evaluator" / "metrics.json").is_file()

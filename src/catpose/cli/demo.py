@@ -1,20 +1,87 @@
-"""``catpose demo --out DIR``: evaluate the bundled example and print the results table."""
+"""``catpose demo --out DIR``: the main job on an embedded default.
+
+1. **Estimator**: renders a few frames of *unseen* synthetic cup and shoe instances (test-split
+   instance seeds the bundled model never saw), runs the bundled estimator
+   (``catpose/assets/weights/cpu_cup_shoe/best.pt``, produced by ``catpose train --config
+   configs/cpu_fast.yaml``; its config and log lie beside it) with metric scale from each
+   frame's ground plane, writes overlays (ground truth in green, prediction coloured by axis), a
+   contact sheet, ``gt.jsonl`` / ``predictions.jsonl``, and prints the Objectron table.
+2. **Evaluator**: scores the bundled evaluation example (``catpose.evaluation.examples``).
+"""
 
 from __future__ import annotations
 
+import logging
+from importlib import resources
 from pathlib import Path
 
+log = logging.getLogger(__name__)
 
-def run_demo(out_dir: str | Path) -> int:
-    """Evaluate the bundled example (``catpose.evaluation.examples``), print the table and write
-    the report files to ``out_dir``. Returns an exit code (0)."""
-    from catpose.evaluation import (
-        ObjectronEvaluator,
-        evaluate_records,
-        read_jsonl,
-        summary_text,
-        write_report,
-    )
+DEMO_CATEGORIES = ("cup", "shoe")
+DEMO_SIZE = (120, 160)  # the bundled model's training frames (W, H)
+
+
+def bundled_weights() -> Path:
+    """Path of the bundled checkpoint (may not exist in a stripped install)."""
+    return Path(str(resources.files("catpose") / "assets" / "weights" / "cpu_cup_shoe" / "best.pt"))
+
+
+def run_estimator_demo(out_dir: Path, videos_per_category: int = 2, frames: int = 4,
+                       weights: Path | None = None) -> int:
+    from catpose.data.synth import RendererUnavailableError, generate_video, instance_seed
+    from catpose.evaluation import ObjectronEvaluator, write_jsonl, write_report
+    from catpose.evaluation.formats import frame_record_from_poses, frame_record_from_sample
+    from catpose.evaluation.report import summary_text
+    from catpose.inference.predictor import Predictor
+    from catpose.viz.draw_pose import draw_poses
+    from catpose.viz.overlay import GT_COLOR, contact_sheet, draw_cuboid, write_png
+
+    weights = Path(weights) if weights is not None else bundled_weights()
+    if not weights.is_file():
+        print(f"(no bundled weights at {weights}: skipping the estimator demo)")
+        return 0
+    predictor = Predictor.from_checkpoint(weights)
+    try:
+        samples = [
+            s
+            for cat in DEMO_CATEGORIES
+            for v in range(videos_per_category)
+            for s in generate_video(cat, instance_seed("test", 90_000 + v), 777 + v, frames, DEMO_SIZE,
+                                    sequence_id=f"{cat}/demo/{v}")
+        ]
+    except RendererUnavailableError as exc:
+        print(f"(synthetic renderer unavailable: {exc}; skipping the estimator demo)")
+        return 0
+    ev = ObjectronEvaluator()
+    ev.reset()
+    gt_records, pred_records, tiles, labels = [], [], [], []
+    for s in samples:
+        poses = predictor.predict(s.image, s.camera, plane=s.plane)
+        g, p = frame_record_from_sample(s), frame_record_from_poses(s, poses)
+        ev.process(g, p)
+        gt_records.append(g)
+        pred_records.append(p)
+        img = s.image.copy()
+        for obj in s.objects:
+            img = draw_cuboid(img, obj.keypoints_2d, GT_COLOR, thickness=1, draw_indices=False)
+        img = draw_poses(img, poses, s.camera, thickness=1)
+        write_png(out_dir / "overlays" / f"{s.sequence_id.replace('/', '_')}_{s.frame_id:03d}.png", img)
+        tiles.append(img)
+        labels.append(f"{s.sequence_id} #{s.frame_id}: {len(poses)} det")
+    write_jsonl(out_dir / "gt.jsonl", gt_records)
+    write_jsonl(out_dir / "predictions.jsonl", pred_records)
+    write_png(out_dir / "contact_sheet.png", contact_sheet(tiles, cols=frames, labels=labels))
+    result = ev.evaluate()
+    print(f"Estimator ({weights.parent.name}, bundled) on {len(samples)} frames of unseen synthetic "
+          f"{' and '.join(DEMO_CATEGORIES)} instances:\n")
+    print(summary_text(result, "ranked"))
+    write_report(result, out_dir, "ranked")
+    print(f"\nwrote overlays/, contact_sheet.png, gt.jsonl, predictions.jsonl and the report to {out_dir}\n")
+    return 0
+
+
+def run_evaluator_demo(out_dir: Path) -> int:
+    from catpose.evaluation import ObjectronEvaluator, evaluate_records, read_jsonl, summary_text, write_report
     from catpose.evaluation.examples import EXAMPLE_GT, EXAMPLE_PRED
 
     gt = read_jsonl(EXAMPLE_GT, kind="gt")
@@ -27,9 +94,17 @@ def run_demo(out_dir: str | Path) -> int:
     return 0
 
 
+def run_demo(out_dir: str | Path, estimator: bool = True) -> int:
+    """Run both demos into ``out_dir/estimator`` and ``out_dir/evaluator``; returns an exit code."""
+    out = Path(out_dir)
+    rc = run_estimator_demo(out / "estimator") if estimator else 0
+    return rc or run_evaluator_demo(out / "evaluator")
+
+
 def register(subparsers) -> None:
-    p = subparsers.add_parser("demo", help="run the bundled demo (evaluation of a small example)")
-    p.add_argument(
-        "--out", type=Path, default=Path("runs/demo"), help="output folder (default runs/demo)"
+    p = subparsers.add_parser(
+        "demo", help="run the bundled demo (estimator on unseen synthetic objects + evaluator example)"
     )
-    p.set_defaults(func=lambda args: run_demo(args.out))
+    p.add_argument("--out", type=Path, default=Path("runs/demo"), help="output folder (default runs/demo)")
+    p.add_argument("--no-estimator", action="store_true", help="only the evaluator example")
+    p.set_defaults(func=lambda args: run_demo(args.out, estimator=not args.no_estimator))
