@@ -81,7 +81,13 @@ def run_estimator_demo(out_dir: Path, videos_per_category: int = 2, frames: int 
 
 
 def run_evaluator_demo(out_dir: Path) -> int:
-    from catpose.evaluation import ObjectronEvaluator, evaluate_records, read_jsonl, summary_text, write_report
+    from catpose.evaluation import (
+        ObjectronEvaluator,
+        evaluate_records,
+        read_jsonl,
+        summary_text,
+        write_report,
+    )
     from catpose.evaluation.examples import EXAMPLE_GT, EXAMPLE_PRED
 
     gt = read_jsonl(EXAMPLE_GT, kind="gt")
