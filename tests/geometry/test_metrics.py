@@ -245,3 +245,10 @@ def test_viewpoint_of_degenerate_box_is_nan_not_an_exception():
     assert np.isnan(out[0]).all() and np.allclose(out[1], [90.0, 0.0])
     d_az, d_el = viewpoint_error(flat, good)
     assert np.isnan(d_az) and np.isnan(d_el)
+
+
+def test_symmetric_iou_of_zero_height_box_is_zero_not_an_exception():
+    from catpose.geometry import UNIT_KEYPOINTS, symmetric_iou3d
+
+    flat = UNIT_KEYPOINTS * [1.0, 0.0, 1.0] + [0.0, 0.0, -2.0]
+    assert symmetric_iou3d(flat, UNIT_KEYPOINTS + [0.0, 0.0, -2.0]) == 0.0

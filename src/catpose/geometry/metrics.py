@@ -238,7 +238,8 @@ def symmetric_rotations(box: np.ndarray, num_angles: int = 100) -> np.ndarray:
         box: (9, 3) keypoints.
 
     Returns:
-        (num_angles, 9, 3) rotated keypoints (the first equals the input).
+        (num_angles, 9, 3) rotated keypoints (the first equals the input). A box of zero height
+        has no up axis and is returned unrotated (its IoU with anything is 0 anyway).
 
     Example:
         >>> symmetric_rotations(UNIT_KEYPOINTS, 5).shape
@@ -247,7 +248,10 @@ def symmetric_rotations(box: np.ndarray, num_angles: int = 100) -> np.ndarray:
     kp = _check_keypoints(box, "box")
     if int(num_angles) != num_angles or num_angles < 1:
         raise ValueError(f"num_angles: expected a positive integer, got {num_angles!r}")
-    rot = rotations_about_axis(kp[3] - kp[1], np.linspace(0.0, 2.0 * np.pi, int(num_angles)))
+    axis = kp[3] - kp[1]
+    if not np.linalg.norm(axis) > 1e-12:  # a box with no height (degenerate prediction)
+        return np.repeat(kp[None], int(num_angles), axis=0)  # has no up axis: nothing to rotate
+    rot = rotations_about_axis(axis, np.linspace(0.0, 2.0 * np.pi, int(num_angles)))
     centre = kp[0]
     return (kp - centre)[None] @ rot.transpose(0, 2, 1) + centre
 
