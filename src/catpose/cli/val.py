@@ -93,7 +93,7 @@ def run_val(args: argparse.Namespace) -> int:
         write_report(result, out / name, "ranked")
         results[name] = result
 
-    first = next(iter(results))
+    first = "disp_heatmap" if "disp_heatmap" in results else next(iter(results))  # the default
     print(f"catpose val: {args.weights} on {len(frames)} frames of {', '.join(args.data)}\n")
     print(f"[{first}]")
     print(summary_text(results[first], "ranked"))
