@@ -9,7 +9,7 @@ py=${PYTHON:-.venv/bin/python}
 status=0
 for b in iou read synth train latency; do
   echo "== bench_$b ($(date -u +%H:%M:%S))"
-  if ! "$py" "benchmarks/bench_$b.py" "$@" 2>"$out/$b.err" | tee "$out/$b.txt"; then
+  if ! PYTHONUNBUFFERED=1 "$py" "benchmarks/bench_$b.py" "$@" 2>"$out/$b.err" | tee "$out/$b.txt"; then
     echo "bench_$b failed (see $out/$b.err)"; status=1
   fi
 done
