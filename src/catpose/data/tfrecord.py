@@ -63,11 +63,8 @@ def _where(path: str, index: int | None, offset: int) -> str:
     return f"{path}: {rec}"
 
 
-def _read_one(f: BinaryIO, path: str, index: int | None, offset: int) -> bytes | None:
-    """Read the record whose header starts at the current position ``offset``; None at EOF."""
-    header = f.read(_HEADER.size)
-    if not header:
-        return None
+def _check_header(header: bytes, path: str, index: int | None, offset: int) -> int:
+    """Verify a record header (length + its masked CRC); returns the data length."""
     if len(header) < _HEADER.size:
         raise TFRecordError(
             f"{_where(path, index, offset)}: truncated header "
@@ -82,6 +79,15 @@ def _read_one(f: BinaryIO, path: str, index: int | None, offset: int) -> bytes |
             f"(expected 0x{expected:08x}, got 0x{length_crc:08x})",
             recoverable=False,
         )
+    return length
+
+
+def _read_one(f: BinaryIO, path: str, index: int | None, offset: int) -> bytes | None:
+    """Read the record whose header starts at the current position ``offset``; None at EOF."""
+    header = f.read(_HEADER.size)
+    if not header:
+        return None
+    length = _check_header(header, path, index, offset)
     if length > MAX_RECORD_BYTES:
         raise TFRecordError(
             f"{_where(path, index, offset)}: implausible record length {length}",
@@ -163,20 +169,7 @@ def iter_records(
 def _scan_one(f: BinaryIO, path: str, index: int, offset: int, size: int) -> int:
     """Check the header of the record at ``offset``; returns the offset of the next record."""
     f.seek(offset)
-    header = f.read(_HEADER.size)
-    if len(header) < _HEADER.size:
-        raise TFRecordError(
-            f"{_where(path, index, offset)}: truncated header (got {len(header)} of {_HEADER.size} bytes)",
-            recoverable=False,
-        )
-    length, length_crc = _HEADER.unpack(header)
-    expected = masked_crc32c(header[:8])
-    if length_crc != expected:
-        raise TFRecordError(
-            f"{_where(path, index, offset)}: length CRC mismatch "
-            f"(expected 0x{expected:08x}, got 0x{length_crc:08x})",
-            recoverable=False,
-        )
+    length = _check_header(f.read(_HEADER.size), path, index, offset)
     end = offset + record_size(length)
     if end > size:
         raise TFRecordError(
