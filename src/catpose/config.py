@@ -73,7 +73,9 @@ class ModelConfig:
     """Network layout (see :mod:`catpose.models`).
 
     Attributes:
-        categories: one centre-heatmap channel per category, in this order.
+        categories: one centre-heatmap channel per category, in this order. May list the
+            sub-class ``"mug"`` (cups with a handle get their own channel, reported as ``"cup"``;
+            ``catpose.structures.SUBCLASSES``).
         backbone: timm backbone name (``catpose.models.backbones.BACKBONES``).
         pretrained: load ImageNet weights (needs a download; off by default).
         max_stride: deepest backbone stride used (16 truncates the backbone).
@@ -106,6 +108,13 @@ class ModelConfig:
         return 4
 
     @property
+    def output_categories(self) -> tuple[str, ...]:
+        """The categories the model reports, in channel order (sub-classes merged)."""
+        from catpose.structures import class_category
+
+        return tuple(dict.fromkeys(class_category(c) for c in self.categories))
+
+    @property
     def output_size(self) -> tuple[int, int]:
         """(w, h) of the output maps."""
         return self.input_size[0] // 4, self.input_size[1] // 4
@@ -130,7 +139,9 @@ class TrainConfig:
 
     The run stops at whichever comes first of ``epochs``, ``max_steps`` (0 = unlimited) and
     ``time_budget_min`` (0 = unlimited, counted in training time: validation excluded).
-    ``save_half`` stores the weights-only ``best.pt`` / ``model.pt`` in float16. ``schedule`` is ``"step"`` (×0.1 at ``lr_steps``
+    ``save_half`` stores the weights-only ``best.pt`` / ``model.pt`` in float16.
+    ``snapshot_min`` lists training minutes at which weights-only ``snap_NNNmin.pt`` are kept
+    (for learning-speed tables). ``schedule`` is ``"step"`` (×0.1 at ``lr_steps``
     epochs, the paper's), ``"cosine"`` (with linear warmup; over ``max_steps`` if set, else
     over the time budget, else over the epochs) or ``"constant"``.
     """
@@ -153,6 +164,7 @@ class TrainConfig:
     run_root: str = "runs"
     checkpoint_every_min: float = 5.0
     save_half: bool = False
+    snapshot_min: tuple[float, ...] = ()
     log_every: int = 10
     tensorboard: bool = True
     loss_weights: LossWeights = field(default_factory=LossWeights)
@@ -274,13 +286,15 @@ def _build(cls: type, data: dict, where: str = "") -> Any:
 
 
 def _model_problems(m: ModelConfig) -> list[tuple[str, str]]:
-    from catpose.structures import CATEGORIES  # structures imports only geometry/numpy
+    from catpose.structures import MODEL_CLASSES  # structures imports only geometry/numpy
 
     out = []
     if not m.categories:
         out.append(("categories", "expected at least one category"))
-    out += [("categories", f"unknown category {c!r}{_suggest(c, list(CATEGORIES))}")
-            for c in m.categories if c not in CATEGORIES]
+    out += [("categories", f"unknown category {c!r}{_suggest(c, list(MODEL_CLASSES))}")
+            for c in m.categories if c not in MODEL_CLASSES]
+    if len(set(m.categories)) != len(m.categories):
+        out.append(("categories", f"expected each category once, got {list(m.categories)}"))
     out += [("heads", f"unknown head {h!r}{_suggest(h, list(ALL_HEADS))}")
             for h in m.heads if h not in ALL_HEADS]
     if "hm" not in m.heads:

@@ -31,6 +31,33 @@ CATEGORIES = (
 #: Categories treated as rotationally symmetric about the object's y axis (mugs excepted).
 SYMMETRIC_CATEGORIES = frozenset({"bottle", "cup"})
 
+#: Sub-classes a model may give their own centre-heatmap channel, and their category. As in
+#: CenterPose's cup/mug split: Objectron's cup class holds symmetric cups and mugs (a handle, not
+#: symmetric), which need different targets; a "mug" channel is reported as category "cup".
+SUBCLASSES = {"mug": "cup"}
+
+#: What ``model.categories`` may list: the nine categories and the sub-classes.
+MODEL_CLASSES = CATEGORIES + tuple(SUBCLASSES)
+
+
+def class_category(name: str) -> str:
+    """The category a model class (heatmap channel) is reported as: ``"mug"`` → ``"cup"``."""
+    return SUBCLASSES.get(name, name)
+
+
+def annotation_class(category: str, mug: bool, classes) -> str | None:
+    """The model class an annotated object trains, or None if ``classes`` has none for it.
+
+    A mug (``mug`` flag, or category ``"mug"`` as the raw form stores it) uses the ``"mug"``
+    class where the model has one, else ``"cup"``.
+    """
+    if category == "mug" or (mug and category == "cup"):
+        for c in ("mug", "cup"):
+            if c in classes:
+                return c
+        return None
+    return category if category in classes else None
+
 ScaleSource = Literal["none", "object_height", "ground_plane", "ground_truth"]
 
 
@@ -196,6 +223,7 @@ class ObjectPose:
         keypoints_3d_cv: (9, 3) box keypoints in the OpenCV camera frame (same units as t).
         scale_source: which cue fixed the metric scale ("none" = relative, height = 1).
         frame: name of the 3D frame, always ``"opencv_camera"``.
+        subclass: the model's sub-class when it has one for this category (``"mug"``), else None.
     """
 
     category: str
@@ -208,6 +236,7 @@ class ObjectPose:
     keypoints_3d_cv: np.ndarray
     scale_source: ScaleSource = "none"
     frame: str = field(default="opencv_camera")
+    subclass: str | None = None
 
     @property
     def box_cv(self) -> Box:
@@ -229,6 +258,7 @@ class ObjectPose:
             "keypoints_3d_cv": np.asarray(self.keypoints_3d_cv).tolist(),
             "scale_source": self.scale_source,
             "frame": self.frame,
+            **({"subclass": self.subclass} if self.subclass else {}),
         }
 
 

@@ -101,6 +101,30 @@ def test_mug_has_no_variants():
     assert t["sym"][0] == 0 and np.all(t["hps_v"] == t["hps_v"][:1])
 
 
+@pytest.mark.parametrize("seed, mug", [(0, False), (1, True)])
+def test_mug_channel_of_a_cup_mug_model(seed, mug):
+    frames = make_fixture_samples(1, 1, seed=seed, size=(120, 160), categories=["cup"])
+    cfg = _cfg(("cup", "mug", "shoe"))
+    s = Augmenter(cfg.data, SIZE, train=False)(frames[0])
+    assert s.objects[0].mug == mug
+    t = build_targets(s, cfg)
+    channel = 1 if mug else 0
+    assert t["cat"][0] == channel and t["hm"][channel].max() == 1.0
+    assert t["hm"][1 - channel].max() == 0.0 and t["hm"][2].max() == 0.0
+    assert t["sym"][0] == (0 if mug else 1)  # symmetric cups keep the rotated variants
+
+
+def test_annotation_class():
+    from catpose.structures import annotation_class
+
+    assert annotation_class("cup", True, ("cup", "mug")) == "mug"
+    assert annotation_class("cup", True, ("cup", "shoe")) == "cup"  # no mug channel: a cup
+    assert annotation_class("mug", False, ("cup",)) == "cup"  # the raw form's category "mug"
+    assert annotation_class("cup", False, ("cup", "mug")) == "cup"
+    assert annotation_class("cup", True, ("shoe",)) is None
+    assert annotation_class("shoe", False, ("cup", "mug")) is None
+
+
 def test_no_variant_keys_without_symmetric_categories():
     t = build_targets(_sample(("shoe",)), _cfg(categories=("shoe",)))
     assert "hps_v" not in t and t["hm"].shape == (1, 32, 24)

@@ -30,9 +30,12 @@ def _cfg(tmp_path, **train_opts):
 
 def test_train_resume_and_outputs(painted, tmp_path):
     frames = painted(8, size=(72, 96))
-    cfg = _cfg(tmp_path)
+    cfg = _cfg(tmp_path, snapshot_min=[0.0, 1000.0])
     r = train(cfg, train_frames=frames, val_frames=frames[:2])
     run = tmp_path / "t"
+    assert [p.name for p in run.glob("snap_*.pt")] == ["snap_000min.pt"]  # 1000 min not reached
+    snap_mtime = (run / "snap_000min.pt").stat().st_mtime_ns
+    assert "optimizer" not in torch.load(run / "snap_000min.pt", weights_only=True)
     assert r.steps == 3 and (run / "last.pt").exists() and (run / "config.yaml").exists()
     assert (run / "model.pt").exists() and "optimizer" not in torch.load(run / "model.pt", weights_only=True)
     assert (run / "best.pt").exists() or "ap_iou50" in r.metrics
@@ -45,9 +48,10 @@ def test_train_resume_and_outputs(painted, tmp_path):
     assert cfg2 == cfg and extra["step"] == 3 and "optimizer" in extra
     with pytest.raises(ValueError, match="--resume"):
         train(cfg, train_frames=frames)
-    more = _cfg(tmp_path, max_steps=5)
+    more = _cfg(tmp_path, max_steps=5, snapshot_min=[0.0, 1000.0])
     r2 = train(more, resume=True, train_frames=frames)
     assert r2.steps == 5
+    assert (run / "snap_000min.pt").stat().st_mtime_ns == snap_mtime  # kept, not rewritten
     rows = list(csv.DictReader((run / "train_log.csv").open()))
     assert [int(x["step"]) for x in rows] == [1, 2, 3, 4, 5]
     assert not list(run.glob("*.tmp"))

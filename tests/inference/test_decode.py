@@ -123,3 +123,20 @@ def test_decode_config_validation():
     with pytest.raises(ValueError, match="nms_kernel"):
         DecodeConfig(nms_kernel=2)
     assert DecodeConfig().replace(pnp_method="sqpnp").pnp_method == "sqpnp"
+
+
+def test_channel_groups_give_one_detection_per_object():
+    maps = empty_maps(categories=3)  # cup, mug, shoe
+    put_object(maps, 10, 12, 0.6, KPS, cat=0)
+    put_object(maps, 10, 12, 0.8, KPS, cat=1)  # the same object, higher as a mug
+    put_object(maps, 11, 12, 0.3, KPS, cat=0)  # cup-channel shoulder next to it: suppressed
+    put_object(maps, 20, 20, 0.7, KPS, cat=2)
+    (plain,) = decode(maps, DecodeConfig())
+    assert len(plain) == 3  # separate channels: the object counted twice (shoulder NMS'd)
+    (dets,) = decode(maps, DecodeConfig(), groups=(0, 0, 1))
+    assert len(dets) == 2
+    np.testing.assert_allclose(dets.scores, [0.8, 0.7], atol=1e-6)
+    assert dets.categories.tolist() == [1, 2]  # labelled with the winning channel
+    assert dets.centers_int.tolist() == [[10, 12], [20, 20]]
+    with pytest.raises(ValueError, match="channel groups"):
+        decode(maps, DecodeConfig(), groups=(0, 1))

@@ -127,3 +127,24 @@ def test_preprocess_matches_the_training_pipeline(predictor):
     assert prep.x.shape == (1, 3, 64, 96) and prep.x.dtype == np.float32
     np.testing.assert_allclose(prep.x[0], ref.numpy(), atol=1e-5)
     np.testing.assert_allclose(prep.affine, A)
+
+
+def test_mug_subclass_is_reported_as_cup():
+    import torch
+
+    from catpose.inference.predictor import ModelInfo
+    from catpose.models.centerpose import build_model
+
+    torch.manual_seed(1)
+    cfg = tiny_config(categories=("cup", "mug", "shoe"))
+    info = ModelInfo.from_config(cfg)
+    assert info.channel_groups == (0, 0, 1)
+    assert ModelInfo.from_config(tiny_config()).channel_groups is None
+    model = build_model(cfg.model).eval()
+    with torch.no_grad():  # make the mug channel win everywhere
+        last = model.heads["hm"].body[-1]
+        last.weight.zero_()
+        last.bias[:] = torch.tensor([-4.0, 4.0, -8.0])
+    poses = Predictor(model, cfg, decode_cfg=LOW).predict(IMG, CAM)
+    assert poses and all(p.category == "cup" and p.subclass == "mug" for p in poses)
+    assert poses[0].to_json()["subclass"] == "mug"

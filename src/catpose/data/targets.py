@@ -43,7 +43,7 @@ import numpy as np
 
 from catpose.config import ExperimentConfig
 from catpose.geometry.box import Box, rotation_y
-from catpose.structures import SYMMETRIC_CATEGORIES, ObjectAnnotation, Sample
+from catpose.structures import SYMMETRIC_CATEGORIES, ObjectAnnotation, Sample, annotation_class
 
 
 def gaussian_radius(size: tuple[float, float], min_overlap: float = 0.7) -> float:
@@ -154,7 +154,8 @@ def build_targets(sample: Sample, cfg: ExperimentConfig) -> dict[str, np.ndarray
     for obj in sample.objects:
         if k >= K:
             break
-        if obj.category not in cats or np.any(obj.keypoints_3d_cv[1:, 2] <= 1e-6):
+        cls = annotation_class(obj.category, obj.mug, cats)
+        if cls is None or np.any(obj.keypoints_3d_cv[1:, 2] <= 1e-6):
             continue
         corners = obj.keypoints_2d[1:] / stride
         if not np.all(np.isfinite(corners)):
@@ -171,10 +172,10 @@ def build_targets(sample: Sample, cfg: ExperimentConfig) -> dict[str, np.ndarray
             continue
         radius = max(0, int(gaussian_radius((math.ceil(bh), math.ceil(bw)))))
         ci = np.floor(c).astype(np.int64)
-        draw_gaussian(t["hm"][cats.index(obj.category)], (ci[0], ci[1]), radius)
+        draw_gaussian(t["hm"][cats.index(cls)], (ci[0], ci[1]), radius)
         t["ind"][k] = ci[1] * w + ci[0]
         t["mask"][k] = 1
-        t["cat"][k] = cats.index(obj.category)
+        t["cat"][k] = cats.index(cls)
         t["reg"][k] = c - ci
         t["wh"][k] = (bw, bh)
         t["scale"][k] = obj.scale / obj.scale[1]

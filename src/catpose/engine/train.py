@@ -8,6 +8,7 @@
     last.pt          full training state (atomic; every ``checkpoint_every_min`` and at the end)
     best.pt          weights only, best ``eval.metric`` so far (float16 if ``train.save_half``)
     model.pt         weights only, the final model (float16 if ``train.save_half``)
+    snap_NNNmin.pt   weights only, at each ``train.snapshot_min`` minute of training time
     tb/              TensorBoard events (if tensorboard is installed and enabled)
 
 Time is counted as *training time* (validation and checkpointing excluded), saved in the
@@ -197,6 +198,33 @@ class CheckpointHook:
         pass
 
 
+class SnapshotHook:
+    """Weights-only ``snap_NNNmin.pt`` when training time first reaches each of ``minutes``.
+
+    For learning-speed tables: the snapshots are scored afterwards on a held-out split, so model
+    selection (``best.pt``, on ``data.val``) never sees the test frames. Snapshots already on
+    disk are not rewritten after a resume.
+    """
+
+    def __init__(self, minutes) -> None:
+        self.pending = sorted(float(m) for m in minutes)
+
+    @staticmethod
+    def path(run_dir: Path, minute: float) -> Path:
+        return run_dir / f"snap_{minute:03.0f}min.pt"
+
+    def after_step(self, s: LoopState) -> None:
+        while self.pending and s.train_time_s >= 60.0 * self.pending[0]:
+            m = self.pending.pop(0)
+            target = self.path(s.run_dir, m)
+            if s.dist.is_main and not target.exists():
+                save_checkpoint(target, s.model, s.cfg, half=s.cfg.train.save_half, **s.snapshot())
+                log.info("snapshot %s at %.1f train min", target.name, s.train_time_s / 60)
+
+    def after_epoch(self, s: LoopState) -> None:
+        pass
+
+
 class ValidationHook:
     """AP at 3D IoU ≥ 0.5 on validation frames with the project's predictor and evaluator.
 
@@ -281,7 +309,7 @@ def evaluate_model(model: torch.nn.Module, cfg: ExperimentConfig, frames, device
     res = ev.evaluate()
     ap = res.ap("iou3d")
     out = {"ap_iou50": float(ap.get("mean", math.nan))}
-    for c in cfg.model.categories:
+    for c in cfg.model.output_categories:
         if c in ap:
             out[f"ap_iou50_{c}"] = float(ap[c])
     for key, metric in (("ap_2d", "error_2d"), ("ap_azimuth", "azimuth")):
@@ -513,7 +541,7 @@ def train(cfg: ExperimentConfig, resume: bool = False, hooks: list[Hook] | None 
     tb = _TensorBoard(run_dir / "tb", t.tensorboard and info.is_main)
     ckpt_hook = CheckpointHook(t.checkpoint_every_min)
     val_hook = ValidationHook(val_frames or [], CsvLog(run_dir / "val_log.csv"), tb)
-    all_hooks: list[Hook] = [ckpt_hook, val_hook, *(hooks or [])]
+    all_hooks: list[Hook] = [ckpt_hook, val_hook, SnapshotHook(t.snapshot_min), *(hooks or [])]
     logger = _StepLogger(state, CsvLog(run_dir / "train_log.csv") if info.is_main else None, tb,
                          len(loader))
     log.info("training %s: %d frames, %d steps/epoch, batch %d, device %s, run folder %s",

@@ -13,7 +13,7 @@ required; ``reg`` (B, 2), ``wh`` (B, 2), ``hm_hp`` (B, 8) logits, ``hp_offset`` 
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -123,7 +123,34 @@ def _optional(outputs: Mapping[str, torch.Tensor], name: str, channels: int) -> 
     return _require(outputs, name, channels)
 
 
-def decode(outputs: Mapping[str, torch.Tensor], cfg: DecodeConfig | None = None) -> list[Detections]:
+def merge_channel_groups(heat: torch.Tensor, groups: Sequence[int]) -> tuple[torch.Tensor, torch.Tensor]:
+    """Merge heatmap channels that report the same category (e.g. cup and mug).
+
+    Args:
+        heat: (B, C, h, w) scores.
+        groups: (C,) group id of each channel, ids 0..G−1.
+
+    Returns:
+        merged (B, G, h, w), the maximum over each group's channels, and channel (B, G, h, w)
+        int64, the channel that gave it.
+    """
+    g = torch.as_tensor(list(groups), dtype=torch.int64)
+    if g.numel() != heat.shape[1]:
+        raise ValueError(f"decode: {g.numel()} channel groups for a heatmap of {heat.shape[1]} channels")
+    n = int(g.max()) + 1
+    merged, channel = [], []
+    for k in range(n):
+        idx = torch.nonzero(g == k).flatten()
+        if idx.numel() == 0:
+            raise ValueError(f"decode: channel group {k} has no channel (groups {list(groups)})")
+        v, a = heat[:, idx].max(dim=1)
+        merged.append(v)
+        channel.append(idx[a])
+    return torch.stack(merged, 1), torch.stack(channel, 1)
+
+
+def decode(outputs: Mapping[str, torch.Tensor], cfg: DecodeConfig | None = None,
+           groups: Sequence[int] | None = None) -> list[Detections]:
     """Decode a batch of head maps into one :class:`Detections` per image.
 
     Steps: sigmoid of ``hm``, 3x3 max-pool NMS, top-K over categories and pixels, keep
@@ -133,6 +160,10 @@ def decode(outputs: Mapping[str, torch.Tensor], cfg: DecodeConfig | None = None)
     Args:
         outputs: head maps, each (B, D, h, w) (torch tensors or numpy arrays).
         cfg: decoding options (defaults when None).
+        groups: (C,) group id per ``hm`` channel; channels of one group (sub-classes of one
+            category) share NMS and top-K, so one object gives one detection, labelled with
+            the channel of the highest score (:func:`merge_channel_groups`). None: every
+            channel on its own.
 
     Returns:
         B :class:`Detections`, in output-map pixels.
@@ -149,8 +180,15 @@ def decode(outputs: Mapping[str, torch.Tensor], cfg: DecodeConfig | None = None)
         wh = _optional(outputs, "wh", 2)
         scale = _optional(outputs, "scale", 3)
 
-        heat = peak_nms(torch.sigmoid(hm), cfg.nms_kernel)
+        heat = torch.sigmoid(hm)
+        channel = None
+        if groups is not None:
+            heat, channel = merge_channel_groups(heat, groups)
+        heat = peak_nms(heat, cfg.nms_kernel)
         scores, cats, pix = topk_peaks(heat, cfg.max_objects)
+        if channel is not None:  # group index → the channel that won at that pixel
+            hw = h * w
+            cats = torch.gather(channel.reshape(b, -1), 1, cats * hw + pix)
         xs = (pix % w).float()
         ys = (pix // w).float()
         centers_int = torch.stack([xs, ys], dim=-1)  # (B, K, 2)

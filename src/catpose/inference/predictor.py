@@ -34,7 +34,7 @@ from catpose.inference.pose import (
     solve_pnp,
     solve_pose_sampling,
 )
-from catpose.structures import ObjectPose, Plane
+from catpose.structures import SUBCLASSES, ObjectPose, Plane, class_category
 
 log = logging.getLogger(__name__)
 
@@ -72,6 +72,15 @@ class ModelInfo:
             heads=tuple(m.heads),
             output_stride=int(getattr(m, "output_stride", 4)),
         )
+
+    @property
+    def channel_groups(self) -> tuple[int, ...] | None:
+        """Group id of each centre-heatmap channel when sub-classes share a category, else None."""
+        cats = [class_category(c) for c in self.categories]
+        if len(set(cats)) == len(cats):
+            return None
+        order = list(dict.fromkeys(cats))
+        return tuple(order.index(c) for c in cats)
 
     def to_dict(self) -> dict:
         return {
@@ -301,7 +310,7 @@ class Predictor:
             outputs: head maps of one image (batch size 1).
             affine: (2, 3) image px → network input px (from :meth:`preprocess`).
         """
-        dets = decode(outputs, self.decode_cfg)[0]
+        dets = decode(outputs, self.decode_cfg, self.info.channel_groups)[0]
         stride = self._stride(outputs)
         corrs = [
             select_keypoints(dets, i, self.decode_cfg).mapped(lambda p: output_to_image(p, affine, stride))
@@ -332,10 +341,11 @@ class Predictor:
             scale = sol.dims * factor
             t = sol.translation_cv * factor
             kp3 = sol.keypoints_3d_cv * factor
-            cat = int(dets.categories[i])
+            cls = self.info.categories[int(dets.categories[i])]
             poses.append(
                 ObjectPose(
-                    category=self.info.categories[cat] if cat < len(self.info.categories) else str(cat),
+                    category=class_category(cls),
+                    subclass=cls if cls in SUBCLASSES else None,
                     score=float(dets.scores[i]),
                     rotation_cv=sol.rotation_cv,
                     translation_cv=t,

@@ -27,7 +27,8 @@ def draw_pose(image: np.ndarray, pose: ObjectPose, camera: Camera, thickness: in
         kp = np.asarray(pose.keypoints_2d, dtype=np.float64)
         top = kp[np.argmin(kp[:, 1])]
         if np.all(np.isfinite(top)):
-            out = draw_label(out, f"{pose.category} {pose.score:.2f}", (top[0], max(12.0, top[1] - 4)))
+            name = f"{pose.category} ({pose.subclass})" if pose.subclass else pose.category
+            out = draw_label(out, f"{name} {pose.score:.2f}", (top[0], max(12.0, top[1] - 4)))
     return out
 
 
