@@ -2,7 +2,7 @@
 # the synthetic cups) get their own centre-heatmap channel and plain targets, symmetric cups keep
 # the 12-variant min-loss; both are reported as "cup". Diagnosis that motivated it (docs/results.md):
 # with one cup channel the model got the mugs' y axis right but their yaw (handle side) wrong and
-# their boxes 10-40% too small. 120-minute budget with weights-only snapshots for the
+# their boxes 10-40% too small. 150-minute budget (the issue's limit) with weights-only snapshots for the
 # learning-speed table (scored afterwards on the test split).
 # Fast-learning CPU config (2 cores): learning speed, not epochs, is the budget.
 # ResNet-18 truncated at stride 16 (layers 1-3, 3M params), DLA-up/IDA-up neck with plain conv,
@@ -35,7 +35,7 @@ model:
 train:
   batch_size: 16
   epochs: 1000
-  time_budget_min: 120
+  time_budget_min: 150
   optimizer: adamw
   lr: 1.5e-3
   weight_decay: 1.0e-4
@@ -44,7 +44,7 @@ train:
   grad_clip: 100.0
   num_threads: 2
   checkpoint_every_min: 5
-  snapshot_min: [15, 30, 60, 90, 120]
+  snapshot_min: [15, 30, 60, 90, 120, 150]
   log_every: 20
 eval:
   every_min: 15

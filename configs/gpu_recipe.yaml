@@ -13,7 +13,7 @@ data:
   workers: 14
   val_max_frames: 300
 model:
-  categories: [cup, shoe]
+  categories: [cup, mug, shoe]  # mugs (cups with a handle) on their own channel, reported as cup
   backbone: dla34
   max_stride: 16
   neck: dla_up

@@ -7,7 +7,9 @@
 #
 # Environment (defaults): CATPOSE (.venv/bin/catpose, else catpose on PATH), DATA
 # (data/synth_gpu), VIDEOS per category (800), FRAMES per video (12), SIZE (240,320),
-# WORKERS (CPU cores - 2), MINUTES of training (6), NAME of the run (gpu_recipe).
+# WORKERS (CPU cores - 2), MINUTES of training (6), NAME of the run (gpu_recipe), CONFIG
+# (configs/gpu_recipe.yaml; e.g. CONFIG=configs/cpu_cup_mug_shoe.yaml trains the CPU config on
+# the GPU with the same data and budget).
 # Re-running resumes both steps: the generator skips finished shards, training continues
 # runs/$NAME/last.pt if it exists.
 set -euo pipefail
@@ -23,6 +25,7 @@ NCPU=$(nproc)
 WORKERS=${WORKERS:-$(( NCPU > 3 ? NCPU - 2 : 1 ))}
 MINUTES=${MINUTES:-6}
 NAME=${NAME:-gpu_recipe}
+CONFIG=${CONFIG:-configs/gpu_recipe.yaml}
 
 t0=$(date +%s)
 echo "== 1/2 synthesize: $VIDEOS videos x $FRAMES frames per category at $SIZE, $WORKERS workers"
@@ -33,8 +36,8 @@ echo "== data ready in $(( t1 - t0 )) s"
 
 RESUME=()
 [ -f "runs/$NAME/last.pt" ] && RESUME=(--resume)
-echo "== 2/2 train: configs/gpu_recipe.yaml, $MINUTES training minutes"
-"$CATPOSE" train --config configs/gpu_recipe.yaml "${RESUME[@]}" name="$NAME" \
+echo "== 2/2 train: $CONFIG, $MINUTES training minutes"
+"$CATPOSE" train --config "$CONFIG" "${RESUME[@]}" name="$NAME" \
   "data.train=[$DATA/train]" "data.val=[$DATA/val]" "data.workers=$WORKERS" \
   "train.time_budget_min=$MINUTES" "$@"
 t2=$(date +%s)

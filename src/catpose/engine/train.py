@@ -366,6 +366,13 @@ def _prepare_run_dir(cfg: ExperimentConfig, info: DistInfo, resume: bool) -> Pat
     return run_dir
 
 
+def _worker_ignores_sigterm(_worker_id: int) -> None:
+    """DataLoader workers leave SIGTERM to the main process: a ``kill`` of the whole process
+    group (a scheduler, ``pkill -f``) then stops training gracefully after the current step
+    instead of failing on a dead worker."""
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+
+
 def _make_loader(cfg: ExperimentConfig, frames, info: DistInfo, device: torch.device):
     t = cfg.train
     if len(frames) < t.batch_size:
@@ -380,6 +387,7 @@ def _make_loader(cfg: ExperimentConfig, frames, info: DistInfo, device: torch.de
         dataset, batch_size=t.batch_size, shuffle=sampler is None, sampler=sampler,
         num_workers=cfg.data.workers, drop_last=True, pin_memory=device.type == "cuda",
         persistent_workers=cfg.data.workers > 0,
+        worker_init_fn=_worker_ignores_sigterm if cfg.data.workers > 0 else None,
     )  # fmt: skip
     return loader, sampler
 
