@@ -34,9 +34,11 @@ def snapshots(run: Path) -> list[tuple[int, Path]]:
     return sorted(found)
 
 
-def score_run(run: Path, frames, device: torch.device) -> list[dict]:
+def score_run(run: Path, frames, device: torch.device, minutes=None) -> list[dict]:
     rows = []
     for minute, path in snapshots(run):
+        if minutes and minute not in minutes:
+            continue
         model, cfg, extra = load_checkpoint(path, map_location=device)
         metrics = evaluate_model(model.to(device), cfg, frames, device)
         rows.append({"run": run.name, "minute": minute, "train_min": extra.get("train_time_s", 0) / 60,
@@ -64,6 +66,8 @@ def main(argv=None) -> int:
     ap.add_argument("--run", action="append", required=True, type=Path, help="run folder(s) with snap_*.pt")
     ap.add_argument("--data", required=True, nargs="+", help="held-out Objectron-form data (files/folders/globs)")
     ap.add_argument("--max-frames", type=int, default=0, help="evenly subsample to this many frames (0 = all)")
+    ap.add_argument("--minutes", type=lambda s: {int(m) for m in s.split(",")}, default=None,
+                    help="only these snapshots, e.g. 60,120 (default: all)")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--out", type=Path, help="also write the table here")
     args = ap.parse_args(argv)
@@ -76,7 +80,7 @@ def main(argv=None) -> int:
     if not frames:
         print(f"error: no frames in {' '.join(args.data)}", file=sys.stderr)
         return 2
-    rows = [r for run in args.run for r in score_run(run, frames, torch.device("cpu"))]
+    rows = [r for run in args.run for r in score_run(run, frames, torch.device("cpu"), args.minutes)]
     text = table(rows, len(frames), " ".join(args.data))
     print(text)
     if args.out:

@@ -3,6 +3,8 @@ those frames (through the project's predictor + evaluator) becomes high."""
 
 from __future__ import annotations
 
+import os
+
 import pytest
 import torch
 
@@ -12,7 +14,7 @@ from catpose.engine.train import train
 
 @pytest.mark.slow
 def test_tiny_model_overfits(painted, tmp_path):
-    torch.set_num_threads(2)
+    torch.set_num_threads(int(os.environ.get("CATPOSE_TEST_THREADS", "2")))
     frames = painted(8, seed=0, size=(96, 128), categories=("cup", "shoe"))
     cfg = config_from_dict({
         "name": "overfit",
@@ -27,4 +29,4 @@ def test_tiny_model_overfits(painted, tmp_path):
     })  # fmt: skip
     result = train(cfg, train_frames=frames, val_frames=frames)
     assert result.final_loss < 1.5, result
-    assert result.metrics["ap_iou50"] >= 0.7, result.metrics
+    assert result.metrics["ap_iou50"] >= 0.9, result.metrics  # the issue's bar
