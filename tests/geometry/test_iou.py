@@ -291,3 +291,10 @@ def test_iou_properties(r1, t1, s1, r2, t2, s2):
     assert abs(ab - iou3d_reference(a, b)) < 1e-9
     vol_a, vol_b = np.prod(s1), np.prod(s2)
     assert ab <= min(vol_a, vol_b) / max(vol_a, vol_b) + 1e-9
+
+
+def test_near_equal_boxes_do_not_exceed_one():
+    # hypothesis found it: 1e-6 rad apart, the EPS-thick clipping planes gave 1.000002
+    a = Box(Rotation.from_rotvec([0.0, 0.0, 1e-6]).as_matrix(), [0, 0, 0], [1, 1, 1]).keypoints
+    b = Box(np.eye(3), [0, 0, 0], [1, 1, 1]).keypoints
+    assert 1.0 - 1e-5 < iou3d(a, b) <= 1.0 and iou3d_reference(a, b) <= 1.0

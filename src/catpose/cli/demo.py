@@ -2,8 +2,8 @@
 
 1. **Estimator**: renders a few frames of *unseen* synthetic cup and shoe instances (test-split
    instance seeds the bundled model never saw), runs the bundled estimator
-   (``catpose/assets/weights/cpu_cup_shoe/best.pt``, produced by ``catpose train --config
-   configs/cpu_fast.yaml``; its config and log lie beside it) with metric scale from each
+   (``catpose/assets/weights/cpu_cup_mug_shoe/best.pt``, produced by ``catpose train --config
+   configs/cpu_cup_mug_shoe.yaml``; its config and log lie beside it) with metric scale from each
    frame's ground plane, writes overlays (ground truth in green, prediction coloured by axis), a
    contact sheet, ``gt.jsonl`` / ``predictions.jsonl``, and prints the Objectron table.
 2. **Evaluator**: scores the bundled evaluation example (``catpose.evaluation.examples``).
@@ -23,7 +23,7 @@ DEMO_SIZE = (120, 160)  # the bundled model's training frames (W, H)
 
 def bundled_weights() -> Path:
     """Path of the bundled checkpoint (may not exist in a stripped install)."""
-    return Path(str(resources.files("catpose") / "assets" / "weights" / "cpu_cup_shoe" / "best.pt"))
+    return Path(str(resources.files("catpose") / "assets" / "weights" / "cpu_cup_mug_shoe" / "best.pt"))
 
 
 def run_estimator_demo(out_dir: Path, videos_per_category: int = 2, frames: int = 4,

@@ -9,7 +9,7 @@ seed's decoding-strategy and dimension-strategy ablations.
 
 Example::
 
-    catpose val --weights runs/cpu_cup_shoe/best.pt --data data/synth_cs/test --out runs/val
+    catpose val --weights runs/cpu_cup_mug_shoe/best.pt --data data/synth_cs/test --out runs/val
     catpose val --weights W.pt --data DIR --strategy all --dims predicted,lifting --out runs/abl
 """
 

@@ -199,7 +199,9 @@ def iou3d_reference(box_a: np.ndarray, box_b: np.ndarray) -> float:
         inter = ConvexHull(np.asarray(points)).volume
     except QhullError:  # flat intersection: the boxes only touch
         return 0.0
-    union = float(keypoint_volume(a) + keypoint_volume(b)) - inter
+    va, vb = float(keypoint_volume(a)), float(keypoint_volume(b))
+    inter = min(inter, va, vb)  # the EPS-thick planes can overshoot by ~EPS for near-equal boxes
+    union = va + vb - inter
     return float(inter / union) if union > 0 else 0.0
 
 
@@ -473,6 +475,7 @@ def _chunk_iou(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     inter = np.abs(det[:n]) * (sign * flux + width_x * area2)
     vol_a, vol_b = vol[:n], vol[n:]
     inter = np.where(inter <= _FLAT_REL * (vol_a + vol_b), 0.0, inter)
+    inter = np.minimum(inter, np.minimum(vol_a, vol_b))  # EPS-thick planes overshoot near-equal boxes
     union = vol_a + vol_b - inter
     iou = np.where(union > 0, inter / np.where(union > 0, union, 1.0), 0.0)
     singular = bad[:n] | bad[n:]

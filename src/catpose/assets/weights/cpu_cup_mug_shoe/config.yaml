@@ -1,4 +1,4 @@
-name: cpu_cup_shoe
+name: cpu_cup_mug_shoe
 data:
   train:
   - data/synth_cs/train
@@ -18,6 +18,7 @@ data:
 model:
   categories:
   - cup
+  - mug
   - shoe
   backbone: resnet18
   pretrained: false
@@ -50,7 +51,7 @@ train:
   batch_size: 16
   epochs: 1000
   max_steps: 0
-  time_budget_min: 90.0
+  time_budget_min: 150.0
   optimizer: adamw
   lr: 0.0015
   weight_decay: 0.0001
@@ -66,6 +67,14 @@ train:
   seed: 0
   run_root: runs
   checkpoint_every_min: 5.0
+  save_half: false
+  snapshot_min:
+  - 15.0
+  - 30.0
+  - 60.0
+  - 90.0
+  - 120.0
+  - 150.0
   log_every: 20
   tensorboard: true
   loss_weights:
