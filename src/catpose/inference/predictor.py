@@ -341,7 +341,11 @@ class Predictor:
             scale = sol.dims * factor
             t = sol.translation_cv * factor
             kp3 = sol.keypoints_3d_cv * factor
-            cls = self.info.categories[int(dets.categories[i])]
+            channel = int(dets.categories[i])
+            if channel >= len(self.info.categories):
+                raise ValueError(f"predictor: the network's centre heatmap has more channels than the "
+                                 f"model info names categories ({list(self.info.categories)})")
+            cls = self.info.categories[channel]
             poses.append(
                 ObjectPose(
                     category=class_category(cls),
