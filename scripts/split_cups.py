@@ -20,6 +20,10 @@ def main(argv: list[str]) -> int:
         print(__doc__, file=sys.stderr)
         return 2
     src, pred_name, out = Path(argv[0]), argv[1], Path(argv[2])
+    for f in (src / "gt.jsonl", src / pred_name):
+        if not f.is_file():
+            print(f"error: {f} not found (expected a `catpose val --out` folder)", file=sys.stderr)
+            return 2
     out.mkdir(parents=True, exist_ok=True)
     gt = [json.loads(line) for line in (src / "gt.jsonl").open()]
     kind = {}

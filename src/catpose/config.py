@@ -110,9 +110,9 @@ class ModelConfig:
     @property
     def output_categories(self) -> tuple[str, ...]:
         """The categories the model reports, in channel order (sub-classes merged)."""
-        from catpose.structures import class_category
+        from catpose.structures import class_groups
 
-        return tuple(dict.fromkeys(class_category(c) for c in self.categories))
+        return class_groups(self.categories)[0]
 
     @property
     def output_size(self) -> tuple[int, int]:

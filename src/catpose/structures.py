@@ -45,6 +45,14 @@ def class_category(name: str) -> str:
     return SUBCLASSES.get(name, name)
 
 
+def class_groups(classes) -> tuple[tuple[str, ...], tuple[int, ...]]:
+    """The categories ``classes`` (heatmap channels) report, in order, and each channel's index
+    into them: ``("cup", "mug", "shoe")`` → ``(("cup", "shoe"), (0, 0, 1))``."""
+    cats = [class_category(c) for c in classes]
+    order = tuple(dict.fromkeys(cats))
+    return order, tuple(order.index(c) for c in cats)
+
+
 def annotation_class(category: str, mug: bool, classes) -> str | None:
     """The model class an annotated object trains, or None if ``classes`` has none for it.
 

@@ -113,3 +113,10 @@ def test_sigterm_to_the_process_group_stops_gracefully(tmp_path):
     assert proc.returncode == 0, err.decode()[-2000:]
     _, _, extra = load_checkpoint(tmp_path / "t" / "last.pt")
     assert extra["step"] >= 2
+
+
+def test_snapshot_minutes_behind_a_resume_are_dropped():
+    from catpose.engine.train import SnapshotHook
+
+    assert SnapshotHook([30, 15, 60]).pending == [15.0, 30.0, 60.0]
+    assert SnapshotHook([15, 30, 60], start_s=17 * 60).pending == [30.0, 60.0]

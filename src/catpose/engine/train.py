@@ -203,11 +203,13 @@ class SnapshotHook:
 
     For learning-speed tables: the snapshots are scored afterwards on a held-out split, so model
     selection (``best.pt``, on ``data.val``) never sees the test frames. Snapshots already on
-    disk are not rewritten after a resume.
+    disk are not rewritten after a resume, and minutes already behind ``start_s`` (the training
+    time a resumed run starts from) are dropped, so a snapshot is never taken late under an
+    earlier minute's name.
     """
 
-    def __init__(self, minutes) -> None:
-        self.pending = sorted(float(m) for m in minutes)
+    def __init__(self, minutes, start_s: float = 0.0) -> None:
+        self.pending = sorted(float(m) for m in minutes if 60.0 * float(m) >= start_s)
 
     @staticmethod
     def path(run_dir: Path, minute: float) -> Path:
@@ -549,7 +551,8 @@ def train(cfg: ExperimentConfig, resume: bool = False, hooks: list[Hook] | None 
     tb = _TensorBoard(run_dir / "tb", t.tensorboard and info.is_main)
     ckpt_hook = CheckpointHook(t.checkpoint_every_min)
     val_hook = ValidationHook(val_frames or [], CsvLog(run_dir / "val_log.csv"), tb)
-    all_hooks: list[Hook] = [ckpt_hook, val_hook, SnapshotHook(t.snapshot_min), *(hooks or [])]
+    all_hooks: list[Hook] = [ckpt_hook, val_hook, SnapshotHook(t.snapshot_min, state.train_time_s),
+                            *(hooks or [])]
     logger = _StepLogger(state, CsvLog(run_dir / "train_log.csv") if info.is_main else None, tb,
                          len(loader))
     log.info("training %s: %d frames, %d steps/epoch, batch %d, device %s, run folder %s",

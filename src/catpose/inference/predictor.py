@@ -34,7 +34,7 @@ from catpose.inference.pose import (
     solve_pnp,
     solve_pose_sampling,
 )
-from catpose.structures import SUBCLASSES, ObjectPose, Plane, class_category
+from catpose.structures import SUBCLASSES, ObjectPose, Plane, class_category, class_groups
 
 log = logging.getLogger(__name__)
 
@@ -76,11 +76,8 @@ class ModelInfo:
     @property
     def channel_groups(self) -> tuple[int, ...] | None:
         """Group id of each centre-heatmap channel when sub-classes share a category, else None."""
-        cats = [class_category(c) for c in self.categories]
-        if len(set(cats)) == len(cats):
-            return None
-        order = list(dict.fromkeys(cats))
-        return tuple(order.index(c) for c in cats)
+        cats, groups = class_groups(self.categories)
+        return groups if len(cats) < len(groups) else None
 
     def to_dict(self) -> dict:
         return {
