@@ -32,7 +32,10 @@ class CenterPoseNet(nn.Module):
         self.cfg = cfg
         self.categories = tuple(cfg.categories)
         self.head_names = tuple(h for h in HEAD_SPECS if h in cfg.heads)
-        self.backbone = create_backbone(cfg.backbone, pretrained=cfg.pretrained, max_stride=cfg.max_stride)
+        self.backbone = create_backbone(
+            cfg.backbone, pretrained=cfg.pretrained, max_stride=cfg.max_stride,
+            freeze_at=cfg.freeze_at, frozen_bn=cfg.frozen_bn,
+        )
         self.neck = build_neck(
             cfg.neck, self.backbone.channels, self.backbone.strides, cfg.neck_channels, cfg.deform
         )

@@ -12,6 +12,8 @@ truncated checkpoint.
 
 from __future__ import annotations
 
+import dataclasses
+
 import os
 import tempfile
 from pathlib import Path
@@ -99,7 +101,8 @@ def load_checkpoint(path: str | Path, map_location: str | torch.device = "cpu"):
         cfg = config_from_dict(data["config"])
     except ValueError as exc:
         raise CheckpointError(f"{path}: invalid config inside checkpoint: {exc}") from None
-    model = build_model(cfg.model)
+    # The checkpoint holds every weight: never fetch the ImageNet initialisation again.
+    model = build_model(dataclasses.replace(cfg.model, pretrained=False))
     try:
         model.load_state_dict(data["model"])
     except RuntimeError as exc:
