@@ -10,7 +10,8 @@ Example:
     >>> cfg.model.backbone, cfg.train.lr
     ('resnet18', 0.001)
 
-This module imports only the standard library and PyYAML, so every layer may use it.
+This module imports only the standard library, PyYAML and :mod:`catpose.heads` (the head
+table), so every layer may use it.
 """
 
 from __future__ import annotations
@@ -25,12 +26,12 @@ from typing import Any
 
 import yaml
 
+from catpose.heads import ALL_HEADS, HEADS, OUTPUT_STRIDE
+
 #: ImageNet RGB mean / std (images are normalised as ``(img/255 − mean)/std``).
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
 IMAGENET_STD = (0.229, 0.224, 0.225)
 
-#: Every head the model can have, in the order of the convGRU steps that feed them.
-ALL_HEADS = ("hm", "wh", "reg", "hm_hp", "hp_offset", "hps", "scale")
 
 
 @dataclass(frozen=True)
@@ -87,7 +88,7 @@ class ModelConfig:
         deform: modulated deformable conv in the neck nodes (else plain 3x3 conv).
         neck_channels: channels of the stride-4 output map (64 in the paper).
         head_conv: hidden width of each head (256 in the paper).
-        heads: which heads exist (subset of ``ALL_HEADS``).
+        heads: which heads exist (subset of ``catpose.heads.ALL_HEADS``).
         gru: use the 3-step convGRU feature association (hidden = neck_channels).
         input_size: network input (W, H) in pixels; both multiples of 32.
         mean / std: RGB normalisation.
@@ -111,7 +112,8 @@ class ModelConfig:
 
     @property
     def output_stride(self) -> int:
-        return 4
+        """Input pixels per output-map pixel (:data:`catpose.heads.OUTPUT_STRIDE`)."""
+        return OUTPUT_STRIDE
 
     @property
     def output_categories(self) -> tuple[str, ...]:
@@ -123,20 +125,19 @@ class ModelConfig:
     @property
     def output_size(self) -> tuple[int, int]:
         """(w, h) of the output maps."""
-        return self.input_size[0] // 4, self.input_size[1] // 4
+        return self.input_size[0] // OUTPUT_STRIDE, self.input_size[1] // OUTPUT_STRIDE
 
 
-@dataclass(frozen=True)
-class LossWeights:
-    """Weight of each loss term (the paper: all 1 except wh 0.1)."""
-
-    hm: float = 1.0
-    wh: float = 0.1
-    reg: float = 1.0
-    hm_hp: float = 1.0
-    hp_offset: float = 1.0
-    hps: float = 1.0
-    scale: float = 1.0
+#: Weight of each loss term, one float field per head of :data:`catpose.heads.HEADS`, defaulting
+#: to the head's ``weight`` (the paper: all 1 except ``wh`` 0.1). Built from the head table so a
+#: new head gets its weight (``train.loss_weights.<head>``) without touching this module.
+LossWeights = dataclasses.make_dataclass(
+    "LossWeights",
+    [(spec.name, float, spec.weight) for spec in HEADS.values()],
+    frozen=True,
+    namespace={"__doc__": "Weight of each loss term (one field per head, default the head's weight).",
+               "__module__": __name__},
+)
 
 
 @dataclass(frozen=True)

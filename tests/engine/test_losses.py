@@ -13,10 +13,10 @@ from catpose.data.fixtures import make_fixture_samples
 from catpose.data.targets import build_targets
 from catpose.data.transforms import Augmenter
 from catpose.engine.losses import (
-    _corner_terms,
     centerpose_loss,
     focal_loss,
     gather_feat,
+    head_terms,
     masked_l1,
     select_variants,
     variant_totals,
@@ -116,7 +116,7 @@ def test_vectorised_variant_totals_match_per_variant_loop():
         tv = dict(t)
         for key in ("hm_hp", "hps", "hps_mask", "hp_ind", "hp_offset", "hp_mask"):
             tv[key] = t[key + "_v"][:, v]
-        terms = _corner_terms(out, tv, per_image=True)
+        terms = head_terms(out, tv, per_image=True)
         ref = sum(getattr(wts, k) * val for k, val in terms.items())
         torch.testing.assert_close(tot[:, v], ref, rtol=1e-4, atol=1e-4)
 

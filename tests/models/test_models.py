@@ -6,7 +6,8 @@ from __future__ import annotations
 import pytest
 import torch
 
-from catpose.config import ALL_HEADS, config_from_dict
+from catpose.config import config_from_dict
+from catpose.heads import ALL_HEADS
 from catpose.models import (
     BACKBONES,
     CheckpointError,

@@ -1,6 +1,9 @@
 """CenterPose training targets for one (already letterboxed / augmented) sample.
 
-Coordinates are output-map pixels (network input pixels / 4), continuous (pixel-corner model:
+The target arrays match the head table (:data:`catpose.heads.HEADS`): one array per head, of the
+head's channels, plus the masks and indices the losses gather with.
+
+Coordinates are output-map pixels (network input pixels / ``model.output_stride``), continuous (pixel-corner model:
 the integer cell ``(x, y)`` covers ``[x, x+1) × [y, y+1)``). Per object (at most K =
 ``data.max_objects``, objects of categories outside ``model.categories`` are ignored):
 
@@ -43,6 +46,7 @@ import numpy as np
 
 from catpose.config import ExperimentConfig
 from catpose.geometry.box import Box, rotation_y
+from catpose.heads import HEADS, NUM_CORNERS
 from catpose.structures import SYMMETRIC_CATEGORIES, ObjectAnnotation, Sample, annotation_class
 
 
@@ -127,8 +131,8 @@ def build_targets(sample: Sample, cfg: ExperimentConfig) -> dict[str, np.ndarray
             f"build_targets: sample image is {sample.camera.size}, expected the network input "
             f"size {(W, H)} (apply the Augmenter first)"
         )
-    stride = 4
-    w, h = W // stride, H // stride
+    stride = cfg.model.output_stride
+    w, h = cfg.model.output_size
     cats = list(cfg.model.categories)
     K = cfg.data.max_objects
     V = num_variants(cfg)
@@ -137,18 +141,19 @@ def build_targets(sample: Sample, cfg: ExperimentConfig) -> dict[str, np.ndarray
         "ind": np.zeros(K, np.int64),
         "mask": np.zeros(K, np.float32),
         "cat": np.zeros(K, np.int64),
-        "reg": np.zeros((K, 2), np.float32),
-        "wh": np.zeros((K, 2), np.float32),
-        "scale": np.zeros((K, 3), np.float32),
+        "reg": np.zeros((K, HEADS["reg"].channels), np.float32),
+        "wh": np.zeros((K, HEADS["wh"].channels), np.float32),
+        "scale": np.zeros((K, HEADS["scale"].channels), np.float32),
         "sym": np.zeros(K, np.float32),
     }
+    n, d_hps, d_off = NUM_CORNERS, HEADS["hps"].channels, HEADS["hp_offset"].channels
     vt = {
-        "hm_hp_v": np.zeros((V, 8, h, w), np.float32),
-        "hps_v": np.zeros((V, K, 16), np.float32),
-        "hps_mask_v": np.zeros((V, K, 16), np.float32),
-        "hp_ind_v": np.zeros((V, K, 8), np.int64),
-        "hp_offset_v": np.zeros((V, K, 8, 2), np.float32),
-        "hp_mask_v": np.zeros((V, K, 8), np.float32),
+        "hm_hp_v": np.zeros((V, HEADS["hm_hp"].channels, h, w), np.float32),
+        "hps_v": np.zeros((V, K, d_hps), np.float32),
+        "hps_mask_v": np.zeros((V, K, d_hps), np.float32),
+        "hp_ind_v": np.zeros((V, K, n), np.int64),
+        "hp_offset_v": np.zeros((V, K, n, d_off), np.float32),
+        "hp_mask_v": np.zeros((V, K, n), np.float32),
     }
     k = 0
     for obj in sample.objects:

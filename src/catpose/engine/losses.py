@@ -1,5 +1,8 @@
 """CenterPose losses, with the min-over-variants rule for symmetric objects.
 
+Which loss each head gets, and its default weight, is the head table's
+(:data:`catpose.heads.HEADS`, ``loss`` and ``weight``):
+
 - ``hm``, ``hm_hp``: penalty-reduced focal loss on logits (α = 2, β = 4), normalised by the
   number of positives (peaks equal to 1).
 - ``reg``, ``wh``, ``scale``: L1 at the object centres, normalised by the number of masked
@@ -10,7 +13,7 @@
   (``hm_hp``, ``hps``, ``hp_offset``) is chosen (no gradient through the choice, which equals
   the gradient of the minimum), then the batch losses are computed on the chosen variants.
 
-Weights default to the paper's (all 1, ``wh`` 0.1).
+Weights default to the paper's (all 1, ``wh`` 0.1), the table's ``weight``.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ import torch
 import torch.nn.functional as F
 
 from catpose.config import LossWeights
+from catpose.heads import HEADS, NUM_CORNERS, LossKind
 
 _VARIANT_KEYS = ("hm_hp", "hps", "hps_mask", "hp_ind", "hp_offset", "hp_mask")
 
@@ -64,21 +68,43 @@ def masked_l1(pred: torch.Tensor, target: torch.Tensor, mask: torch.Tensor,
     return err.sum(dims) / (mask.sum(dims) + 1e-4)
 
 
-def _corner_terms(out: dict, t: dict, per_image: bool) -> dict[str, torch.Tensor]:
-    """Variant-dependent terms from targets ``t`` (no variant axis)."""
-    terms = {}
-    if "hm_hp" in out:
-        terms["hm_hp"] = focal_loss(out["hm_hp"], t["hm_hp"], per_image)
-    if "hps" in out:
-        pred = gather_feat(out["hps"], t["ind"])
-        terms["hps"] = masked_l1(pred, t["hps"], t["hps_mask"], per_image)
-    if "hp_offset" in out:
-        B, K = t["hp_ind"].shape[:2]
-        pred = gather_feat(out["hp_offset"], t["hp_ind"].reshape(B, -1))  # (B, K*8, 2)
-        terms["hp_offset"] = masked_l1(
-            pred, t["hp_offset"].reshape(B, -1, 2), t["hp_mask"].reshape(B, -1, 1), per_image
-        )
-    return terms
+def _centre_term(out: dict, t: dict, name: str, per_image: bool) -> torch.Tensor:
+    """``l1_centre``: L1 of head ``name`` at the object centres."""
+    return masked_l1(gather_feat(out[name], t["ind"]), t[name], t["mask"].unsqueeze(-1), per_image)
+
+
+def _centre_visible_term(out: dict, t: dict, name: str, per_image: bool) -> torch.Tensor:
+    """``l1_centre_visible``: L1 of head ``name`` at the centres over the in-map corners."""
+    return masked_l1(gather_feat(out[name], t["ind"]), t[name], t[name + "_mask"], per_image)
+
+
+def _corner_term(out: dict, t: dict, name: str, per_image: bool) -> torch.Tensor:
+    """``l1_corner``: L1 of head ``name`` at the in-map corners' integer cells."""
+    B = t["hp_ind"].shape[0]
+    d = HEADS[name].channels
+    pred = gather_feat(out[name], t["hp_ind"].reshape(B, -1))  # (B, K*8, d)
+    return masked_l1(pred, t[name].reshape(B, -1, d), t["hp_mask"].reshape(B, -1, 1), per_image)
+
+
+def _focal_term(out: dict, t: dict, name: str, per_image: bool) -> torch.Tensor:
+    return focal_loss(out[name], t[name], per_image)
+
+
+_TERMS = {"focal": _focal_term, "l1_centre": _centre_term,
+          "l1_centre_visible": _centre_visible_term, "l1_corner": _corner_term}
+_KIND_ORDER: tuple[LossKind, ...] = ("focal", "l1_centre", "l1_centre_visible", "l1_corner")
+
+#: The order of the loss terms (and of their log columns): the centre heads, then the corner
+#: heads (whose targets come in variants), each by loss kind, then table order.
+TERM_ORDER: tuple[str, ...] = tuple(
+    s.name for s in sorted(HEADS.values(), key=lambda s: (s.corner, _KIND_ORDER.index(s.loss)))
+)
+
+
+def head_terms(out: dict, t: dict, per_image: bool = False) -> dict[str, torch.Tensor]:
+    """The unweighted loss term of every head ``out`` has, in :data:`TERM_ORDER`."""
+    return {name: _TERMS[HEADS[name].loss](out, t, name, per_image)
+            for name in TERM_ORDER if name in out}
 
 
 def variant_totals(out: dict, t: dict, weights: LossWeights) -> torch.Tensor:
@@ -95,14 +121,15 @@ def variant_totals(out: dict, t: dict, weights: LossWeights) -> torch.Tensor:
         s = (pos_term * pos + neg_term * (1 - gt).pow(4) * (1 - pos)).sum((2, 3, 4))
         total += weights.hm_hp * (-s / pos.sum((2, 3, 4)).clamp(min=1.0))
     if "hps" in out:
-        pred = gather_feat(out["hps"], t["ind"]).float().unsqueeze(1)  # (B, 1, K, 16)
+        pred = gather_feat(out["hps"], t["ind"]).float().unsqueeze(1)  # (B, 1, K, 2·8)
         m = t["hps_mask_v"]
         total += weights.hps * ((pred - t["hps_v"]).abs() * m).sum((2, 3)) / (m.sum((2, 3)) + 1e-4)
     if "hp_offset" in out:
         pred = gather_feat(out["hp_offset"], t["hp_ind_v"].reshape(B, -1)).float()
-        pred = pred.reshape(B, V, K * 8, 2)
-        m = t["hp_mask_v"].reshape(B, V, K * 8, 1)
-        err = ((pred - t["hp_offset_v"].reshape(B, V, K * 8, 2)).abs() * m).sum((2, 3))
+        n, d = K * NUM_CORNERS, HEADS["hp_offset"].channels
+        pred = pred.reshape(B, V, n, d)
+        m = t["hp_mask_v"].reshape(B, V, n, 1)
+        err = ((pred - t["hp_offset_v"].reshape(B, V, n, d)).abs() * m).sum((2, 3))
         total += weights.hp_offset * err / (2 * m.sum((2, 3)) + 1e-4)
     return total
 
@@ -134,11 +161,6 @@ def centerpose_loss(out: dict[str, torch.Tensor], targets: dict[str, torch.Tenso
     t = targets
     if "hps_v" in t:
         t, _ = select_variants(out, t, weights)
-    terms: dict[str, torch.Tensor] = {"hm": focal_loss(out["hm"], t["hm"])}
-    mask = t["mask"].unsqueeze(-1)
-    for name in ("wh", "reg", "scale"):
-        if name in out:
-            terms[name] = masked_l1(gather_feat(out[name], t["ind"]), t[name], mask)
-    terms.update(_corner_terms(out, t, per_image=False))
+    terms = head_terms(out, t)
     total = sum(getattr(weights, k) * v for k, v in terms.items())
     return total, {k: float(v.detach()) for k, v in terms.items()}

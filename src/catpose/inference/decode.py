@@ -6,7 +6,7 @@ displacement keypoints are ``integer centre + hps`` (``hps`` = corner − intege
 ``shared/spec/conventions.md``); heatmap keypoints are the integer peaks of the corner heatmaps
 plus the shared ``hp_offset``.
 
-Heads (``outputs`` keys): ``hm`` (B, C, h, w) centre logits and ``hps`` (B, 16, h, w) are
+Heads (``outputs`` keys, channels as in :data:`catpose.heads.HEADS`): ``hm`` (B, C, h, w) centre logits and ``hps`` (B, 16, h, w) are
 required; ``reg`` (B, 2), ``wh`` (B, 2), ``hm_hp`` (B, 8) logits, ``hp_offset`` (B, 2) and
 ``scale`` (B, 3) are optional (ablation configs drop some of them).
 """
@@ -20,9 +20,8 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from catpose.heads import HEADS, NUM_CORNERS, PER_CLASS
 from catpose.inference.config import DecodeConfig
-
-NUM_CORNERS = 8
 
 
 @dataclass(frozen=True, eq=False)
@@ -104,7 +103,9 @@ def gather_features(feat: torch.Tensor, pix: torch.Tensor) -> torch.Tensor:
     return out.permute(0, 2, 1).reshape(*pix.shape, d)
 
 
-def _require(outputs: Mapping[str, torch.Tensor], name: str, channels: int | None) -> torch.Tensor:
+def _require(outputs: Mapping[str, torch.Tensor], name: str) -> torch.Tensor:
+    """Head ``name`` as a float tensor, checked against the head table's channels."""
+    channels = HEADS[name].channels if HEADS[name].channels != PER_CLASS else None
     if name not in outputs:
         raise ValueError(
             f"decode: the network outputs have no {name!r} head (got {sorted(outputs)}); "
@@ -117,10 +118,10 @@ def _require(outputs: Mapping[str, torch.Tensor], name: str, channels: int | Non
     return t.float()
 
 
-def _optional(outputs: Mapping[str, torch.Tensor], name: str, channels: int) -> torch.Tensor | None:
+def _optional(outputs: Mapping[str, torch.Tensor], name: str) -> torch.Tensor | None:
     if name not in outputs or outputs[name] is None:
         return None
-    return _require(outputs, name, channels)
+    return _require(outputs, name)
 
 
 def merge_channel_groups(heat: torch.Tensor, groups: Sequence[int]) -> tuple[torch.Tensor, torch.Tensor]:
@@ -170,15 +171,15 @@ def decode(outputs: Mapping[str, torch.Tensor], cfg: DecodeConfig | None = None,
     """
     cfg = cfg or DecodeConfig()
     with torch.no_grad():
-        hm = _require(outputs, "hm", None)
-        hps = _require(outputs, "hps", 2 * NUM_CORNERS)
+        hm = _require(outputs, "hm")
+        hps = _require(outputs, "hps")
         b, _, h, w = hm.shape
         for name, t in outputs.items():
             if t is not None and tuple(t.shape[-2:]) != (h, w):
                 raise ValueError(f"decode: head {name!r} is {tuple(t.shape)}, expected maps of {h}x{w}")
-        reg = _optional(outputs, "reg", 2)
-        wh = _optional(outputs, "wh", 2)
-        scale = _optional(outputs, "scale", 3)
+        reg = _optional(outputs, "reg")
+        wh = _optional(outputs, "wh")
+        scale = _optional(outputs, "scale")
 
         heat = torch.sigmoid(hm)
         channel = None
@@ -221,7 +222,7 @@ def decode(outputs: Mapping[str, torch.Tensor], cfg: DecodeConfig | None = None,
 
 
 def _corner_peaks(outputs: Mapping[str, torch.Tensor], cfg: DecodeConfig):
-    hm_hp = _optional(outputs, "hm_hp", NUM_CORNERS)
+    hm_hp = _optional(outputs, "hm_hp")
     if hm_hp is None:
         return None
     b, _, h, w = hm_hp.shape
@@ -229,7 +230,7 @@ def _corner_peaks(outputs: Mapping[str, torch.Tensor], cfg: DecodeConfig):
     k = min(cfg.hp_topk, h * w)
     scores, pix = torch.topk(heat.reshape(b, NUM_CORNERS, -1), k)  # (B, 8, P)
     points = torch.stack([(pix % w).float(), (pix // w).float()], dim=-1)  # (B, 8, P, 2)
-    offset = _optional(outputs, "hp_offset", 2)
+    offset = _optional(outputs, "hp_offset")
     if offset is not None:
         points = points + gather_features(offset, pix)
     return scores, points, scores > cfg.hp_threshold

@@ -15,8 +15,7 @@ from collections.abc import Mapping
 import numpy as np
 import torch
 
-#: Channels of each regression head.
-_CHANNELS = {"reg": 2, "wh": 2, "hps": 16, "scale": 3, "hp_offset": 2}
+from catpose.heads import HEADS
 
 
 def maps_from_targets(targets: Mapping[str, np.ndarray], eps: float = 1e-4) -> dict[str, torch.Tensor]:
@@ -41,7 +40,7 @@ def maps_from_targets(targets: Mapping[str, np.ndarray], eps: float = 1e-4) -> d
         return np.log(p / (1 - p))
 
     maps = {"hm": logit(hm), "hm_hp": logit(np.asarray(targets["hm_hp"], dtype=np.float64))}
-    maps.update({k: np.zeros((d, h, w)) for k, d in _CHANNELS.items()})
+    maps.update({k: np.zeros((s.channels, h, w)) for k, s in HEADS.items() if s.activation == "none"})
     for k in np.flatnonzero(np.asarray(targets["mask"]) > 0):
         y, x = divmod(int(targets["ind"][k]), w)
         for name in ("reg", "wh", "hps", "scale"):

@@ -8,15 +8,12 @@ from catpose.models.checkpoint import (
     read_checkpoint,
     save_checkpoint,
 )
-from catpose.models.heads import HEAD_SPECS, HeadSpec
 
 __all__ = [
     "BACKBONES",
     "Backbone",
     "CenterPoseNet",
     "CheckpointError",
-    "HEAD_SPECS",
-    "HeadSpec",
     "build_model",
     "create_backbone",
     "load_checkpoint",

@@ -5,7 +5,7 @@ returns ``dict[str, Tensor]`` of raw outputs at stride 4 (``(B, C, H/4, W/4)``):
 
 - ``hm`` (C = categories) and ``hm_hp`` (8): heatmap **logits** (no sigmoid);
 - ``reg`` (2), ``wh`` (2), ``hps`` (16), ``hp_offset`` (2), ``scale`` (3): see
-  :data:`catpose.models.heads.HEAD_SPECS`.
+  :data:`catpose.heads.HEADS`.
 
 Heads disabled in the config are absent from the dict.
 """
@@ -16,22 +16,23 @@ import torch
 from torch import nn
 
 from catpose.config import ModelConfig
+from catpose.heads import HEADS, OUTPUT_STRIDE, head_channels
 from catpose.models.backbones import create_backbone
 from catpose.models.gru import ConvGRU
-from catpose.models.heads import HEAD_SPECS, Head
+from catpose.models.heads import Head
 from catpose.models.neck import build_neck
 
 
 class CenterPoseNet(nn.Module):
     """The single-frame CenterPose network (see module docstring for inputs and outputs)."""
 
-    output_stride = 4
+    output_stride = OUTPUT_STRIDE
 
     def __init__(self, cfg: ModelConfig) -> None:
         super().__init__()
         self.cfg = cfg
         self.categories = tuple(cfg.categories)
-        self.head_names = tuple(h for h in HEAD_SPECS if h in cfg.heads)
+        self.head_names = tuple(h for h in HEADS if h in cfg.heads)
         self.backbone = create_backbone(
             cfg.backbone, pretrained=cfg.pretrained, max_stride=cfg.max_stride,
             freeze_at=cfg.freeze_at, frozen_bn=cfg.frozen_bn,
@@ -43,9 +44,8 @@ class CenterPoseNet(nn.Module):
         self.gru = ConvGRU(c, hidden=c, kernel=3, steps=3) if cfg.gru else None
         self.heads = nn.ModuleDict()
         for name in self.head_names:
-            spec = HEAD_SPECS[name]
-            out = len(self.categories) if spec.channels < 0 else spec.channels
-            self.heads[name] = Head(spec, c, out, cfg.head_conv, group_norm=cfg.gru)
+            out = head_channels(name, len(self.categories))
+            self.heads[name] = Head(HEADS[name], c, out, cfg.head_conv, group_norm=cfg.gru)
 
     def features(self, x: torch.Tensor) -> torch.Tensor:
         """x: (B, 3, H, W) → neck map (B, neck_channels, H/4, W/4)."""
@@ -60,7 +60,7 @@ class CenterPoseNet(nn.Module):
         states = self.gru(feat) if self.gru is not None else None
         out = {}
         for name in self.head_names:
-            inp = states[HEAD_SPECS[name].gru_step] if states is not None else feat
+            inp = states[HEADS[name].gru_step] if states is not None else feat
             out[name] = self.heads[name](inp)
         return out
 

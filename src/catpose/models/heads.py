@@ -1,4 +1,5 @@
-"""Typed head layout: which heads exist, their channels, activation, loss and GRU step.
+"""The head module. Which heads exist, their channels, activation, loss and GRU step: the head
+table :data:`catpose.heads.HEADS`.
 
 A head is ``3x3 conv (in → head_conv) [+ GroupNorm(32) when the convGRU is used] + ReLU +
 1x1 conv (head_conv → channels)``. Heatmap heads output logits (sigmoid applied by the loss /
@@ -7,49 +8,12 @@ decoder) and their last bias is initialised to −2.19 (prior probability 0.1).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Literal
-
 import torch
 from torch import nn
 
+from catpose.heads import HeadSpec
+
 HEATMAP_BIAS = -2.19
-
-
-@dataclass(frozen=True)
-class HeadSpec:
-    """One output head.
-
-    Attributes:
-        name: output key.
-        channels: output channels (``-1`` = one per category, for ``hm``).
-        activation: applied at decoding time (the network returns raw values).
-        loss: loss used in training.
-        gru_step: which convGRU step's hidden state feeds it (0, 1 or 2).
-        description: meaning and units.
-    """
-
-    name: str
-    channels: int
-    activation: Literal["sigmoid", "none"]
-    loss: Literal["focal", "l1", "masked_l1"]
-    gru_step: int
-    description: str
-
-
-#: The seven CenterPose heads, in convGRU-step order.
-HEAD_SPECS: dict[str, HeadSpec] = {
-    s.name: s
-    for s in (
-        HeadSpec("hm", -1, "sigmoid", "focal", 0, "object centre heatmap, one channel per category"),
-        HeadSpec("wh", 2, "none", "l1", 0, "2D box (w, h) of the 8 projected corners, output px"),
-        HeadSpec("reg", 2, "none", "l1", 0, "centre sub-pixel offset, output px"),
-        HeadSpec("hm_hp", 8, "sigmoid", "focal", 1, "corner heatmaps (corners 1..8)"),
-        HeadSpec("hp_offset", 2, "none", "l1", 1, "corner sub-pixel offset (shared), output px"),
-        HeadSpec("hps", 16, "none", "masked_l1", 1, "corner − integer centre [dx1,dy1..dx8,dy8], output px"),
-        HeadSpec("scale", 3, "none", "l1", 2, "relative dims [sx/sy, 1, sz/sy]"),
-    )
-}
 
 
 class Head(nn.Module):
