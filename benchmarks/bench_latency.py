@@ -32,11 +32,10 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from catpose.config import config_from_dict
+from catpose.config import DecodeConfig, config_from_dict
 from catpose.data.fixtures import make_fixture_samples
 from catpose.data.targets import build_targets
 from catpose.data.transforms import affine_sample, letterbox_affine
-from catpose.inference.config import DecodeConfig
 from catpose.inference.onnx import OnnxBackend, export_onnx
 from catpose.inference.oracle import maps_from_targets
 from catpose.inference.predictor import ModelInfo, Predictor

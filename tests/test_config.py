@@ -72,3 +72,29 @@ def test_yaml_round_trip_and_file_errors(tmp_path):
 def test_shipped_configs_parse(path):
     cfg = load_config(path)
     assert cfg.name
+
+
+def test_decode_section_defaults_overrides_and_validation():
+    from catpose.config import DecodeConfig
+
+    assert config_from_dict({}).decode == DecodeConfig()  # configs written before the section
+    cfg = config_from_dict({"decode": {"hm_threshold": 0.2}}, ["decode.strategy=heatmap"])
+    assert (cfg.decode.hm_threshold, cfg.decode.strategy) == (0.2, "heatmap")
+    assert config_from_dict(config_to_dict(cfg)) == cfg
+    with pytest.raises(ValueError, match="did you mean 'hm_threshold'"):
+        config_from_dict({}, ["decode.hm_thresh=0.2"])
+    with pytest.raises(ValueError, match="did you mean 'disp_heatmap'"):
+        config_from_dict({}, ["decode.strategy=disp_heatmaps"])
+
+
+def test_bundled_checkpoint_without_decode_section_loads_with_defaults():
+    from catpose.cli.demo import bundled_weights
+    from catpose.config import DecodeConfig
+    from catpose.models.checkpoint import read_checkpoint
+
+    weights = bundled_weights()
+    if not weights.is_file():
+        pytest.skip("no bundled weights")
+    data = read_checkpoint(weights)
+    assert "decode" not in data["config"]
+    assert config_from_dict(data["config"]).decode == DecodeConfig()

@@ -7,7 +7,7 @@ import pytest
 import torch
 from inference_helpers import empty_maps, logit, put_object
 
-from catpose.inference.config import DecodeConfig
+from catpose.config import DecodeConfig
 from catpose.inference.decode import decode, gather_features, peak_nms
 
 KPS = np.array([[-3, -3], [-3, 3], [3, -3], [3, 3], [-2, -2], [-2, 2], [2, -2], [2, 2]], dtype=float)

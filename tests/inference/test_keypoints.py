@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from inference_helpers import empty_maps, put_corner_peak, put_object
 
-from catpose.inference.config import DecodeConfig
+from catpose.config import DecodeConfig
 from catpose.inference.decode import decode
 from catpose.inference.keypoints import match_heatmap_keypoints, select_keypoints
 

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 import torch
 
+from catpose.config import DecodeConfig
 from catpose.geometry.camera import Camera
-from catpose.inference.config import DecodeConfig
 from catpose.inference.onnx import METADATA_KEY, OnnxBackend, export_onnx, read_model_info
 from catpose.inference.predictor import ModelInfo, Predictor
 

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from inference_helpers import tiny_config
 
+from catpose.config import DecodeConfig
 from catpose.geometry.camera import Camera
-from catpose.inference.config import DecodeConfig
 from catpose.inference.predictor import STAGES, Predictor, output_to_image
 from catpose.structures import ObjectPose, Plane
 
@@ -148,3 +148,20 @@ def test_mug_subclass_is_reported_as_cup():
     poses = Predictor(model, cfg, decode_cfg=LOW).predict(IMG, CAM)
     assert poses and all(p.category == "cup" and p.subclass == "mug" for p in poses)
     assert poses[0].to_json()["subclass"] == "mug"
+
+
+def test_predictor_decodes_with_the_config_decode_section():
+    import dataclasses
+
+    from catpose.config import config_from_dict
+    from catpose.models import build_model
+
+    cfg = config_from_dict({"model": {"backbone": "resnet18", "max_stride": 16, "deform": False,
+                                      "gru": False, "input_size": [64, 64], "head_conv": 32}},
+                           ["decode.hm_threshold=0.05", "decode.strategy=heatmap"])
+    pred = Predictor(build_model(cfg.model), cfg)
+    assert pred.decode_cfg == cfg.decode
+    given = DecodeConfig(strategy="displacement")
+    assert Predictor(build_model(cfg.model), cfg, decode_cfg=given).decode_cfg == given
+    assert Predictor(build_model(cfg.model), cfg.model).decode_cfg == DecodeConfig()
+    assert dataclasses.replace(cfg, decode=given).decode.strategy == "displacement"

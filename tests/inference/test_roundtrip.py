@@ -13,11 +13,10 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from catpose.config import config_from_dict
+from catpose.config import DecodeConfig, config_from_dict
 from catpose.data.targets import build_targets
 from catpose.data.transforms import affine_sample, letterbox_affine
 from catpose.geometry.camera import Camera
-from catpose.inference.config import DecodeConfig
 from catpose.inference.oracle import maps_from_targets
 from catpose.inference.predictor import ModelInfo, Predictor
 from catpose.structures import ObjectAnnotation, Sample

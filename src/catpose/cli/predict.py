@@ -76,11 +76,14 @@ def register(subparsers) -> None:
     p.add_argument("--backend", choices=("torch", "onnx"), default=None,
                    help="network runtime (default: onnx for .onnx weights, else torch)")
     p.add_argument("--device", default="cpu", help="cpu or cuda (default cpu)")
-    p.add_argument("--strategy", default="disp_heatmap",
-                   help="keypoint strategy: displacement, heatmap, disp_heatmap (default), distance, sampling")
-    p.add_argument("--pnp", default="iterative", help="PnP solver: iterative (default), epnp, sqpnp")
+    p.add_argument("--strategy", default=None,
+                   help="keypoint strategy: displacement, heatmap, disp_heatmap, distance, sampling "
+                        "(default: the checkpoint's decode.strategy)")
+    p.add_argument("--pnp", default=None,
+                   help="PnP solver: iterative, epnp, sqpnp (default: the checkpoint's decode.pnp_method)")
     p.add_argument("--lifting", action="store_true", help="keypoint lifting (ignore the dims head)")
-    p.add_argument("--threshold", type=float, default=0.3, help="centre score threshold (default 0.3)")
+    p.add_argument("--threshold", type=float, default=None,
+                   help="centre score threshold (default: the checkpoint's decode.hm_threshold)")
     p.add_argument("--sequence-id", help="sequence_id written to the JSONL (default: source name)")
     p.add_argument("--max-frames", type=int, default=0, help="stop after this many frames (0 = all)")
     p.add_argument("--no-overlays", action="store_true", help="do not write overlay images")
@@ -140,7 +143,6 @@ def _read_video(path: Path, max_frames: int) -> Iterator[tuple[int, str, np.ndar
 def run(args: argparse.Namespace) -> int:
     from catpose.evaluation.formats import FrameRecord, frame_record_from_poses, write_jsonl
     from catpose.geometry.camera import Camera
-    from catpose.inference.config import DecodeConfig
     from catpose.inference.predictor import Predictor
     from catpose.viz.draw_pose import draw_poses
 
@@ -151,11 +153,10 @@ def run(args: argparse.Namespace) -> int:
     if not args.weights.is_file():
         raise FileNotFoundError(f"--weights {args.weights}: no such file")
     backend = args.backend or ("onnx" if args.weights.suffix == ".onnx" else "torch")
-    decode_cfg = DecodeConfig(
-        hm_threshold=args.threshold, strategy=args.strategy, pnp_method=args.pnp,
-        dims_mode="lifting" if args.lifting else "predicted",
-    )
-    predictor = Predictor.from_checkpoint(args.weights, backend=backend, device=args.device, decode_cfg=decode_cfg)
+    given = {"hm_threshold": args.threshold, "strategy": args.strategy, "pnp_method": args.pnp,
+             "dims_mode": "lifting" if args.lifting else None}
+    changes = {k: v for k, v in given.items() if v is not None}  # over the checkpoint's decode section
+    predictor = Predictor.from_checkpoint(args.weights, backend=backend, device=args.device, decode_cfg=changes)
     seq = args.sequence_id or args.source.stem
     out = Path(args.out)
     overlay_dir = out / "overlays"

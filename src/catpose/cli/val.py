@@ -26,7 +26,7 @@ log = logging.getLogger(__name__)
 
 
 def _variants(strategies: str, dims: str) -> list[tuple[str, str]]:
-    from catpose.inference.config import KEYPOINT_STRATEGIES
+    from catpose.config import DIMS_MODES, KEYPOINT_STRATEGIES
 
     names = list(KEYPOINT_STRATEGIES) if strategies == "all" else [s.strip() for s in strategies.split(",")]
     for s in names:
@@ -34,7 +34,7 @@ def _variants(strategies: str, dims: str) -> list[tuple[str, str]]:
             raise CatposeError(f"--strategy: unknown {s!r}; expected one of {', '.join(KEYPOINT_STRATEGIES)} or 'all'")
     modes = [d.strip() for d in dims.split(",")]
     for d in modes:
-        if d not in ("predicted", "lifting"):
+        if d not in DIMS_MODES:
             raise CatposeError(f"--dims: unknown {d!r}; expected 'predicted' and/or 'lifting'")
     return list(product(names, modes))
 
@@ -63,22 +63,27 @@ def run_val(args: argparse.Namespace) -> int:
     from catpose.evaluation import ObjectronEvaluator, write_jsonl, write_report
     from catpose.evaluation.formats import frame_record_from_poses, frame_record_from_sample
     from catpose.evaluation.report import summary_text
-    from catpose.inference.config import DecodeConfig
     from catpose.inference.predictor import Predictor
+    from catpose.structures import SYMMETRIC_CATEGORIES
 
-    variants = _variants(args.strategy, args.dims)
+    base = Predictor.from_checkpoint(args.weights, backend=args.backend, device=args.device)
+    default = base.decode_cfg  # the checkpoint config's decode section
+    variants = _variants(args.strategy or default.strategy, args.dims)
+    threshold = default.hm_threshold if args.threshold is None else args.threshold
     frames = _load_frames(args.data, args.max_frames, args.skip_bad)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     gt = [frame_record_from_sample(s) for s in frames]
     write_jsonl(out / "gt.jsonl", gt)
-    symmetric = tuple(c.strip() for c in args.symmetric.split(",") if c.strip())
+    if args.symmetric is None:
+        symmetric = tuple(sorted(SYMMETRIC_CATEGORIES))
+    else:
+        symmetric = tuple(c.strip() for c in args.symmetric.split(",") if c.strip())
 
-    base = Predictor.from_checkpoint(args.weights, backend=args.backend, device=args.device)
     results = {}
     for strategy, dims in variants:
         name = strategy if dims == "predicted" else f"{strategy}+{dims}"
-        cfg = DecodeConfig(strategy=strategy, dims_mode=dims, hm_threshold=args.threshold)
+        cfg = default.replace(strategy=strategy, dims_mode=dims, hm_threshold=threshold)
         predictor = Predictor(None, base.info, decode_cfg=cfg, backend=base.backend)
         preds = []
         for sample in tqdm(frames, desc=f"predict [{name}]", unit="frame"):
@@ -93,7 +98,7 @@ def run_val(args: argparse.Namespace) -> int:
         write_report(result, out / name, "ranked")
         results[name] = result
 
-    first = "disp_heatmap" if "disp_heatmap" in results else next(iter(results))  # the default
+    first = default.strategy if default.strategy in results else next(iter(results))
     print(f"catpose val: {args.weights} on {len(frames)} frames of {', '.join(args.data)}\n")
     print(f"[{first}]")
     print(summary_text(results[first], "ranked"))
@@ -132,12 +137,14 @@ def register(subparsers) -> None:
     p.add_argument("--weights", required=True, help="checkpoint (.pt) or exported model (.onnx)")
     p.add_argument("--data", required=True, nargs="+", help="shards / folders in any Objectron form")
     p.add_argument("--out", required=True, help="output folder")
-    p.add_argument("--strategy", default="disp_heatmap",
-                   help="keypoint strategy or comma list or 'all' [disp_heatmap]")
+    p.add_argument("--strategy", default=None,
+                   help="keypoint strategy or comma list or 'all' [the checkpoint's decode.strategy]")
     p.add_argument("--dims", default="predicted",
                    help="cuboid dimensions: predicted, lifting (no dimension head), or both [predicted]")
-    p.add_argument("--threshold", type=float, default=0.3, help="centre heatmap threshold [0.3]")
-    p.add_argument("--symmetric", default="bottle,cup", help="symmetric categories [bottle,cup]")
+    p.add_argument("--threshold", type=float, default=None,
+                   help="centre heatmap threshold [the checkpoint's decode.hm_threshold]")
+    p.add_argument("--symmetric", default=None,
+                   help="symmetric categories [catpose.structures.SYMMETRIC_CATEGORIES]")
     p.add_argument("--max-frames", type=int, default=0, help="use only the first N frames (0 = all)")
     p.add_argument("--no-plane", action="store_true",
                    help="do not use the ground plane for metric scale (the evaluator rescales instead)")

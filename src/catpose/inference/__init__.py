@@ -1,6 +1,7 @@
 """Single-frame inference: decoding, keypoint strategies, PnP / lifting, metric scale, predictor.
 
-- :mod:`~catpose.inference.config`: :class:`DecodeConfig` (thresholds, strategy, solver).
+- :class:`DecodeConfig` (thresholds, strategy, solver) is the ``decode`` section of the
+  experiment config (:mod:`catpose.config`), re-exported here.
 - :mod:`~catpose.inference.decode`: head maps → :class:`Detections` (NMS, top-K, gather).
 - :mod:`~catpose.inference.keypoints`: the five keypoint strategies → 2D–3D correspondences.
 - :mod:`~catpose.inference.pose`: PnP against the height-1 cuboid, keypoint lifting, metric scale.
@@ -9,7 +10,7 @@
 - :mod:`~catpose.inference.oracle`: head maps that reproduce training targets exactly.
 """
 
-from catpose.inference.config import DecodeConfig
+from catpose.config import DecodeConfig
 from catpose.inference.decode import Detections, decode
 from catpose.inference.predictor import ModelInfo, Predictor
 

@@ -20,8 +20,8 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from catpose.config import DecodeConfig
 from catpose.heads import HEADS, NUM_CORNERS, PER_CLASS
-from catpose.inference.config import DecodeConfig
 
 
 @dataclass(frozen=True, eq=False)

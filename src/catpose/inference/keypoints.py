@@ -30,8 +30,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from catpose.config import DecodeConfig
 from catpose.heads import NUM_CORNERS
-from catpose.inference.config import DecodeConfig
 from catpose.inference.decode import CornerPeaks, Detections
 
 CORNER_IDS = np.arange(1, NUM_CORNERS + 1)

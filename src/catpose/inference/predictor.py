@@ -18,13 +18,13 @@ import time
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 import torch
 
+from catpose.config import DecodeConfig
 from catpose.geometry.camera import Camera
-from catpose.inference.config import DecodeConfig
 from catpose.inference.decode import Detections, decode
 from catpose.inference.keypoints import Correspondences, select_keypoints
 from catpose.inference.pose import (
@@ -143,7 +143,8 @@ class Predictor:
         cfg: the experiment config (or ``ModelConfig``) the model was built from, or a
             :class:`ModelInfo`.
         device: torch device of the PyTorch backend (``"cpu"``, ``"cuda"``).
-        decode_cfg: decoding / PnP options (defaults when None).
+        decode_cfg: decoding / PnP options; None: the ``decode`` section of ``cfg`` when it is
+            an ``ExperimentConfig``, else the defaults.
         backend: a ready backend (e.g. :class:`catpose.inference.onnx.OnnxBackend`).
     """
 
@@ -162,7 +163,7 @@ class Predictor:
                 raise ValueError("Predictor: give a model or a backend")
             backend = TorchBackend(model, device)
         self.backend = backend
-        self.decode_cfg = decode_cfg or DecodeConfig()
+        self.decode_cfg = decode_cfg or getattr(cfg, "decode", None) or DecodeConfig()
         self._mean = np.asarray(self.info.mean, dtype=np.float32)
         self._std = np.asarray(self.info.std, dtype=np.float32)
         if not isinstance(self.decode_cfg, DecodeConfig):
@@ -190,7 +191,7 @@ class Predictor:
         path: str | Path,
         backend: str = "torch",
         device: str = "cpu",
-        decode_cfg: DecodeConfig | None = None,
+        decode_cfg: DecodeConfig | Mapping[str, Any] | None = None,
     ) -> Predictor:
         """Load a predictor from a catpose checkpoint (``.pt``) or an exported ``.onnx`` file.
 
@@ -200,7 +201,9 @@ class Predictor:
             backend: ``"torch"`` or ``"onnx"``. ``"onnx"`` with a ``.pt`` checkpoint exports it
                 to a temporary ONNX file first.
             device: torch device / onnxruntime device (``"cpu"`` or ``"cuda"``).
-            decode_cfg: decoding options.
+            decode_cfg: decoding options: None = the checkpoint config's ``decode`` section (the
+                defaults for an ONNX file); a mapping = that section with these fields changed
+                (what command-line options override).
 
         Raises:
             FileNotFoundError: no such file.
@@ -217,7 +220,8 @@ class Predictor:
             from catpose.inference.onnx import OnnxBackend
 
             onnx_backend = OnnxBackend(path, device=device)
-            return cls(None, onnx_backend.info, decode_cfg=decode_cfg, backend=onnx_backend)
+            decode = _resolve_decode(decode_cfg, DecodeConfig())
+            return cls(None, onnx_backend.info, decode_cfg=decode, backend=onnx_backend)
         from catpose.models.checkpoint import load_checkpoint
 
         try:
@@ -226,14 +230,15 @@ class Predictor:
             raise
         except Exception as exc:  # anything torch raises on a damaged file
             raise ValueError(f"{path}: not a readable catpose checkpoint ({type(exc).__name__}: {exc})") from None
+        decode = _resolve_decode(decode_cfg, cfg.decode)
         if backend == "torch":
-            return cls(model, cfg, device=device, decode_cfg=decode_cfg)
+            return cls(model, cfg, device=device, decode_cfg=decode)
         from catpose.inference.onnx import OnnxBackend, export_onnx
 
         with tempfile.TemporaryDirectory(prefix="catpose-onnx-") as tmp:
             onnx_path = export_onnx(model, ModelInfo.from_config(cfg), Path(tmp) / (path.stem + ".onnx"))
             onnx_backend = OnnxBackend(onnx_path, device=device)  # the session holds the graph
-        return cls(None, onnx_backend.info, decode_cfg=decode_cfg, backend=onnx_backend)
+        return cls(None, onnx_backend.info, decode_cfg=decode, backend=onnx_backend)
 
     # ------------------------------------------------------------------ inference
     def predict(
@@ -403,6 +408,15 @@ class Predictor:
                 ok = False
             if not ok:
                 raise ValueError(f"Predictor.predict: object_height must be a positive number of metres, got {object_height!r}")
+
+
+def _resolve_decode(given: DecodeConfig | Mapping[str, Any] | None, saved: DecodeConfig) -> DecodeConfig:
+    """``given`` itself, or ``saved`` with the fields of the mapping ``given`` changed."""
+    if given is None:
+        return saved
+    if isinstance(given, Mapping):
+        return saved.replace(**given)
+    return given
 
 
 def check_image(image_rgb) -> None:
