@@ -235,6 +235,14 @@ class Predictor:
             onnx_backend = OnnxBackend(onnx_path, device=device)  # the session holds the graph
         return cls(None, onnx_backend.info, decode_cfg=decode_cfg, backend=onnx_backend)
 
+    @classmethod
+    def pretrained(cls, name: str = "default", **kwargs) -> Predictor:
+        """The bundled model ``name`` (``"default"``: :data:`catpose.models.zoo.DEFAULT_MODEL`),
+        loaded offline; keyword arguments as for :meth:`from_checkpoint`."""
+        from catpose.models.zoo import resolve_weights
+
+        return cls.from_checkpoint(resolve_weights(name), **kwargs)
+
     # ------------------------------------------------------------------ inference
     def predict(
         self,

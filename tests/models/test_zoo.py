@@ -1,0 +1,29 @@
+"""Bundled models by name: ``--weights default`` and ``Predictor.pretrained()`` work offline."""
+
+from __future__ import annotations
+
+import pytest
+
+from catpose import Predictor
+from catpose.models.zoo import DEFAULT_MODEL, bundled_models, resolve_weights
+
+
+def test_default_resolves_to_a_bundled_model_with_config_and_log():
+    path = resolve_weights("default")
+    assert path == bundled_models()[DEFAULT_MODEL]
+    folder = path.parent
+    assert (folder / "config.yaml").is_file()
+    assert any(f.suffix in (".csv", ".log") for f in folder.iterdir())
+
+
+def test_path_passes_through_and_unknown_name_is_a_clear_error(tmp_path):
+    f = tmp_path / "w.pt"
+    f.write_bytes(b"x")
+    assert resolve_weights(str(f)) == f
+    with pytest.raises(FileNotFoundError, match="did you mean 'default'"):
+        resolve_weights("defualt")
+
+
+def test_predictor_pretrained_loads_the_default():
+    p = Predictor.pretrained()
+    assert p.info.categories  # a real model with categories, loaded without any download
