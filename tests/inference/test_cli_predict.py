@@ -91,6 +91,9 @@ def test_export_onnx_cli_then_predict_with_it(tmp_path, tiny_checkpoint, capsys)
     src = _write_images(tmp_path / "imgs", 1)
     rc = main(["predict", str(src), "--weights", str(onnx_path), "--intrinsics", INTR,
                "--threshold", "0", "--no-overlays", "--out", str(tmp_path / "o")])
+    assert rc == 2 and "--backend onnx" in capsys.readouterr().err  # the backend is never guessed
+    rc = main(["predict", str(src), "--weights", str(onnx_path), "--intrinsics", INTR, "--backend",
+               "onnx", "--threshold", "0", "--no-overlays", "--out", str(tmp_path / "o")])
     assert rc == 0
     assert read_jsonl(tmp_path / "o" / "predictions.jsonl", kind="pred")[0].objects
     rc = main(["export", "onnx", "--weights", str(tiny_checkpoint), "--out", str(tmp_path / "x.onnx"),

@@ -8,8 +8,9 @@ import torch
 
 from catpose.config import DecodeConfig
 from catpose.geometry.camera import Camera
+from catpose.inference.model_info import ModelInfo
 from catpose.inference.onnx import METADATA_KEY, OnnxBackend, export_onnx, read_model_info
-from catpose.inference.predictor import ModelInfo, Predictor
+from catpose.inference.predictor import Predictor
 
 CAM = Camera(150.0, 150.0, 80.0, 60.0, 160, 120)
 IMG = np.random.default_rng(3).integers(0, 256, (120, 160, 3), dtype=np.uint8)

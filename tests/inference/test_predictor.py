@@ -132,7 +132,7 @@ def test_preprocess_matches_the_training_pipeline(predictor):
 def test_mug_subclass_is_reported_as_cup():
     import torch
 
-    from catpose.inference.predictor import ModelInfo
+    from catpose.inference.model_info import ModelInfo
     from catpose.models.centerpose import build_model
 
     torch.manual_seed(1)

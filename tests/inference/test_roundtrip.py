@@ -17,8 +17,9 @@ from catpose.config import DecodeConfig, config_from_dict
 from catpose.data.targets import build_targets
 from catpose.data.transforms import affine_sample, letterbox_affine
 from catpose.geometry.camera import Camera
+from catpose.inference.model_info import ModelInfo
 from catpose.inference.oracle import maps_from_targets
-from catpose.inference.predictor import ModelInfo, Predictor
+from catpose.inference.predictor import Predictor
 from catpose.structures import ObjectAnnotation, Sample
 
 CATS = ("shoe", "camera", "cup")

@@ -67,8 +67,8 @@ def parity_check(model, onnx_path: Path, info, seed: int = 0) -> float:
 
 
 def run(args: argparse.Namespace) -> int:
+    from catpose.inference.model_info import ModelInfo
     from catpose.inference.onnx import export_onnx
-    from catpose.inference.predictor import ModelInfo
     from catpose.models.checkpoint import load_checkpoint
 
     if args.out.suffix != ".onnx":

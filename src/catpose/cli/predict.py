@@ -73,8 +73,9 @@ def register(subparsers) -> None:
     p.add_argument("--object-height", type=float, metavar="H",
                    help="known object height in metres (metric poses); default: relative (height 1)")
     p.add_argument("--out", type=Path, required=True, help="output folder")
-    p.add_argument("--backend", choices=("torch", "onnx"), default=None,
-                   help="network runtime (default: onnx for .onnx weights, else torch)")
+    p.add_argument("--backend", choices=("torch", "onnx"), default="torch",
+                   help="network runtime: torch (default) or onnx (needed for .onnx weights; with a "
+                        ".pt checkpoint it exports to a temporary ONNX file)")
     p.add_argument("--device", default="cpu", help="cpu or cuda (default cpu)")
     p.add_argument("--strategy", default=None,
                    help="keypoint strategy: displacement, heatmap, disp_heatmap, distance, sampling "
@@ -152,11 +153,11 @@ def run(args: argparse.Namespace) -> int:
         raise CatposeError(f"--object-height: expected a positive number of metres, got {args.object_height}")
     if not args.weights.is_file():
         raise FileNotFoundError(f"--weights {args.weights}: no such file")
-    backend = args.backend or ("onnx" if args.weights.suffix == ".onnx" else "torch")
     given = {"hm_threshold": args.threshold, "strategy": args.strategy, "pnp_method": args.pnp,
              "dims_mode": "lifting" if args.lifting else None}
     changes = {k: v for k, v in given.items() if v is not None}  # over the checkpoint's decode section
-    predictor = Predictor.from_checkpoint(args.weights, backend=backend, device=args.device, decode_cfg=changes)
+    predictor = Predictor.from_checkpoint(args.weights, backend=args.backend, device=args.device,
+                                         decode_cfg=changes)
     seq = args.sequence_id or args.source.stem
     out = Path(args.out)
     overlay_dir = out / "overlays"

@@ -148,14 +148,9 @@ def register(subparsers) -> None:
     p.add_argument("--max-frames", type=int, default=0, help="use only the first N frames (0 = all)")
     p.add_argument("--no-plane", action="store_true",
                    help="do not use the ground plane for metric scale (the evaluator rescales instead)")
-    p.add_argument("--backend", choices=("torch", "onnx"), default=None,
-                   help="network runtime (default: onnx for .onnx weights, else torch)")
+    p.add_argument("--backend", choices=("torch", "onnx"), default="torch",
+                   help="network runtime: torch (default) or onnx (needed for .onnx weights; with a "
+                        ".pt checkpoint it exports to a temporary ONNX file)")
     p.add_argument("--device", default="cpu")
     p.add_argument("--skip-bad", action="store_true", help="skip unreadable records and continue")
-    p.set_defaults(func=_main)
-
-
-def _main(args: argparse.Namespace) -> int:
-    if args.backend is None:
-        args.backend = "onnx" if str(args.weights).endswith(".onnx") else "torch"
-    return run_val(args)
+    p.set_defaults(func=run_val)

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from catpose.inference.predictor import ModelInfo
+from catpose.inference.model_info import ModelInfo
 
 log = logging.getLogger(__name__)
 

@@ -25,8 +25,10 @@ import torch
 
 from catpose.config import DecodeConfig
 from catpose.geometry.camera import Camera
+from catpose.heads import REQUIRED_HEADS
 from catpose.inference.decode import Detections, decode
 from catpose.inference.keypoints import Correspondences, select_keypoints
+from catpose.inference.model_info import ModelInfo
 from catpose.inference.pose import (
     PoseSolution,
     lift_keypoints,
@@ -34,74 +36,11 @@ from catpose.inference.pose import (
     solve_pnp,
     solve_pose_sampling,
 )
-from catpose.structures import SUBCLASSES, ObjectPose, Plane, class_category, class_groups
+from catpose.structures import SUBCLASSES, ObjectPose, Plane, class_category
 
 log = logging.getLogger(__name__)
 
 STAGES = ("preprocess", "network", "decode", "pnp")
-
-
-@dataclass(frozen=True)
-class ModelInfo:
-    """What the predictor needs to know about a network besides its weights.
-
-    Attributes:
-        input_size: network input (W, H) in pixels.
-        categories: category name of each centre-heatmap channel.
-        mean / std: RGB normalisation ``(img/255 − mean)/std``.
-        heads: names of the heads the network outputs.
-        output_stride: input pixels per output-map pixel (4).
-    """
-
-    input_size: tuple[int, int]
-    categories: tuple[str, ...]
-    mean: tuple[float, float, float]
-    std: tuple[float, float, float]
-    heads: tuple[str, ...]
-    output_stride: int = 4
-
-    @classmethod
-    def from_config(cls, cfg) -> ModelInfo:
-        """From an ``ExperimentConfig`` (or its ``ModelConfig``)."""
-        m = getattr(cfg, "model", cfg)
-        return cls(
-            input_size=(int(m.input_size[0]), int(m.input_size[1])),
-            categories=tuple(m.categories),
-            mean=tuple(float(v) for v in m.mean),
-            std=tuple(float(v) for v in m.std),
-            heads=tuple(m.heads),
-            output_stride=int(getattr(m, "output_stride", 4)),
-        )
-
-    @property
-    def channel_groups(self) -> tuple[int, ...] | None:
-        """Group id of each centre-heatmap channel when sub-classes share a category, else None."""
-        cats, groups = class_groups(self.categories)
-        return groups if len(cats) < len(groups) else None
-
-    def to_dict(self) -> dict:
-        return {
-            "input_size": list(self.input_size),
-            "categories": list(self.categories),
-            "mean": list(self.mean),
-            "std": list(self.std),
-            "heads": list(self.heads),
-            "output_stride": self.output_stride,
-        }
-
-    @classmethod
-    def from_dict(cls, d: Mapping) -> ModelInfo:
-        try:
-            return cls(
-                input_size=(int(d["input_size"][0]), int(d["input_size"][1])),
-                categories=tuple(str(c) for c in d["categories"]),
-                mean=tuple(float(v) for v in d["mean"]),
-                std=tuple(float(v) for v in d["std"]),
-                heads=tuple(str(h) for h in d["heads"]),
-                output_stride=int(d.get("output_stride", 4)),
-            )
-        except (KeyError, TypeError, IndexError, ValueError) as exc:
-            raise ValueError(f"model info: missing or malformed field ({type(exc).__name__}: {exc})") from None
 
 
 class Backend(Protocol):
@@ -172,7 +111,7 @@ class Predictor:
 
     def _check_heads(self) -> None:
         heads = set(self.info.heads)
-        missing = {"hm", "hps"} - heads
+        missing = set(REQUIRED_HEADS) - heads
         if missing:
             raise ValueError(f"Predictor: the model lacks the required heads {sorted(missing)}")
         if self.decode_cfg.strategy != "displacement" and "hm_hp" not in heads:
@@ -216,7 +155,7 @@ class Predictor:
             raise FileNotFoundError(f"{path}: no such checkpoint file")
         if path.suffix == ".onnx":
             if backend != "onnx":
-                raise ValueError(f"{path}: an ONNX model needs backend='onnx'")
+                raise ValueError(f"{path}: an ONNX model needs backend='onnx' (--backend onnx)")
             from catpose.inference.onnx import OnnxBackend
 
             onnx_backend = OnnxBackend(path, device=device)
@@ -320,17 +259,23 @@ class Predictor:
             outputs: head maps of one image (batch size 1).
             affine: (2, 3) image px → network input px (from :meth:`preprocess`).
         """
+        self._check_output_size(outputs)
         dets = decode(outputs, self.decode_cfg, self.info.channel_groups)[0]
-        stride = self._stride(outputs)
+        stride = self.info.output_stride
         corrs = [
             select_keypoints(dets, i, self.decode_cfg).mapped(lambda p: output_to_image(p, affine, stride))
             for i in range(len(dets))
         ]
         return dets, corrs
 
-    def _stride(self, outputs: Mapping[str, torch.Tensor]) -> float:
-        h_out = outputs["hm"].shape[-2]
-        return self.info.input_size[1] / h_out
+    def _check_output_size(self, outputs: Mapping[str, torch.Tensor]) -> None:
+        w, h = self.info.output_size
+        got = tuple(outputs["hm"].shape[-2:]) if "hm" in outputs else None
+        if got is not None and got != (h, w):
+            raise ValueError(
+                f"predictor: the network's maps are {got[1]}x{got[0]}, but the model info says "
+                f"{w}x{h} (input {self.info.input_size} / output stride {self.info.output_stride})"
+            )
 
     def poses_from_correspondences(
         self,
