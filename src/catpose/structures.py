@@ -1,5 +1,8 @@
 """Typed structures that cross module boundaries: annotations, samples and predicted poses.
 
+The one home of the categories, which of them are symmetric and the sub-classes (mug):
+evaluation, training targets, synthesis, fixtures, examples and the CLI defaults read them here.
+
 Imports only :mod:`catpose.geometry` and numpy. Frames are named in the field names:
 ``*_cv`` = OpenCV camera frame (x right, y down, z forward), ``*_gl`` = Objectron camera frame
 (objects in front have z < 0). Pixels are pixels of the sample's own image.
@@ -38,6 +41,15 @@ SUBCLASSES = {"mug": "cup"}
 
 #: What ``model.categories`` may list: the nine categories and the sub-classes.
 MODEL_CLASSES = CATEGORIES + tuple(SUBCLASSES)
+
+#: The category whose objects may be mugs (cups with a handle: not symmetric).
+MUG_CATEGORY = SUBCLASSES["mug"]
+
+
+def is_symmetric(category: str, mug: bool = False) -> bool:
+    """Whether an object of ``category`` is rotationally symmetric about its y axis: bottles and
+    cups, mugs (a cup with a handle) excepted."""
+    return category in SYMMETRIC_CATEGORIES and not mug
 
 
 def class_category(name: str) -> str:

@@ -13,6 +13,7 @@ import logging
 from pathlib import Path
 
 from catpose.cli import CatposeError
+from catpose.structures import SYMMETRIC_CATEGORIES
 
 log = logging.getLogger(__name__)
 
@@ -39,8 +40,9 @@ def register(subparsers) -> None:
     p.add_argument(
         "--symmetric",
         type=_symmetric,
-        default=("bottle", "cup"),
-        help="comma-separated symmetric categories (default: bottle,cup; '' for none)",
+        default=tuple(sorted(SYMMETRIC_CATEGORIES)),
+        help=f"comma-separated symmetric categories (default: {','.join(sorted(SYMMETRIC_CATEGORIES))}; "
+             "'' for none)",
     )
     p.add_argument(
         "--ap",

@@ -24,7 +24,7 @@ import numpy as np
 
 from catpose.geometry.box import rotation_y
 from catpose.geometry.camera import M_CV_TO_GL, Camera
-from catpose.structures import SYMMETRIC_CATEGORIES, ObjectAnnotation, Plane, Sample
+from catpose.structures import MUG_CATEGORY, ObjectAnnotation, Plane, Sample, is_symmetric
 
 #: Default categories cycled through by the fixtures: two symmetric ones first.
 FIXTURE_CATEGORIES = (
@@ -124,7 +124,7 @@ def make_fixture_sequence(
     for k, ((cat, size, yaw), d) in enumerate(zip(specs, footprints, strict=True)):
         pos = np.array([x + d / 2, size[1] / 2, rng.uniform(-0.02, 0.02)])
         x += d + gap
-        mug = cat == "cup" and seed % 2 == 1
+        mug = cat == MUG_CATEGORY and seed % 2 == 1
         objects_world.append((cat, rotation_y(yaw), pos, size, bool(mug), f"{cat}-{seed}-{k}"))
 
     first = objects_world[0][0] if objects_world else cats[0]
@@ -156,7 +156,7 @@ def make_fixture_sequence(
                     s,
                     cam,
                     visibility=float(np.round(rng.uniform(0.5, 1.0), 3)),
-                    symmetric=cat in SYMMETRIC_CATEGORIES and not mug,
+                    symmetric=is_symmetric(cat, mug),
                     mug=mug,
                     object_id=k,
                     instance_id=inst,

@@ -19,7 +19,7 @@ import numpy as np
 from catpose.data.errors import DataFormatError
 from catpose.geometry.box import NUM_KEYPOINTS, UNIT_KEYPOINTS, fit_box_parameters
 from catpose.geometry.camera import M_CV_TO_GL, OBJECTRON_SENSOR_SIZE, Camera
-from catpose.structures import SYMMETRIC_CATEGORIES, ObjectAnnotation
+from catpose.structures import ObjectAnnotation, is_symmetric
 
 log = logging.getLogger(__name__)
 
@@ -134,11 +134,6 @@ def camera_from_projection(P: np.ndarray, width: int, height: int) -> Camera:
 
 
 # ----------------------------------------------------------------------------- objects
-def is_symmetric(category: str, mug: bool) -> bool:
-    """Bottles and cups without a handle are rotationally symmetric about y."""
-    return category in SYMMETRIC_CATEGORIES and not mug
-
-
 def _box_keypoints(R: np.ndarray, t: np.ndarray, scale: np.ndarray) -> np.ndarray:
     return (UNIT_KEYPOINTS * scale) @ R.T + t
 

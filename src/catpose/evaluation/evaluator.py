@@ -50,6 +50,7 @@ from catpose.evaluation.results import (
 )
 from catpose.geometry.box import fit_box_parameters
 from catpose.geometry.camera import Camera
+from catpose.structures import SYMMETRIC_CATEGORIES
 
 log = logging.getLogger(__name__)
 
@@ -61,7 +62,7 @@ RESCALE_MODES: tuple[str, ...] = ("auto", "plane", "none", "gt_height")
 class EvalSettings:
     """Evaluator settings (all JSON-able through :meth:`to_json`)."""
 
-    symmetric: frozenset[str] = frozenset({"bottle", "cup"})
+    symmetric: frozenset[str] = SYMMETRIC_CATEGORIES
     num_angles: int = 100
     rescale: Rescale = "auto"
     visibility_threshold: float = VISIBILITY_THRESHOLD
@@ -138,7 +139,7 @@ class ObjectronEvaluator:
 
     def __init__(
         self,
-        symmetric: Iterable[str] = ("bottle", "cup"),
+        symmetric: Iterable[str] = SYMMETRIC_CATEGORIES,
         num_angles: int = 100,
         rescale: Rescale = "auto",
         visibility_threshold: float = VISIBILITY_THRESHOLD,

@@ -9,7 +9,7 @@ import numpy as np
 
 from catpose.data.synth.primitives import Mesh
 from catpose.data.synth.shapes import ObjectModel
-from catpose.structures import CATEGORIES
+from catpose.structures import CATEGORIES, MUG_CATEGORY, SYMMETRIC_CATEGORIES
 
 _AXES = {"x": 0, "y": 1, "z": 2}
 
@@ -76,8 +76,8 @@ def load_user_mesh(path: str, category: str, up: str = "y", front: str = "z", sc
         uv = (pos[:, [0, 1]] - [-ext[0] / 2, 0.0]) / span
     mesh = Mesh(pos.astype(np.float32), normals.astype(np.float32), np.asarray(uv, np.float32) % 1.0,
                 np.asarray(tm.faces, np.int32), np.zeros(len(pos), np.int32))
-    symmetric = category in ("bottle", "cup") and looks_rotationally_symmetric(pos)
-    mug = category == "cup" and not symmetric
+    symmetric = category in SYMMETRIC_CATEGORIES and looks_rotationally_symmetric(pos)
+    mug = category == MUG_CATEGORY and not symmetric
     return ObjectModel(category, mesh, ("body",), symmetric, mug, variant=f"{p.name}", instance_seed=-1 - instance)
 
 

@@ -25,7 +25,7 @@ from catpose.evaluation.formats import (
 )
 from catpose.geometry.box import Box
 from catpose.geometry.camera import Camera, cv_to_gl, gl_to_cv
-from catpose.structures import ObjectAnnotation, ObjectPose, Plane, Sample
+from catpose.structures import ObjectAnnotation, ObjectPose, Plane, Sample, is_symmetric
 
 #: Category → typical [sx, sy, sz] in metres.
 DIMENSIONS = {
@@ -81,7 +81,7 @@ def _scene(rng: np.random.Generator, cat: str, seq: int, fid: int) -> Sample:
                 dims,
                 CAMERA,
                 visibility=round(visibility, 3),
-                symmetric=cat in ("bottle", "cup"),
+                symmetric=is_symmetric(cat),
                 object_id=len(objects),
             )
         )
