@@ -29,9 +29,9 @@ def bundled_weights() -> Path:
 def run_estimator_demo(out_dir: Path, videos_per_category: int = 2, frames: int = 4,
                        weights: Path | None = None) -> int:
     from catpose.data.synth import RendererUnavailableError, generate_video, instance_seed
-    from catpose.evaluation import ObjectronEvaluator, write_jsonl, write_report
-    from catpose.evaluation.formats import frame_record_from_poses, frame_record_from_sample
+    from catpose.evaluation import write_jsonl, write_report
     from catpose.evaluation.report import summary_text
+    from catpose.evaluation.scoring import predict_and_score
     from catpose.inference.predictor import Predictor
     from catpose.viz.draw_pose import draw_poses
     from catpose.viz.overlay import GT_COLOR, contact_sheet, draw_cuboid, write_png
@@ -52,15 +52,9 @@ def run_estimator_demo(out_dir: Path, videos_per_category: int = 2, frames: int 
     except RendererUnavailableError as exc:
         print(f"(synthetic renderer unavailable: {exc}; skipping the estimator demo)")
         return 0
-    ev = ObjectronEvaluator()
-    ev.reset()
-    gt_records, pred_records, tiles, labels = [], [], [], []
-    for s in samples:
-        poses = predictor.predict(s.image, s.camera, plane=s.plane)
-        g, p = frame_record_from_sample(s), frame_record_from_poses(s, poses)
-        ev.process(g, p)
-        gt_records.append(g)
-        pred_records.append(p)
+    run = predict_and_score(predictor, samples)
+    tiles, labels = [], []
+    for s, poses in zip(samples, run.poses, strict=True):
         img = s.image.copy()
         for obj in s.objects:
             img = draw_cuboid(img, obj.keypoints_2d, GT_COLOR, thickness=1, draw_indices=False)
@@ -68,10 +62,10 @@ def run_estimator_demo(out_dir: Path, videos_per_category: int = 2, frames: int 
         write_png(out_dir / "overlays" / f"{s.sequence_id.replace('/', '_')}_{s.frame_id:03d}.png", img)
         tiles.append(img)
         labels.append(f"{s.sequence_id} #{s.frame_id}: {len(poses)} det")
-    write_jsonl(out_dir / "gt.jsonl", gt_records)
-    write_jsonl(out_dir / "predictions.jsonl", pred_records)
+    write_jsonl(out_dir / "gt.jsonl", run.gt)
+    write_jsonl(out_dir / "predictions.jsonl", run.predictions)
     write_png(out_dir / "contact_sheet.png", contact_sheet(tiles, cols=frames, labels=labels))
-    result = ev.evaluate()
+    result = run.result
     print(f"Estimator ({weights.parent.name}, bundled) on {len(samples)} frames of unseen synthetic "
           f"{' and '.join(DEMO_CATEGORIES)} instances:\n")
     print(summary_text(result, "ranked"))

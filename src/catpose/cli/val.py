@@ -61,8 +61,9 @@ def run_val(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from catpose.evaluation import ObjectronEvaluator, write_jsonl, write_report
-    from catpose.evaluation.formats import frame_record_from_poses, frame_record_from_sample
+    from catpose.evaluation.formats import frame_record_from_sample
     from catpose.evaluation.report import summary_text
+    from catpose.evaluation.scoring import predict_and_score
     from catpose.inference.predictor import Predictor
     from catpose.structures import SYMMETRIC_CATEGORIES
 
@@ -85,18 +86,13 @@ def run_val(args: argparse.Namespace) -> int:
         name = strategy if dims == "predicted" else f"{strategy}+{dims}"
         cfg = default.replace(strategy=strategy, dims_mode=dims, hm_threshold=threshold)
         predictor = Predictor(None, base.info, decode_cfg=cfg, backend=base.backend)
-        preds = []
-        for sample in tqdm(frames, desc=f"predict [{name}]", unit="frame"):
-            poses = predictor.predict(sample.image, sample.camera, plane=None if args.no_plane else sample.plane)
-            preds.append(frame_record_from_poses(sample, poses))
-        write_jsonl(out / f"pred_{name}.jsonl", preds)
-        ev = ObjectronEvaluator(symmetric=symmetric)
-        ev.reset()
-        for g, p in zip(gt, preds, strict=True):
-            ev.process(g, p)
-        result = ev.evaluate()
-        write_report(result, out / name, "ranked")
-        results[name] = result
+        run = predict_and_score(
+            predictor, frames, ObjectronEvaluator(symmetric=symmetric), use_plane=not args.no_plane,
+            gt=gt, progress=lambda f, name=name: tqdm(f, desc=f"predict [{name}]", unit="frame"),
+        )
+        write_jsonl(out / f"pred_{name}.jsonl", run.predictions)
+        write_report(run.result, out / name, "ranked")
+        results[name] = run.result
 
     first = default.strategy if default.strategy in results else next(iter(results))
     print(f"catpose val: {args.weights} on {len(frames)} frames of {', '.join(args.data)}\n")

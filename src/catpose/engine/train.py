@@ -38,6 +38,7 @@ from catpose.engine.distributed import DistInfo, all_reduce_mean, init_distribut
 from catpose.engine.losses import centerpose_loss
 from catpose.models import build_model
 from catpose.models.checkpoint import _unwrap, save_checkpoint
+from catpose.structures import SYMMETRIC_CATEGORIES
 
 log = logging.getLogger(__name__)
 
@@ -296,19 +297,14 @@ def evaluate_model(model: torch.nn.Module, cfg: ExperimentConfig, frames, device
     Returns ``ap_iou50`` (mean over categories), ``ap_iou50_<cat>``, ``ap_2d`` (2D error AP,
     CenterPose thresholds), ``ap_azimuth``, ``num_frames`` and ``mean_dets``.
     """
-    from catpose.evaluation import formats
     from catpose.evaluation.evaluator import ObjectronEvaluator
+    from catpose.evaluation.scoring import predict_and_score
     from catpose.inference.predictor import Predictor
 
-    predictor = Predictor(model, cfg, device=device)
-    ev = ObjectronEvaluator(symmetric=_symmetric_categories(cfg))
-    ev.reset()
-    n_det = 0
-    for sample in frames:
-        poses = predictor.predict(sample.image, sample.camera, plane=sample.plane)
-        n_det += len(poses)
-        ev.process(formats.frame_record_from_sample(sample), formats.frame_record_from_poses(sample, poses))
-    res = ev.evaluate()
+    predictor = Predictor(model, cfg, device=device)  # decodes with cfg.decode, as inference does
+    run = predict_and_score(predictor, frames, ObjectronEvaluator(symmetric=SYMMETRIC_CATEGORIES))
+    n_det = run.num_detections
+    res = run.result
     ap = res.ap("iou3d")
     out = {"ap_iou50": float(ap.get("mean", math.nan))}
     for c in cfg.model.output_categories:
@@ -322,12 +318,6 @@ def evaluate_model(model: torch.nn.Module, cfg: ExperimentConfig, frames, device
     out["num_frames"] = float(len(frames))
     out["mean_dets"] = n_det / max(len(frames), 1)
     return out
-
-
-def _symmetric_categories(cfg: ExperimentConfig) -> tuple[str, ...]:
-    from catpose.structures import SYMMETRIC_CATEGORIES
-
-    return tuple(sorted(SYMMETRIC_CATEGORIES))
 
 
 # ------------------------------------------------------------------------------------------
