@@ -35,7 +35,8 @@ import torch
 from catpose.config import DecodeConfig, config_from_dict
 from catpose.data.fixtures import make_fixture_samples
 from catpose.data.targets import build_targets
-from catpose.data.transforms import affine_sample, letterbox_affine
+from catpose.data.transforms import affine_sample
+from catpose.geometry.image import letterbox_affine
 from catpose.inference.model_info import ModelInfo
 from catpose.inference.onnx import OnnxBackend, export_onnx
 from catpose.inference.oracle import maps_from_targets

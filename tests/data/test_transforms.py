@@ -13,15 +13,11 @@ from catpose.data.fixtures import make_fixture_samples
 from catpose.data.transforms import (
     Augmenter,
     affine_sample,
-    apply_affine,
     color_jitter,
     flip_sample,
-    invert_affine,
-    letterbox_affine,
-    preprocess,
-    warp_image,
+    image_to_tensor,
 )
-from catpose.geometry.box import Box
+from catpose.geometry.image import letterbox_affine
 
 torch.set_num_threads(1)
 
@@ -35,15 +31,6 @@ def _assert_consistent(sample, atol=1e-6):
         np.testing.assert_allclose(sample.camera.project(o.keypoints_3d_cv), o.keypoints_2d, atol=atol)
         np.testing.assert_allclose(o.box_cv.keypoints, o.keypoints_3d_cv, atol=1e-9)
         assert np.linalg.det(o.rotation_cv) == pytest.approx(1.0)
-
-
-def test_letterbox_centre_fit_and_inverse():
-    A = letterbox_affine((480, 640), (96, 128))
-    np.testing.assert_allclose(apply_affine(A, [240, 320]), [48, 64])
-    np.testing.assert_allclose(apply_affine(A, [[0, 0], [480, 640]]), [[0, 0], [96, 128]])
-    A = letterbox_affine((640, 480), (256, 256))  # landscape into a square: CenterNet's W / max(h, w)
-    assert A[0, 0] == pytest.approx(256 / 640)
-    np.testing.assert_allclose(apply_affine(invert_affine(A), apply_affine(A, [[3.0, 7.0]])), [[3.0, 7.0]])
 
 
 @settings(max_examples=25, deadline=None)
@@ -73,19 +60,6 @@ def test_flip_swaps_corner_pairs_and_mirrors_box():
     np.testing.assert_allclose(flip_sample(f).objects[0].keypoints_2d, o.keypoints_2d, atol=1e-9)
 
 
-def test_warp_uses_pixel_centre_model():
-    img = np.zeros((20, 20, 3), np.uint8)
-    img[5, 8] = 255  # pixel centre at continuous (8.5, 5.5)
-    A = np.array([[2.0, 0.0, 3.0], [0.0, 2.0, 1.0]])
-    out = warp_image(img, A, (50, 50))[..., 0].astype(float)
-    ys, xs = np.nonzero(out)
-    cx = (out[ys, xs] * (xs + 0.5)).sum() / out[ys, xs].sum()
-    cy = (out[ys, xs] * (ys + 0.5)).sum() / out[ys, xs].sum()
-    np.testing.assert_allclose([cx, cy], apply_affine(A, [8.5, 5.5]), atol=0.05)
-    small = warp_image(np.full((400, 300, 3), 77, np.uint8), letterbox_affine((300, 400), (30, 40)), (30, 40))
-    assert small.shape == (40, 30, 3) and np.all(small == 77)  # INTER_AREA path, no border
-
-
 def test_augmenter_train_and_eval():
     s = _frame()
     cfg = DataConfig()
@@ -104,13 +78,7 @@ def test_color_jitter_is_bounded_and_changes_image():
     assert np.array_equal(color_jitter(img, np.random.default_rng(1), 0.0, 0.0), img)
 
 
-def test_preprocess_normalises_and_returns_camera():
-    s = _frame(size=(120, 160))
-    x, A, cam = preprocess(s.image, s.camera, (96, 128))
-    assert x.shape == (3, 128, 96) and x.dtype == torch.float32
-    box = Box(s.objects[0].rotation_cv, s.objects[0].translation_cv, s.objects[0].scale)
-    np.testing.assert_allclose(cam.project(box.keypoints), apply_affine(A, s.objects[0].keypoints_2d), atol=1e-6)
-    black = preprocess(np.zeros((160, 120, 3), np.uint8), s.camera, (96, 128))[0]
+def test_image_to_tensor_normalises():
+    black = image_to_tensor(np.zeros((16, 12, 3), np.uint8))
+    assert black.shape == (3, 16, 12) and black.dtype == torch.float32
     np.testing.assert_allclose(black[:, 0, 0].numpy(), -np.array(IMAGENET_MEAN) / np.array(IMAGENET_STD), rtol=1e-5)
-    with pytest.raises(ValueError, match="RGB"):
-        preprocess(np.zeros((10, 10), np.uint8), s.camera, (96, 128))

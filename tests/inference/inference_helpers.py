@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import torch
 
+from catpose.heads import HEADS, head_channels
+
 NEG = -12.0  # logit of "nothing here"
 
 
@@ -14,11 +16,10 @@ def logit(p: float) -> float:
 
 def empty_maps(categories: int = 1, h: int = 32, w: int = 32, heads=("hm", "reg", "wh", "hps", "hm_hp", "hp_offset", "scale")):
     """Head maps with no detection anywhere: (1, D, h, w) float32 tensors."""
-    ch = {"hm": categories, "reg": 2, "wh": 2, "hps": 16, "hm_hp": 8, "hp_offset": 2, "scale": 3}
     out = {}
     for name in heads:
-        fill = NEG if name in ("hm", "hm_hp") else 0.0
-        out[name] = torch.full((1, ch[name], h, w), fill, dtype=torch.float32)
+        fill = NEG if HEADS[name].activation == "sigmoid" else 0.0
+        out[name] = torch.full((1, head_channels(name, categories), h, w), fill, dtype=torch.float32)
     return out
 
 

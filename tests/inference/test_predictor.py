@@ -111,7 +111,7 @@ def test_missing_heads_heatmap_strategy_error_and_lifting_fallback():
 
 
 def test_output_to_image_inverts_the_letterbox():
-    from catpose.data.transforms import apply_affine, letterbox_affine
+    from catpose.geometry.image import apply_affine, letterbox_affine
 
     A = letterbox_affine((160, 120), (96, 64))
     pts = np.array([[0.0, 0.0], [160.0, 120.0], [33.3, 71.0]])
@@ -119,14 +119,16 @@ def test_output_to_image_inverts_the_letterbox():
     np.testing.assert_allclose(output_to_image(out, A, 4), pts, atol=1e-9)
 
 
-def test_preprocess_matches_the_training_pipeline(predictor):
-    from catpose.data.transforms import preprocess
+def test_preprocess_equals_the_evaluation_mode_training_input(predictor, tiny_model):
+    """The predictor's input is exactly what training's dataset gives without augmentation."""
+    from catpose.data.fixtures import make_fixture_samples
+    from catpose.engine.datasets import TrainingDataset
 
-    prep = predictor.preprocess(IMG, CAM)
-    ref, A, _ = preprocess(IMG, CAM, predictor.info.input_size, predictor.info.mean, predictor.info.std)
+    sample = make_fixture_samples(1, 1, size=(CAM.width, CAM.height))[0]
+    prep = predictor.preprocess(sample.image, sample.camera)
+    ref = TrainingDataset([sample], tiny_model[1], train=False)[0]["image"]
     assert prep.x.shape == (1, 3, 64, 96) and prep.x.dtype == np.float32
-    np.testing.assert_allclose(prep.x[0], ref.numpy(), atol=1e-5)
-    np.testing.assert_allclose(prep.affine, A)
+    np.testing.assert_array_equal(prep.x[0], ref.numpy())
 
 
 def test_mug_subclass_is_reported_as_cup():

@@ -15,8 +15,9 @@ from scipy.spatial.transform import Rotation
 
 from catpose.config import DecodeConfig, config_from_dict
 from catpose.data.targets import build_targets
-from catpose.data.transforms import affine_sample, letterbox_affine
+from catpose.data.transforms import affine_sample
 from catpose.geometry.camera import Camera
+from catpose.geometry.image import letterbox_affine
 from catpose.inference.model_info import ModelInfo
 from catpose.inference.oracle import maps_from_targets
 from catpose.inference.predictor import Predictor

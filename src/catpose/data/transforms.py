@@ -1,6 +1,7 @@
 """Geometric and photometric transforms applied jointly to image, camera and annotations.
 
-All 2D affine maps here act on **continuous pixel coordinates** (pixel-corner model: the
+The image-level helpers (letterbox, affine maps, warping, normalisation) live in
+:mod:`catpose.geometry.image`, shared with the predictor. All 2D affine maps act on **continuous pixel coordinates** (pixel-corner model: the
 centre of pixel index ``i`` is at ``i + 0.5``), the model :class:`~catpose.geometry.camera.Camera`
 uses. ``A`` is ``(2, 3)`` with ``[u', v'] = A @ [u, v, 1]``, axis-aligned (scale + shift).
 Every transform returns a new :class:`~catpose.structures.Sample` whose image, camera
@@ -13,72 +14,16 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-import cv2
 import numpy as np
 
 from catpose.config import IMAGENET_MEAN, IMAGENET_STD, DataConfig
 from catpose.geometry.box import FLIP_PERMUTATION
-from catpose.geometry.camera import Camera, cv_to_gl
+from catpose.geometry.camera import cv_to_gl
+from catpose.geometry.image import apply_affine, letterbox_affine, normalize_image, warp_image
 from catpose.structures import ObjectAnnotation, Sample
 
 #: Mirror about the camera's y-z plane (OpenCV frame).
 _FLIP = np.diag([-1.0, 1.0, 1.0])
-
-
-def letterbox_affine(
-    src_size: tuple[int, int], dst_size: tuple[int, int], scale: float = 1.0,
-    center: tuple[float, float] | None = None,
-) -> np.ndarray:
-    """(2, 3) map from source to destination pixels: centre → centre, aspect kept, fit inside.
-
-    The source point ``center`` (default: the image centre) goes to the destination centre and
-    the image is scaled by ``min(W/w, H/h) / scale`` (for a square destination that is
-    CenterNet's ``W / max(h, w)``). ``scale > 1`` zooms out (shows more), ``< 1`` zooms in.
-    The inverse map (:func:`invert_affine`) takes network pixels back to image pixels.
-
-    Args:
-        src_size: (w, h) of the source image.
-        dst_size: (W, H) of the destination.
-    """
-    w, h = src_size
-    W, H = dst_size
-    cx, cy = (w / 2.0, h / 2.0) if center is None else center
-    k = min(W / w, H / h) / scale
-    return np.array([[k, 0.0, W / 2.0 - k * cx], [0.0, k, H / 2.0 - k * cy]])
-
-
-def invert_affine(A: np.ndarray) -> np.ndarray:
-    """Inverse of an axis-aligned (2, 3) affine map."""
-    A = np.asarray(A, dtype=np.float64)
-    sx, sy = A[0, 0], A[1, 1]
-    return np.array([[1 / sx, 0.0, -A[0, 2] / sx], [0.0, 1 / sy, -A[1, 2] / sy]])
-
-
-def apply_affine(A: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Points (..., 2) mapped by the (2, 3) affine ``A``."""
-    p = np.asarray(points, dtype=np.float64)
-    return p @ A[:, :2].T + A[:, 2]
-
-
-def warp_image(image: np.ndarray, A: np.ndarray, size: tuple[int, int]) -> np.ndarray:
-    """Warp an (H, W, 3) image by the continuous-coordinate map ``A`` to ``size`` (W, H).
-
-    Strong down-scaling (factor < 0.5) first resizes with INTER_AREA (anti-aliased), then
-    applies the remaining shift/scale with a bilinear warp. Outside the source: black.
-    """
-    A = np.asarray(A, dtype=np.float64)
-    if min(abs(A[0, 0]), abs(A[1, 1])) < 0.5:
-        h, w = image.shape[:2]
-        nw, nh = max(1, round(w * A[0, 0])), max(1, round(h * A[1, 1]))
-        image = cv2.resize(image, (nw, nh), interpolation=cv2.INTER_AREA)
-        # continuous map from the resized image: A ∘ diag(w/nw, h/nh)
-        A = np.array([[A[0, 0] * w / nw, 0.0, A[0, 2]], [0.0, A[1, 1] * h / nh, A[1, 2]]])
-    # Pixel indices: index' + 0.5 = k (index + 0.5) + b  →  index' = k index + b + 0.5 k − 0.5.
-    M = A.copy()
-    M[0, 2] += 0.5 * A[0, 0] - 0.5
-    M[1, 2] += 0.5 * A[1, 1] - 0.5
-    return cv2.warpAffine(image, M, (int(size[0]), int(size[1])), flags=cv2.INTER_LINEAR,
-                          borderMode=cv2.BORDER_CONSTANT, borderValue=(0, 0, 0))
 
 
 def _object_affine(obj: ObjectAnnotation, A: np.ndarray) -> ObjectAnnotation:
@@ -160,35 +105,11 @@ def color_jitter(image: np.ndarray, rng: np.random.Generator, amount: float = 0.
 
 
 def image_to_tensor(image: np.ndarray, mean=IMAGENET_MEAN, std=IMAGENET_STD):
-    """(H, W, 3) uint8 RGB → torch float32 (3, H, W) normalised ``(img/255 − mean)/std``."""
+    """(H, W, 3) uint8 RGB → torch float32 (3, H, W) normalised ``(img/255 − mean)/std``, by the
+    predictor's own :func:`~catpose.geometry.image.normalize_image`."""
     import torch
 
-    x = torch.from_numpy(np.ascontiguousarray(image)).permute(2, 0, 1).float().div_(255.0)
-    m = torch.tensor(mean, dtype=torch.float32)[:, None, None]
-    s = torch.tensor(std, dtype=torch.float32)[:, None, None]
-    return (x - m) / s
-
-
-def preprocess(image_rgb: np.ndarray, camera: Camera, input_size: tuple[int, int],
-               mean=IMAGENET_MEAN, std=IMAGENET_STD):
-    """Letterbox an image for the network (inference).
-
-    Args:
-        image_rgb: (h, w, 3) uint8 RGB.
-        camera: intrinsics of ``image_rgb``.
-        input_size: network (W, H).
-
-    Returns:
-        (tensor (3, H, W) float32 normalised, A (2, 3) image → network pixels, camera in network
-        pixels).
-    """
-    if image_rgb.ndim != 3 or image_rgb.shape[2] != 3:
-        raise ValueError(f"preprocess: expected an (H, W, 3) RGB image, got {image_rgb.shape}")
-    h, w = image_rgb.shape[:2]
-    A = letterbox_affine((w, h), input_size)
-    warped = warp_image(image_rgb, A, input_size)
-    cam = camera.affine(A, int(input_size[0]), int(input_size[1]))
-    return image_to_tensor(warped, mean, std), A, cam
+    return torch.from_numpy(np.ascontiguousarray(normalize_image(image, mean, std).transpose(2, 0, 1)))
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,6 @@
-"""Pure-numpy geometry: boxes, cameras and frames, 3D IoU, viewpoint and error metrics.
+"""Pure-numpy geometry: boxes, cameras and frames, 3D IoU, viewpoint and error metrics; and
+:mod:`catpose.geometry.image` (letterbox / affine image transforms, numpy + OpenCV, imported on
+its own).
 
 Imports nothing from the rest of catpose.
 """

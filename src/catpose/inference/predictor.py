@@ -25,6 +25,7 @@ import torch
 
 from catpose.config import DecodeConfig
 from catpose.geometry.camera import Camera
+from catpose.geometry.image import letterbox_affine, normalize_image, warp_image
 from catpose.heads import REQUIRED_HEADS
 from catpose.inference.decode import Detections, decode
 from catpose.inference.keypoints import Correspondences, select_keypoints
@@ -103,8 +104,6 @@ class Predictor:
             backend = TorchBackend(model, device)
         self.backend = backend
         self.decode_cfg = decode_cfg or getattr(cfg, "decode", None) or DecodeConfig()
-        self._mean = np.asarray(self.info.mean, dtype=np.float32)
-        self._std = np.asarray(self.info.std, dtype=np.float32)
         if not isinstance(self.decode_cfg, DecodeConfig):
             raise ValueError(f"Predictor: decode_cfg must be a DecodeConfig, got {type(decode_cfg).__name__}")
         self._check_heads()
@@ -235,18 +234,12 @@ class Predictor:
         return poses, times
 
     def preprocess(self, image_rgb: np.ndarray, camera: Camera) -> _Prepared:
-        """Letterbox ``image_rgb`` to the network input and normalise it ``(img/255 − mean)/std``.
-
-        Uses the training pipeline's :func:`~catpose.data.transforms.letterbox_affine` and
-        :func:`~catpose.data.transforms.warp_image`; the normalisation is done in numpy (a few
-        small torch ops cost more in thread start-up than in arithmetic).
-        """
-        from catpose.data.transforms import letterbox_affine, warp_image
-
+        """Letterbox ``image_rgb`` to the network input and normalise it ``(img/255 − mean)/std``,
+        with the same :mod:`catpose.geometry.image` functions training's augmentation uses."""
         h, w = image_rgb.shape[:2]
         affine = letterbox_affine((w, h), self.info.input_size)
         warped = warp_image(np.ascontiguousarray(image_rgb), affine, self.info.input_size)
-        x = (warped.astype(np.float32) * np.float32(1.0 / 255.0) - self._mean) / self._std
+        x = normalize_image(warped, self.info.mean, self.info.std)
         x = np.ascontiguousarray(x.transpose(2, 0, 1)[None])
         return _Prepared(x, np.asarray(affine, dtype=np.float64))
 
