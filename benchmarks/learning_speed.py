@@ -4,7 +4,7 @@
     .venv/bin/python benchmarks/learning_speed.py --run runs/A --run runs/B --data ... --out table.md
 
 A run keeps weights-only ``snap_NNNmin.pt`` at each ``train.snapshot_min`` minute of training
-time (``catpose.engine.train.SnapshotHook``); ``best.pt`` is chosen on ``data.val`` during
+time (``catpose.engine.hooks.SnapshotHook``); ``best.pt`` is chosen on ``data.val`` during
 training, so scoring the snapshots on the test split keeps the test frames out of model
 selection. Each snapshot is scored with the training loop's own ``evaluate_model`` (the
 project's predictor and Objectron evaluator, metric scale from each frame's ground plane,
@@ -21,8 +21,8 @@ from pathlib import Path
 
 import torch
 
-from catpose.engine.datasets import load_frames
-from catpose.engine.train import evaluate_model
+from catpose.engine.training_data import load_frames
+from catpose.engine.validation import evaluate_model
 from catpose.models import load_checkpoint
 
 SNAP = re.compile(r"snap_(\d+)min\.pt$")

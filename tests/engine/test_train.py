@@ -9,7 +9,8 @@ import torch
 
 from catpose.cli import main
 from catpose.config import config_from_dict, save_config
-from catpose.engine.train import lr_factor, train
+from catpose.engine.optim import lr_factor
+from catpose.engine.train import train
 from catpose.models import load_checkpoint
 
 torch.set_num_threads(2)
@@ -116,7 +117,7 @@ def test_sigterm_to_the_process_group_stops_gracefully(tmp_path):
 
 
 def test_snapshot_minutes_behind_a_resume_are_dropped():
-    from catpose.engine.train import SnapshotHook
+    from catpose.engine.hooks import SnapshotHook
 
     assert SnapshotHook([30, 15, 60]).pending == [15.0, 30.0, 60.0]
     assert SnapshotHook([15, 30, 60], start_s=17 * 60).pending == [30.0, 60.0]

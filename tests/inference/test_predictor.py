@@ -122,7 +122,7 @@ def test_output_to_image_inverts_the_letterbox():
 def test_preprocess_equals_the_evaluation_mode_training_input(predictor, tiny_model):
     """The predictor's input is exactly what training's dataset gives without augmentation."""
     from catpose.data.fixtures import make_fixture_samples
-    from catpose.engine.datasets import TrainingDataset
+    from catpose.engine.training_data import TrainingDataset
 
     sample = make_fixture_samples(1, 1, size=(CAM.width, CAM.height))[0]
     prep = predictor.preprocess(sample.image, sample.camera)

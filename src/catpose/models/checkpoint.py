@@ -29,7 +29,8 @@ class CheckpointError(ValueError):
     """A file that is missing, unreadable or not a catpose checkpoint."""
 
 
-def _unwrap(model: torch.nn.Module) -> torch.nn.Module:
+def unwrap_model(model: torch.nn.Module) -> torch.nn.Module:
+    """The network inside a ``DistributedDataParallel`` / ``torch.compile`` wrapper."""
     model = getattr(model, "module", model)  # DistributedDataParallel
     return getattr(model, "_orig_mod", model)  # torch.compile
 
@@ -43,7 +44,7 @@ def save_checkpoint(path: str | Path, model: torch.nn.Module, cfg: ExperimentCon
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    net = _unwrap(model)
+    net = unwrap_model(model)
     weights = {k: v.detach().cpu() for k, v in net.state_dict().items()}
     if half:
         weights = {k: v.half() if v.is_floating_point() else v for k, v in weights.items()}

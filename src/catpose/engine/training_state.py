@@ -1,5 +1,8 @@
-"""Checkpoints in the run folder: ``last.pt`` (full state, for resume), ``best.pt`` (weights of
-the best validation) and ``model.pt`` (final weights).
+"""The run folder's checkpoints: ``last.pt`` (full training state, for resume), ``best.pt``
+(weights of the best validation) and ``model.pt`` (final weights).
+
+The checkpoint file format itself (config + weights, atomic writes, loading a model) is
+:mod:`catpose.models.checkpoint`'s; this module adds the optimiser / scaler state of a run.
 
 All are ordinary catpose checkpoints (:func:`catpose.models.save_checkpoint`, atomic writes),
 carrying besides the weights: ``step``, ``epoch``, ``train_time_s``, ``wall_time_s``,
@@ -15,7 +18,7 @@ from typing import Any
 import torch
 
 from catpose.config import ExperimentConfig
-from catpose.models.checkpoint import _unwrap, read_checkpoint, save_checkpoint
+from catpose.models.checkpoint import read_checkpoint, save_checkpoint, unwrap_model
 
 log = logging.getLogger(__name__)
 
@@ -38,7 +41,7 @@ def load_training_state(path: Path, model, optimizer=None, scaler=None,
                         map_location: str | torch.device = "cpu") -> dict[str, Any]:
     """Restore weights (and optimizer/scaler if given) from ``path``; return the other state."""
     data = read_checkpoint(path, map_location)
-    _unwrap(model).load_state_dict(data["model"])
+    unwrap_model(model).load_state_dict(data["model"])
     if optimizer is not None and data.get("optimizer"):
         optimizer.load_state_dict(data["optimizer"])
     if scaler is not None and data.get("scaler"):

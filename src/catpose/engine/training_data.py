@@ -1,4 +1,8 @@
-"""Training / validation frame sources and the torch Dataset that turns frames into batches.
+"""Training data: the frames of a run and the torch Dataset that turns them into batches.
+
+(The readers of every Objectron form, and the streaming / map-style datasets over them, are
+:mod:`catpose.data`'s; this module only picks the run's frames and maps each to network input and
+targets.)
 
 Frames come from Example shards (synthetic or Objectron) through ``catpose.data.read_samples``
 (files, folders or globs), kept decoded in memory by default (small CPU images: no decoding
@@ -17,6 +21,7 @@ import torch
 from torch.utils.data import Dataset
 
 from catpose.config import ExperimentConfig
+from catpose.data import read_samples
 from catpose.data.targets import build_targets
 from catpose.data.transforms import Augmenter, image_to_tensor
 from catpose.structures import Sample
@@ -35,29 +40,13 @@ def expand_paths(patterns: Sequence[str]) -> list[str]:
     return out
 
 
-def _iter_path(path: str):
-    try:
-        from catpose.data import read_samples
-    except (ImportError, AttributeError, ModuleNotFoundError):
-        read_samples = None
-    if read_samples is not None:
-        yield from read_samples(path)
-        return
-    from catpose.data.objectron_records import iter_example_shard
-
-    p = Path(path)
-    files = sorted(f for f in p.rglob("*") if f.is_file() and not f.name.endswith((".txt", ".json"))) if p.is_dir() else [p]
-    for f in files:
-        yield from iter_example_shard(f)
-
-
 def load_frames(patterns: Sequence[str], max_frames: int = 0, in_memory: bool = True) -> Sequence[Sample]:
     """All frames of ``patterns`` (evenly subsampled to ``max_frames`` if > 0)."""
     paths = expand_paths(patterns)
     if not paths:
         return []
     if in_memory or max_frames:
-        frames = [s for p in paths for s in _iter_path(p)]
+        frames = [s for p in paths for s in read_samples(p)]
     else:
         from catpose.data import ObjectronMapDataset
 
