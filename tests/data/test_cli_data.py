@@ -89,3 +89,33 @@ def test_missing_path_and_help(capsys):
     with pytest.raises(SystemExit):
         main(["data", "show", "--help"])
     assert "--frame" in capsys.readouterr().out
+
+
+def test_negative_limit_is_an_argument_error(shard, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["data", "inspect", str(shard), "--limit", "-1"])
+    assert exc.value.code == 2
+    assert "--limit: expected an integer >= 0, got -1" in capsys.readouterr().err
+
+
+def test_json_into_a_closed_pipe_exits_quietly(shard):
+    """``catpose data inspect --json | head`` must not end with a BrokenPipeError traceback."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import catpose
+
+    env = dict(os.environ, PYTHONPATH=str(Path(catpose.__file__).parents[1]))
+    code = "import sys; from catpose.cli import main; sys.exit(main(sys.argv[1:]))"
+    r, w = os.pipe()
+    os.close(r)  # the reader has gone before the first line is written
+    proc = subprocess.run(
+        [sys.executable, "-c", code, "data", "inspect", str(shard), "--json"],
+        stdout=w, stderr=subprocess.PIPE, env=env, timeout=120, check=False,
+    )
+    os.close(w)
+    err = proc.stderr.decode()
+    assert "Traceback" not in err and "BrokenPipeError" not in err, err
+    assert proc.returncode == 0

@@ -50,7 +50,13 @@ def test_bad_length_crc(tmp_path, frames):
         match=rf"record 2 at byte {off}: length CRC mismatch \(expected 0x[0-9a-f]+, got 0x[0-9a-f]+\)",
     ):
         list(read_samples(path))
-    assert _count(path) == (2, 1)  # the rest of the file is unreachable
+    good = scan_offsets(_shard(tmp_path, frames[:4], "intact-00000-of-00001"))
+    st = ReadStats()
+    assert len(list(read_samples(path, skip_bad=True, stats=st))) == 3  # resynchronised
+    assert st.skipped == 1
+    assert st.dropped_bytes == good[3] - good[2]  # exactly the record with the broken header
+    assert f"dropped bytes {off}-{off + st.dropped_bytes} ({st.dropped_bytes} bytes" in st.errors[0]
+    assert f"resynchronised at the next valid record, byte {off + st.dropped_bytes}" in st.errors[0]
 
 
 def test_bad_data_crc(tmp_path, frames):
@@ -175,3 +181,115 @@ def test_invalid_values_become_data_format_errors(tmp_path, frames):
         DataFormatError, match=r"record 0 at byte 0: Camera\.fy: expected a finite number"
     ):
         list(read_samples(path))
+
+
+def _offsets(path):
+    return scan_offsets(path)
+
+
+def test_bad_length_header_resynchronises_everywhere(tmp_path, frames):
+    """Every reader (stream, offset scan, both datasets) recovers the records after the break."""
+    from catpose.data.dataset import ObjectronDataset, ObjectronMapDataset
+
+    path = _shard(tmp_path, frames[:6])
+    offs = _offsets(path)
+    raw = bytearray(path.read_bytes())
+    raw[offs[1] + 3] ^= 0x08  # the length itself: it now points into the middle of record 2
+    path.write_bytes(bytes(raw))
+    st = ReadStats()
+    assert scan_offsets(path, skip_bad=True, stats=st) == [offs[0], *offs[2:]]
+    assert (st.skipped, st.dropped_bytes) == (1, offs[2] - offs[1])
+    assert st.errors[0].startswith(f"{path}: record 1 at byte {offs[1]}: length CRC mismatch")
+    assert _count(path) == (5, 1)  # was (1, 1): 4 of 6 frames lost uncounted
+    ds = ObjectronDataset(path, skip_bad=True)
+    assert len(list(ds)) == 5 and ds.stats.dropped_bytes == offs[2] - offs[1]
+    assert len(ObjectronMapDataset(path, skip_bad=True)) == 5
+
+
+def test_zeroed_stretch_reports_the_bytes_dropped(tmp_path, frames):
+    path = _shard(tmp_path, frames[:6])
+    offs = _offsets(path)
+    raw = bytearray(path.read_bytes())
+    raw[offs[1] : offs[3] + 5] = bytes(offs[3] + 5 - offs[1])  # records 1-3 gone
+    path.write_bytes(bytes(raw))
+    st = ReadStats()
+    assert len(list(read_samples(path, skip_bad=True, stats=st))) == 3  # records 0, 4, 5
+    assert (st.skipped, st.dropped_bytes) == (1, offs[4] - offs[1])
+    assert f"dropped bytes {offs[1]}-{offs[4]} ({offs[4] - offs[1]} bytes" in st.errors[0]
+
+
+def test_truncated_tail_counts_the_bytes_to_the_end(tmp_path, frames):
+    path = _shard(tmp_path, frames[:3])
+    offs = _offsets(path)
+    path.write_bytes(path.read_bytes()[:-10])
+    st = ReadStats()
+    assert len(list(read_samples(path, skip_bad=True, stats=st))) == 2
+    assert st.dropped_bytes == path.stat().st_size - offs[2]
+    assert "no valid record follows" in st.errors[0]
+
+
+@pytest.mark.parametrize("name", ["part1", "frames-00001-of-00002", "b.tfrecord"])
+def test_shard_with_corrupt_first_header_in_a_folder_is_not_left_out(tmp_path, frames, name):
+    from catpose.data.detect import detect
+
+    (tmp_path / "README").write_text("notes, not data\n")
+    _shard(tmp_path, frames[:2], "cup_train-00000-of-00002")
+    bad = _shard(tmp_path, frames[2:5], name)
+    raw = bytearray(bad.read_bytes())
+    raw[2] ^= 0x40
+    bad.write_bytes(bytes(raw))
+    assert sorted(e.path.name for e in detect(tmp_path)) == sorted(["cup_train-00000-of-00002", name])
+    with pytest.raises(DataFormatError, match=rf"{name}: record 0 at byte 0: length CRC mismatch"):
+        list(read_samples(tmp_path))
+    st = ReadStats()
+    assert len(list(read_samples(tmp_path, skip_bad=True, stats=st))) == 2 + 2  # resynchronised
+    assert st.skipped == 1 and name in st.errors[0]
+
+
+def test_unreadable_binary_file_in_a_folder_is_a_named_skip(tmp_path, frames):
+    _shard(tmp_path, frames[:2], "cup_train-00000-of-00001")
+    (tmp_path / "junk").write_bytes(bytes(range(256)) * 4)
+    with pytest.raises(DataFormatError, match=r"junk: record 0 at byte 0"):
+        list(read_samples(tmp_path))
+    st = ReadStats()
+    assert len(list(read_samples(tmp_path, skip_bad=True, stats=st))) == 2
+    assert st.skipped == 1 and "junk" in st.errors[0] and st.dropped_bytes == 1024
+
+
+def _jpeg_record(frames, mutate):
+    from catpose.data.frame_codec import encode_image
+
+    ex = example_pb2.Example.FromString(encode_example(frames[0]))
+    data = bytearray(encode_image(frames[0].image, "jpeg"))
+    mutate(data)
+    ex.features.feature["image/encoded"].bytes_list.value[0] = bytes(data)
+    return ex.SerializeToString()
+
+
+def _zero_second_half(d):
+    d[len(d) // 2 :] = bytes(len(d) - len(d) // 2)
+
+
+def _zero_middle(d):
+    """A zeroed stretch inside the entropy-coded data, the end marker intact.
+
+    (FFmpeg detects this one; a short zeroed stretch that still parses is beyond any decoder's
+    error reporting except libjpeg's stderr warnings: see ``check_jpeg``.)
+    """
+    h = len(d) // 2
+    d[h : h + 2000] = bytes(2000)
+
+
+@pytest.mark.parametrize(
+    ("mutate", "message"),
+    [(_zero_second_half, "does not end with the end-of-image marker"), (_zero_middle, "corrupt")],
+)
+def test_corrupt_jpeg_is_a_bad_frame(tmp_path, frames, mutate, message):
+    from catpose.data.fixtures import make_fixture_samples
+
+    big = make_fixture_samples(2, 1, size=(480, 640))
+    path = tmp_path / "x_train-00000-of-00001"
+    _write_records(path, [encode_example(big[1], "jpeg"), _jpeg_record(big, mutate)])
+    with pytest.raises(DataFormatError, match=rf"record 1 at byte \d+: image/encoded: JPEG .*{message}"):
+        list(read_samples(path))
+    assert _count(path) == (1, 1)

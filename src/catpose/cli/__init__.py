@@ -12,6 +12,7 @@ import argparse
 import difflib
 import importlib
 import logging
+import os
 import pkgutil
 import sys
 
@@ -65,13 +66,29 @@ def main(argv: list[str] | None = None) -> int:
         format="%(levelname)s %(name)s: %(message)s",
     )
     try:
-        return int(args.func(args) or 0)
+        code = int(args.func(args) or 0)
+        sys.stdout.flush()  # a closed pipe shows up here, not at interpreter exit
+        return code
     except (CatposeError, FileNotFoundError, ValueError) as exc:
         print(f"catpose {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"catpose {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # The reader of our output went away (``catpose data inspect --json | head``): stop
+        # quietly. Python's recipe: point stdout at devnull so the final flush cannot fail.
+        _silence_stdout()
+        return 0
+
+
+def _silence_stdout() -> None:
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError):  # stdout without a file descriptor (tests capture it)
+        pass
 
 
 if __name__ == "__main__":  # pragma: no cover

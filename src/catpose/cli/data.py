@@ -11,6 +11,16 @@ from pathlib import Path
 from catpose.cli import CatposeError
 
 
+def _non_negative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {value}")
+    return value
+
+
 def register(subparsers) -> None:
     p = subparsers.add_parser(
         "data",
@@ -32,7 +42,9 @@ def register(subparsers) -> None:
     )
     ins.add_argument("path", help="TFRecord shard, raw annotation .pbdata, or a folder of them")
     ins.add_argument("--json", action="store_true", help="print one JSON object per frame")
-    ins.add_argument("--limit", type=int, default=0, help="stop after N frames (0 = all)")
+    ins.add_argument(
+        "--limit", type=_non_negative_int, default=0, help="stop after N frames (0 = all)"
+    )
     ins.add_argument(
         "--skip-bad", action="store_true", help="skip corrupt records/frames and report how many"
     )
@@ -94,7 +106,25 @@ def _frame_json(s) -> dict:
 
 def _report_skips(stats) -> None:
     if stats.skipped:
-        print(f"skipped {stats.skipped} bad record(s)/frame(s)", file=sys.stderr)
+        dropped = f", {stats.dropped_bytes} byte(s) jumped over" if stats.dropped_bytes else ""
+        print(f"skipped {stats.skipped} bad record(s)/frame(s)/file(s){dropped}", file=sys.stderr)
+    _report_intrinsics(stats, sys.stderr, only_problems=True)
+
+
+def _report_intrinsics(stats, out, *, only_problems: bool = False) -> None:
+    """The intrinsics check: on how many frames point_3d reprojects onto point_2d."""
+    bad = stats.intrinsics_mismatch + stats.intrinsics_fallback
+    if only_problems and not bad:
+        return
+    print(
+        f"intrinsics check: {stats.intrinsics_checked} annotated frame(s) checked (point_3d "
+        f"reprojected onto point_2d, tolerance 0.5 px): {stats.intrinsics_mismatch} where no "
+        f"convention fits, {stats.intrinsics_fallback} where camera/projection did not fit but "
+        "camera/intrinsics did",
+        file=out,
+    )
+    for msg in stats.intrinsics_messages[:10]:
+        print(f"  {msg}", file=out)
 
 
 def _inspect(args: argparse.Namespace) -> int:
@@ -135,8 +165,12 @@ def _inspect(args: argparse.Namespace) -> int:
     print("categories:")
     for cat, n in sorted(per_cat.items()):
         print(f"  {cat:<12} {n:>8} objects")
+    _report_intrinsics(stats, sys.stdout)
     if args.skip_bad:
-        print(f"skipped: {stats.skipped} bad record(s)/frame(s)")
+        print(
+            f"skipped: {stats.skipped} bad record(s)/frame(s)/file(s); "
+            f"{stats.dropped_bytes} byte(s) jumped over while resynchronising"
+        )
         for msg in stats.errors[:10]:
             print(f"  {msg}")
     return 0

@@ -7,11 +7,19 @@ Detection reads bytes, not names: a TFRecord is recognised by a valid length CRC
 header, and its payload type by the first protobuf fields of the first record (an Example's
 field 1 is ``features``; a SequenceExample has ``feature_lists``, field 2). Files in ``videos/``
 and ``index/`` folders, hidden files and ``*.tmp`` are not data entries.
+
+A file that *looks like* a shard but whose first header is broken is never left out silently:
+it is listed (its form taken from the first valid record found by resynchronisation, else
+``"example"``) so that the reader reports it by name — an error, or with ``skip_bad`` a counted
+skip. It looks like a shard if its name is ``…-NNNNN-of-NNNNN`` or ends in ``.tfrecord`` /
+``.tfrecords`` / ``.record``, or if it has no known non-data suffix and binary content (a NUL
+byte or invalid UTF-8 in its first 4 KiB). Text files such as ``README`` are not data.
 """
 
 from __future__ import annotations
 
 import os
+import re
 import struct
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -20,7 +28,7 @@ from typing import Literal
 
 from catpose.data.errors import DataFormatError
 from catpose.data.index import _SHARD_NAME
-from catpose.data.tfrecord import masked_crc32c
+from catpose.data.tfrecord import find_next_record, masked_crc32c
 
 Form = Literal["example", "sequence", "raw"]
 
@@ -49,7 +57,21 @@ _NOT_DATA = {
     ".html",
     ".gz",
     ".zip",
+    ".tar",
+    ".pyc",
+    ".so",
+    ".sh",
+    ".ipynb",
+    ".pbtxt",
+    ".bmp",
+    ".gif",
+    ".webp",
+    ".tif",
+    ".tiff",
 }
+
+_SHARD_LIKE_NAME = re.compile(r"-\d+-of-\d+$")
+_TFRECORD_SUFFIXES = (".tfrecord", ".tfrecords", ".record")
 
 
 @dataclass(frozen=True)
@@ -72,12 +94,14 @@ def _read_varint(buf: bytes, pos: int) -> tuple[int, int]:
     raise IndexError("varint runs past the buffer")
 
 
-def tfrecord_payload_kind(path: str | os.PathLike) -> Form | None:
+def tfrecord_payload_kind(path: str | os.PathLike, offset: int = 0) -> Form | None:
     """``"example"``/``"sequence"`` for a TFRecord file, None if it is not one.
 
-    An empty file counts as an (empty) Example shard.
+    Looks at the record whose header starts at byte ``offset`` (default: the first). An empty
+    file counts as an (empty) Example shard.
     """
     with open(path, "rb") as f:
+        f.seek(offset)
         header = f.read(12)
         if not header:
             return "example"
@@ -98,7 +122,7 @@ def tfrecord_payload_kind(path: str | os.PathLike) -> Form | None:
             n, pos = _read_varint(head, pos)
             if pos + n >= length:
                 return "example"
-            f.seek(12 + pos + n)
+            f.seek(offset + 12 + pos + n)
             nxt = f.read(1)
         except IndexError:
             return "example"
@@ -118,6 +142,8 @@ def detect_file(path: str | os.PathLike) -> DataFile:
     if p.suffix == ".pbdata":
         return DataFile(p, "raw")
     kind = tfrecord_payload_kind(p)
+    if kind is None and _looks_like_shard(p):
+        kind = _broken_shard_kind(p)
     if kind is None:
         raise DataFormatError(
             f"{p}: not an Objectron file (neither a TFRecord shard with a valid header CRC nor an "
@@ -126,12 +152,33 @@ def detect_file(path: str | os.PathLike) -> DataFile:
     return DataFile(p, kind)
 
 
+def _is_binary(p: Path) -> bool:
+    with open(p, "rb") as f:
+        head = f.read(4096)
+    if b"\x00" in head:
+        return True
+    try:
+        head.decode("utf-8")
+    except UnicodeDecodeError as err:
+        return err.start < len(head) - 4  # not just a multi-byte character cut at the end
+    return False
+
+
 def _looks_like_shard(p: Path) -> bool:
-    return bool(_SHARD_NAME.match(p.name)) or p.suffix.lower() in (
-        ".tfrecord",
-        ".tfrecords",
-        ".record",
-    )
+    """Shard-like name, a TFRecord suffix, or binary content without a known non-data suffix."""
+    if _SHARD_NAME.match(p.name) or _SHARD_LIKE_NAME.search(p.name):
+        return True
+    if p.suffix.lower() in _TFRECORD_SUFFIXES:
+        return True
+    return p.suffix.lower() not in _NOT_DATA and _is_binary(p)
+
+
+def _broken_shard_kind(p: Path) -> Form:
+    """Form of a shard whose first header is broken: that of its first valid record, if any."""
+    with open(p, "rb") as f:
+        nxt = find_next_record(f, 1)
+    kind = tfrecord_payload_kind(p, nxt) if nxt is not None else None
+    return kind or "example"
 
 
 def _walk(root: Path) -> Iterable[Path]:
@@ -172,7 +219,8 @@ def detect(path: str | os.PathLike | Iterable[str | os.PathLike]) -> list[DataFi
         if kind is not None:
             entries.append(DataFile(f, kind))
         elif _looks_like_shard(f):
-            entries.append(DataFile(f, "example"))  # corrupt first header: let the reader say so
+            # broken first header: listed so that the reader names it (error or counted skip)
+            entries.append(DataFile(f, _broken_shard_kind(f)))
     if not entries:
         raise DataFormatError(
             f"{p}: no Objectron data found (expected TFRecord shards or annotations/{{class}}/batch-i/j.pbdata)"

@@ -46,10 +46,51 @@ def encode_image(image_rgb: np.ndarray, image_format: str = "png", jpeg_quality:
     return buf.tobytes()
 
 
+_JPEG_SOI, _JPEG_EOI = b"\xff\xd8", b"\xff\xd9"
+
+
+def check_jpeg(data: bytes, where: str) -> None:
+    """Raise DataFormatError if JPEG ``data`` is truncated or its entropy-coded data is corrupt.
+
+    OpenCV's decoder (libjpeg) only *warns* on corrupt or truncated data and returns an image
+    (a zeroed second half decodes grey), so two checks run before it: the stream must end with
+    the end-of-image marker FFD9, and FFmpeg's MJPEG decoder (PyAV) with ``err_detect=explode``
+    — which turns every detected bitstream error into a failure — must decode it (at 1/8
+    resolution, ``lowres=3``: the entropy decoding is complete, the IDCT is skipped; ~2 ms for
+    a 480x640 frame). Not detected: a corruption that leaves a parsable bitstream (a flipped
+    byte, or a short zeroed stretch that libjpeg only reports as a warning on stderr, which
+    OpenCV does not expose).
+    """
+    if not data.endswith(_JPEG_EOI):
+        raise DataFormatError(
+            f"{where}: image/encoded: JPEG ({len(data)} bytes) does not end with the "
+            f"end-of-image marker FFD9 (ends {data[-4:].hex()}): truncated or overwritten"
+        )
+    import av  # PyAV: already a dependency (raw videos)
+
+    ctx = av.CodecContext.create("mjpeg", "r")
+    ctx.options = {"err_detect": "explode", "lowres": "3"}
+    try:
+        frames = ctx.decode(av.Packet(data))
+    except av.error.FFmpegError as err:
+        raise DataFormatError(
+            f"{where}: image/encoded: JPEG ({len(data)} bytes) has corrupt data (FFmpeg's "
+            f"decoder: {err})"
+        ) from None
+    if not frames:
+        raise DataFormatError(f"{where}: image/encoded: JPEG ({len(data)} bytes) holds no image")
+
+
 def decode_image(data: bytes, where: str) -> np.ndarray:
-    """Encoded image bytes → (H, W, 3) uint8 RGB; raises DataFormatError naming ``where``."""
+    """Encoded image bytes → (H, W, 3) uint8 RGB; raises DataFormatError naming ``where``.
+
+    A JPEG is first checked for truncation and corrupt data (:func:`check_jpeg`); a PNG's own
+    CRCs are checked by libpng (a broken PNG does not decode).
+    """
     if not data:
         raise DataFormatError(f"{where}: image/encoded is empty")
+    if data.startswith(_JPEG_SOI):
+        check_jpeg(data, where)
     bgr = cv2.imdecode(np.frombuffer(data, dtype=np.uint8), cv2.IMREAD_COLOR)
     if bgr is None:
         raise DataFormatError(

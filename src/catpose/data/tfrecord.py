@@ -8,8 +8,12 @@ with ``masked_crc(c) = ((c >> 15) | (c << 17)) + 0xa282ead8 (mod 2^32)``.
 
 Reading streams through a buffered file: a shard is never loaded whole. Every error names the
 file, the record index and its byte offset. A bad *data* CRC leaves the framing intact, so a
-reader that skips bad records continues with the next record; a truncated record or a bad
-*length* CRC makes everything after it unreadable, so the file ends there.
+reader that skips bad records continues with the next record. A bad *length* header or a
+truncated record breaks the framing: a reader that skips bad records then **resynchronises**
+(:func:`find_next_record`): it scans forward for the next byte offset where a complete record
+begins — an 8-byte length whose masked CRC matches, followed by that many bytes whose masked
+CRC matches — and continues there. The stretch jumped over is reported with its offsets and
+size (``ReadStats.dropped_bytes``), never lost silently.
 """
 
 from __future__ import annotations
@@ -118,6 +122,77 @@ def _read_one(f: BinaryIO, path: str, index: int | None, offset: int) -> bytes |
     return data
 
 
+def _valid_record_at(f: BinaryIO, pos: int, length: int, size: int) -> bool:
+    """True if ``length`` bytes of data at ``pos + 12`` carry a matching data CRC."""
+    if pos + record_size(length) > size or length > MAX_RECORD_BYTES:
+        return False
+    f.seek(pos + _HEADER.size)
+    data = f.read(length)
+    footer = f.read(_FOOTER.size)
+    return len(footer) == _FOOTER.size and _FOOTER.unpack(footer)[0] == masked_crc32c(data)
+
+
+_ZERO_LENGTH_HEADER = struct.pack("<Q", 0) + struct.pack("<I", masked_crc32c(bytes(8)))
+_SCAN_CHUNK = 1 << 20
+
+
+def find_next_record(f: BinaryIO, start: int, size: int | None = None) -> int | None:
+    """The first offset ``>= start`` of open file ``f`` where a complete valid record begins.
+
+    A position qualifies when its 8-byte length has a matching masked CRC *and* the data of that
+    length that follows has a matching masked CRC (so a false match needs two 32-bit CRC
+    collisions). Only lengths below 4 GiB are considered (the upper 4 length bytes are zero),
+    which lets the scan jump between candidates with ``bytes.find``. Returns None when no valid
+    record follows. Leaves the file position undefined.
+    """
+    if size is None:
+        size = os.fstat(f.fileno()).st_size
+    pos = start
+    while pos + record_size(0) <= size:
+        f.seek(pos)
+        chunk = f.read(_SCAN_CHUNK + _HEADER.size)
+        limit = len(chunk) - _HEADER.size  # candidates whose header lies inside the chunk
+        i = chunk.find(b"\x00\x00\x00\x00", 4)
+        while 0 <= i and i - 4 <= limit:
+            p = i - 4
+            header = chunk[p : p + _HEADER.size]
+            if len(header) == _HEADER.size:
+                length, crc = _HEADER.unpack(header)
+                ok = (
+                    header == _ZERO_LENGTH_HEADER
+                    if length == 0
+                    else crc == masked_crc32c(header[:8])
+                )
+                if ok and _valid_record_at(f, pos + p, length, size):
+                    return pos + p
+            i = chunk.find(b"\x00\x00\x00\x00", i + 1)
+        if len(chunk) < _SCAN_CHUNK + _HEADER.size:
+            return None
+        pos += _SCAN_CHUNK
+    return None
+
+
+def _resync(
+    f: BinaryIO, err: TFRecordError, offset: int, size: int, stats: ReadStats
+) -> int | None:
+    """After an unrecoverable error at ``offset``: count the dropped stretch, return where to go on."""
+    nxt = find_next_record(f, offset + 1, size)
+    end = size if nxt is None else nxt
+    n = end - offset
+    if nxt is None:
+        what = (
+            f"no valid record follows: dropped bytes {offset}-{end} ({n} bytes, to the end of "
+            "the file)"
+        )
+    else:
+        what = (
+            f"dropped bytes {offset}-{end} ({n} bytes, at least 1 record); resynchronised at "
+            f"the next valid record, byte {nxt}"
+        )
+    stats.skip(TFRecordError(f"{err}; {what}", recoverable=nxt is not None), dropped_bytes=n)
+    return nxt
+
+
 def record_size(data_length: int) -> int:
     """Bytes on disk of a record holding ``data_length`` bytes."""
     return _HEADER.size + data_length + _FOOTER.size
@@ -133,8 +208,9 @@ def iter_records(
 
     Args:
         path: the TFRecord file.
-        skip_bad: skip records with a bad data CRC (and stop at an unrecoverable framing
-            error) instead of raising; each skip is counted in ``stats``.
+        skip_bad: skip records with a bad data CRC, and resynchronise after a broken header or
+            truncated record (:func:`find_next_record`), instead of raising; each skip is
+            counted in ``stats`` (with the bytes jumped over).
         stats: where skips are counted (optional).
 
     Raises:
@@ -143,6 +219,7 @@ def iter_records(
     path_s = str(path)
     stats = stats if stats is not None else ReadStats()
     with open(path_s, "rb", buffering=_BUFFER_BYTES) as f:
+        size = os.fstat(f.fileno()).st_size
         index, offset = 0, 0
         while True:
             try:
@@ -150,9 +227,14 @@ def iter_records(
             except TFRecordError as err:
                 if not skip_bad:
                     raise
-                stats.skip(err)
                 if not err.recoverable:
-                    return
+                    nxt = _resync(f, err, offset, size, stats)
+                    if nxt is None:
+                        return
+                    offset, index = nxt, index + 1
+                    f.seek(offset)
+                    continue
+                stats.skip(err)
                 f.seek(offset)
                 (length,) = struct.unpack("<Q", f.read(8))
                 offset += record_size(length)
@@ -186,11 +268,12 @@ def scan_offsets(
     """Byte offsets of every record of ``path``, reading only the headers (length CRC checked).
 
     Data CRCs are verified later, when a record is read with :func:`read_record_at`. With
-    ``skip_bad`` a broken header or a truncated last record ends the list there (counted in
-    ``stats``) instead of raising.
+    ``skip_bad`` a broken header or a truncated record is counted in ``stats`` and the scan
+    resynchronises at the next valid record (:func:`find_next_record`) instead of raising.
     """
     path_s = str(path)
     offsets: list[int] = []
+    stats = stats if stats is not None else ReadStats()
     size = os.path.getsize(path_s)
     with open(path_s, "rb", buffering=1 << 16) as f:
         offset = 0
@@ -200,8 +283,11 @@ def scan_offsets(
             except TFRecordError as err:
                 if not skip_bad:
                     raise
-                (stats if stats is not None else ReadStats()).skip(err)
-                break
+                nxt = _resync(f, err, offset, size, stats)
+                if nxt is None:
+                    break
+                offset = nxt
+                continue
             offsets.append(offset)
             offset = end
     return offsets
