@@ -18,7 +18,7 @@ from catpose.data import (
 from catpose.data.fixtures import assert_samples_close, fixture_camera, make_fixture_sequence
 from catpose.data.objectron_records import encode_example, frame_features
 from catpose.data.proto import example_pb2
-from catpose.geometry.camera import Camera
+from catpose.geometry.camera import Camera, arkit_projection_matrix
 
 
 def test_example_shard_roundtrip(tmp_path, frames):
@@ -66,11 +66,15 @@ def test_intrinsics_conversion_portrait_and_landscape(tmp_path, size):
     K = np.asarray(frame_features(seq[0])["camera/intrinsics"][1]).reshape(3, 3)
     cam = seq[0].camera
     f = 1440 / cam.width
-    # landscape sensor: focal lengths and principal point coordinates swapped (conventions.md)
+    # landscape sensor: focal lengths swapped, principal point swapped with the short axis
+    # mirrored and ARKit's half pixel (docs/conventions.md, "arkit")
     np.testing.assert_allclose(K[0, 0], cam.fy * f)
     np.testing.assert_allclose(K[1, 1], cam.fx * f)
-    np.testing.assert_allclose(K[0, 2], cam.cy * f)
-    np.testing.assert_allclose(K[1, 2], cam.cx * f)
+    np.testing.assert_allclose(K[0, 2], cam.cy * f - 0.5)
+    np.testing.assert_allclose(K[1, 2], 1440 - 0.5 - cam.cx * f)
+    # the stored P is the one ARKit builds from the stored K: K and P agree
+    P = np.asarray(frame_features(seq[0])["camera/projection"][1]).reshape(4, 4)
+    np.testing.assert_allclose(P, arkit_projection_matrix(K, (cam.height * f, 1440)), atol=1e-12)
     if size == (480, 640):  # Objectron's record frames: the same as Camera.from_objectron
         ref = Camera.from_objectron(K, 480, 640)
         np.testing.assert_allclose(ref.K, b.camera.K, rtol=1e-6)
@@ -160,3 +164,83 @@ def test_stats_count_frames(tmp_path, frames):
     write_example_shard(path, frames)
     st = ReadStats()
     assert sum(1 for _ in read_samples(path, stats=st)) == st.frames == len(frames)
+
+
+def _records_with(tmp_path, frames, edit):
+    """A shard of ``frames`` whose Examples were changed by ``edit(features)``."""
+    from catpose.data.tfrecord import TFRecordWriter
+
+    path = tmp_path / "cup_test-00000-of-00001"
+    with TFRecordWriter(path) as w:
+        for s in frames:
+            ex = example_pb2.Example.FromString(encode_example(s))
+            edit(ex.features.feature)
+            w.write(ex.SerializeToString())
+    return path
+
+
+def _read_with_stats(path):
+    from catpose.data import ReadStats
+
+    st = ReadStats()
+    return list(read_samples(path, stats=st)), st
+
+
+def test_intrinsics_come_from_the_projection_matrix_and_are_checked(tmp_path, frames):
+    path = _records_with(tmp_path, frames, lambda f: None)
+    got, st = _read_with_stats(path)
+    assert (st.intrinsics_checked, st.intrinsics_fallback, st.intrinsics_mismatch) == (
+        len(frames), 0, 0
+    )
+    # P alone and K alone give the same camera (the fixtures write a P consistent with K)
+    only_k = _records_with(tmp_path / "k", frames, lambda f: f.pop("camera/projection"))
+    only_p = _records_with(tmp_path / "p", frames, lambda f: f.pop("camera/intrinsics"))
+    for other in (only_k, only_p):
+        again, st2 = _read_with_stats(other)
+        assert st2.intrinsics_mismatch == st2.intrinsics_fallback == 0
+        for a, b in zip(got, again, strict=True):
+            np.testing.assert_allclose(a.camera.K, b.camera.K, rtol=1e-6)
+
+
+def _centerpose_K(f):
+    """Rewrite camera/intrinsics with CenterPose's convention (and drop P)."""
+    del f["camera/projection"]
+    K = np.asarray(f["camera/intrinsics"].float_list.value, dtype=np.float64).reshape(3, 3)
+    w = f["image/width"].int64_list.value[0]
+    s = 1440 / w
+    cx, cy = (1439.5 - K[1, 2]) / s, (K[0, 2] + 0.5) / s  # the true portrait principal point
+    K[1, 2], K[0, 2] = cx * s, cy * s
+    f["camera/intrinsics"].float_list.value[:] = K.reshape(-1).tolist()
+
+
+def test_a_wrong_projection_matrix_falls_back_to_a_convention_that_fits(tmp_path, frames):
+    def shift_p(f):
+        f["camera/projection"].float_list.value[6] += 0.05  # P12: cx off by 0.05·W/2 px
+
+    got, st = _read_with_stats(_records_with(tmp_path, frames[:3], shift_p))
+    assert (st.intrinsics_fallback, st.intrinsics_mismatch) == (3, 0)
+    assert "only with camera/intrinsics (arkit)" in st.intrinsics_messages[0]
+    for a, b in zip(frames[:3], got, strict=True):
+        np.testing.assert_allclose(b.camera.K, a.camera.K, rtol=1e-6)
+    got, st = _read_with_stats(_records_with(tmp_path / "cp", frames[:3], _centerpose_K))
+    assert (st.intrinsics_fallback, st.intrinsics_mismatch) == (3, 0)
+    assert "only with camera/intrinsics (centerpose)" in st.intrinsics_messages[0]
+    for a, b in zip(frames[:3], got, strict=True):
+        np.testing.assert_allclose(b.camera.K, a.camera.K, rtol=1e-6)
+
+
+def test_intrinsics_that_fit_no_convention_are_reported(tmp_path, frames, capsys):
+    from catpose.cli import main
+
+    def scale_focal(f):
+        f["camera/projection"].float_list.value[0] *= 1.1
+        f["camera/intrinsics"].float_list.value[0] *= 1.1
+
+    path = _records_with(tmp_path, frames[:2], scale_focal)
+    _, st = _read_with_stats(path)
+    assert st.intrinsics_mismatch == 2
+    assert "no intrinsics convention reprojects point_3d onto point_2d" in st.intrinsics_messages[0]
+    assert main(["data", "inspect", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "intrinsics check: 2 annotated frame(s) checked" in out
+    assert "2 where no convention fits" in out

@@ -105,7 +105,7 @@ class ObjectronDataset(IterableDataset):
                     try:
                         data = read_record_at(f, path, off, i)
                         if entry.form == "example":
-                            frames = [decode_example(data, where, cat)]
+                            frames = [decode_example(data, where, cat, self.stats)]
                         else:
                             frames = list(
                                 decode_sequence_example(

@@ -7,7 +7,12 @@ camera frame → world), the ground plane in the camera frame and per object the
 both keypoint sets (``ObjectAnnotation.from_pose``), visibility and symmetry/mug flags.
 
 The intrinsics are deliberately asymmetric (fx ≠ fy, principal point off centre) so that a
-swapped landscape/portrait conversion cannot pass a projection check.
+swapped landscape/portrait conversion cannot pass a projection check. Written out (any form),
+a fixture frame carries a landscape ``camera/intrinsics`` K and the ``camera/projection`` P that
+ARKit builds from that K (``docs/conventions.md``), so K and P agree, the reader takes the
+camera from P, and its check that ``point_3d`` reprojects onto ``point_2d`` is exercised.
+:func:`objectron_record_camera` is the camera of a published Objectron record, for tests of the
+portrait conversion at Objectron's own sizes.
 
 Example:
     >>> samples = make_fixture_samples(4, 2, seed=0)
@@ -51,6 +56,16 @@ _TYPICAL_SCALE = {
     "laptop": (0.33, 0.22, 0.23),
     "shoe": (0.1, 0.11, 0.28),
 }
+
+
+#: Landscape ``camera/intrinsics`` of a published Objectron cup record (1920x1440 sensor).
+OBJECTRON_CUP_K = np.array([[1589.2, 0.0, 941.26], [0.0, 1589.2, 716.09], [0.0, 0.0, 1.0]])
+OBJECTRON_CUP_K.setflags(write=False)
+
+
+def objectron_record_camera(size: tuple[int, int] = (480, 640), convention: str = "arkit") -> Camera:
+    """Portrait intrinsics of :data:`OBJECTRON_CUP_K` for a frame of ``size = (width, height)``."""
+    return Camera.from_objectron(OBJECTRON_CUP_K, *size, convention=convention)
 
 
 def fixture_camera(size: tuple[int, int] = (48, 64)) -> Camera:

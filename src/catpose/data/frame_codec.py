@@ -12,13 +12,22 @@ Frames and units (``shared/spec/conventions.md``):
 from __future__ import annotations
 
 import logging
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
 
 from catpose.data.errors import DataFormatError
 from catpose.geometry.box import NUM_KEYPOINTS, UNIT_KEYPOINTS, fit_box_parameters
-from catpose.geometry.camera import M_CV_TO_GL, OBJECTRON_SENSOR_SIZE, Camera
+from catpose.geometry.camera import (
+    M_CV_TO_GL,
+    OBJECTRON_SENSOR_SIZE,
+    Camera,
+    PortraitConvention,
+    landscape_K_from_portrait,
+    portrait_intrinsics_from_landscape_K,
+    reprojection_error_px,
+)
 from catpose.structures import SYMMETRIC_CATEGORIES, ObjectAnnotation
 
 log = logging.getLogger(__name__)
@@ -110,36 +119,25 @@ def _landscape_factor(width: int, height: int) -> float:
     return OBJECTRON_SENSOR_SIZE[1] / float(width)
 
 
-def camera_from_landscape_K(K_landscape: np.ndarray, width: int, height: int) -> Camera:
+def camera_from_landscape_K(
+    K_landscape: np.ndarray, width: int, height: int, convention: PortraitConvention = "arkit"
+) -> Camera:
     """Portrait OpenCV intrinsics of a ``width`` x ``height`` image from landscape ``K`` (9,).
 
-    ``fx = K[1][1]/f, fy = K[0][0]/f, cx = K[1][2]/f, cy = K[0][2]/f`` with ``f = 1440/width``;
-    identical to :meth:`Camera.from_objectron` for 3:4 portrait frames.
+    ``f = 1440/width``; ``convention`` as in :meth:`Camera.from_objectron` (``"arkit"``:
+    ``cx = (1439.5 − K[1][2])/f, cy = (K[0][2] + 0.5)/f``; ``"centerpose"``: ``cx = K[1][2]/f,
+    cy = K[0][2]/f``); identical to it for 3:4 portrait frames.
     """
     K = np.asarray(K_landscape, dtype=np.float64).reshape(-1)
     if K.size != 9:
         raise ValueError(f"camera/intrinsics: expected 9 values, got {K.size}")
-    K = K.reshape(3, 3)
-    try:
-        return Camera.from_objectron(K, width, height)
-    except ValueError:
-        f = _landscape_factor(width, height)
-        return Camera(K[1, 1] / f, K[0, 0] / f, K[1, 2] / f, K[0, 2] / f, width, height)
+    f = _landscape_factor(width, height)
+    return Camera(*portrait_intrinsics_from_landscape_K(K, width, f, convention), width, height)
 
 
-def camera_to_landscape_K(camera: Camera) -> np.ndarray:
+def camera_to_landscape_K(camera: Camera, convention: PortraitConvention = "arkit") -> np.ndarray:
     """(3, 3) landscape-sensor intrinsics (inverse of :func:`camera_from_landscape_K`)."""
-    try:
-        return camera.to_objectron()
-    except ValueError:
-        f = _landscape_factor(camera.width, camera.height)
-        return np.array(
-            [
-                [camera.fy * f, 0.0, camera.cy * f],
-                [0.0, camera.fx * f, camera.cx * f],
-                [0.0, 0.0, 1.0],
-            ]
-        )
+    return landscape_K_from_portrait(camera, _landscape_factor(camera.width, camera.height), convention)
 
 
 def landscape_projection_matrix(
@@ -148,30 +146,99 @@ def landscape_projection_matrix(
     """(4, 4) OpenGL projection for the landscape sensor, consistent with ``camera``.
 
     For a point ``X`` in the Objectron camera frame, ``ndc = (P · X)[:3] / w`` gives the portrait
-    pixel ``column = (1 + ndc_y)/2 · W``, ``row = (1 + ndc_x)/2 · H`` (conventions.md).
+    pixel ``column = (1 + ndc_y)/2 · W``, ``row = (1 + ndc_x)/2 · H`` (conventions.md). It equals
+    ARKit's ``P`` (:func:`catpose.geometry.camera.arkit_projection_matrix`) of
+    :func:`camera_to_landscape_K` ``(camera)``, so K and P of a written record agree.
     """
-    W, H = camera.width, camera.height
-    P = np.zeros((4, 4))
-    # row = fy·x_gl/(-z_gl) + cy  ⇔  ndc_x = (2fy/H)·x/(-z) + 2cy/H − 1
-    P[0, 0] = 2.0 * camera.fy / H
-    P[0, 2] = 1.0 - 2.0 * camera.cy / H
-    # column = fx·y_gl/(-z_gl) + cx  ⇔  ndc_y = (2fx/W)·y/(-z) + 2cx/W − 1
-    P[1, 1] = 2.0 * camera.fx / W
-    P[1, 2] = 1.0 - 2.0 * camera.cx / W
-    P[2, 2] = -(far + near) / (far - near)
-    P[2, 3] = -2.0 * far * near / (far - near)
-    P[3, 2] = -1.0
-    return P
+    return camera.to_objectron_projection(near, far)
 
 
 def camera_from_projection(P: np.ndarray, width: int, height: int) -> Camera:
-    """Inverse of :func:`landscape_projection_matrix` (used when ``camera/intrinsics`` is absent)."""
-    P = np.asarray(P, dtype=np.float64).reshape(4, 4)
-    fy = P[0, 0] * height / 2.0
-    cy = (1.0 - P[0, 2]) * height / 2.0
-    fx = P[1, 1] * width / 2.0
-    cx = (1.0 - P[1, 2]) * width / 2.0
-    return Camera(fx, fy, cx, cy, width, height)
+    """Inverse of :func:`landscape_projection_matrix` (:meth:`Camera.from_objectron_projection`)."""
+    return Camera.from_objectron_projection(P, width, height)
+
+
+#: Largest reprojection error (px) of ``point_3d`` onto ``point_2d`` accepted for a camera.
+REPROJECTION_TOLERANCE_PX = 0.5
+
+
+@dataclass(frozen=True)
+class ResolvedCamera:
+    """The portrait camera of one frame and how it was checked against the annotation.
+
+    Attributes:
+        camera: the intrinsics to use.
+        source: which stored matrix and convention gave them (``"camera/projection"``,
+            ``"camera/intrinsics (arkit)"`` or ``"camera/intrinsics (centerpose)"``).
+        outcome: ``"ok"`` (the preferred source reprojects ``point_3d`` onto ``point_2d``
+            within :data:`REPROJECTION_TOLERANCE_PX`), ``"fallback"`` (it did not, a later one
+            did and is used), ``"mismatch"`` (none did; the preferred one is used) or
+            ``"unchecked"`` (no keypoints in front of the camera).
+        errors_px: the largest reprojection error of each source tried.
+    """
+
+    camera: Camera
+    source: str
+    outcome: str
+    errors_px: dict[str, float]
+
+    def message(self, where: str) -> str:
+        errs = ", ".join(f"{k} {v:.2f} px" for k, v in self.errors_px.items())
+        if self.outcome == "fallback":
+            return (
+                f"{where}: point_3d reprojects onto point_2d only with {self.source} "
+                f"(largest error per source: {errs})"
+            )
+        return (
+            f"{where}: no intrinsics convention reprojects point_3d onto point_2d within "
+            f"{REPROJECTION_TOLERANCE_PX} px (largest error per source: {errs}); using "
+            f"{self.source}"
+        )
+
+
+def resolve_camera(
+    K_landscape: np.ndarray | None,
+    P_landscape: np.ndarray | None,
+    width: int,
+    height: int,
+    keypoints: list[tuple[np.ndarray, np.ndarray]],
+    where: str,
+) -> ResolvedCamera:
+    """The portrait camera of a frame: from ``P`` when present, else from ``K``; checked.
+
+    Candidates in order: ``camera/projection`` (exact: the rule that made the annotations),
+    ``camera/intrinsics`` with ARKit's convention, then with CenterPose's. The first one is
+    used unless it fails the reprojection check and a later one passes.
+
+    Args:
+        K_landscape: (9,) landscape intrinsics or None.
+        P_landscape: (16,) landscape OpenGL projection or None.
+        width, height: portrait image size (px).
+        keypoints: per object ``(point_3d (9, 3) Objectron frame, point_2d (9, 2) px)``.
+        where: names the frame in errors.
+    """
+    # every stored matrix is decoded (and so validated: a non-finite K is an error even when P
+    # is used)
+    candidates: list[tuple[str, Camera]] = []
+    if P_landscape is not None:
+        candidates.append(("camera/projection", camera_from_projection(P_landscape, width, height)))
+    if K_landscape is not None:
+        for conv in ("arkit", "centerpose"):
+            cam = camera_from_landscape_K(K_landscape, width, height, conv)
+            candidates.append((f"camera/intrinsics ({conv})", cam))
+    if not candidates:
+        raise DataFormatError(f"{where}: missing feature 'camera/intrinsics'")
+    X = np.concatenate([k[0] for k in keypoints]) if keypoints else np.zeros((0, 3))
+    uv = np.concatenate([k[1] for k in keypoints]) if keypoints else np.zeros((0, 2))
+    first = candidates[0][1]
+    if not (-X[:, 2] > 1e-3).any():
+        return ResolvedCamera(first, candidates[0][0], "unchecked", {})
+    errors: dict[str, float] = {}
+    for k, (name, cam) in enumerate(candidates):
+        errors[name] = reprojection_error_px(cam, X, uv)
+        if errors[name] <= REPROJECTION_TOLERANCE_PX:
+            return ResolvedCamera(cam, name, "ok" if k == 0 else "fallback", errors)
+    return ResolvedCamera(first, candidates[0][0], "mismatch", errors)
 
 
 # ----------------------------------------------------------------------------- objects

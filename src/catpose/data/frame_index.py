@@ -165,7 +165,10 @@ class ObjectronFrameIndex:
         if entry.form == "example":
             data = read_record_at(self._handle(ref.file), path, ref.offset, ref.record)
             return decode_example(
-                data, f"{path}: record {ref.record} at byte {ref.offset}", category_from_path(path)
+                data,
+                f"{path}: record {ref.record} at byte {ref.offset}",
+                category_from_path(path),
+                self.stats,
             )
         if entry.form == "sequence":
             key = (ref.file, ref.offset)
@@ -185,6 +188,7 @@ class ObjectronFrameIndex:
                 frames.view(ref.frame),
                 path_category=category_from_path(path),
                 sequence_id=frames.sequence_id or None,
+                stats=self.stats,
             )
         return self._load_raw(ref, entry)
 
@@ -217,6 +221,7 @@ class ObjectronFrameIndex:
             category=category_from_path(paths.annotation) or "unknown",
             sequence_id=sequence_id_for(paths.annotation),
             where=where,
+            stats=self.stats,
         )
 
     def close(self) -> None:

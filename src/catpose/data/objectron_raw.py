@@ -37,11 +37,11 @@ from google.protobuf.message import DecodeError
 from catpose.data.errors import DataFormatError, ReadStats
 from catpose.data.frame_codec import (
     _landscape_factor,
-    camera_from_landscape_K,
     camera_to_landscape_K,
     decode_object,
     encode_object_points,
     landscape_projection_matrix,
+    resolve_camera,
 )
 from catpose.data.index import category_from_path
 from catpose.data.proto import a_r_capture_metadata_pb2 as ar_pb2
@@ -472,11 +472,17 @@ def decode_frame_annotation(
     sequence_id: str,
     where: str,
     fallback_camera: ar_pb2.ARCamera | None = None,
+    stats: ReadStats | None = None,
 ) -> Sample:
-    """One ``FrameAnnotation`` + its decoded video frame → :class:`Sample`."""
+    """One ``FrameAnnotation`` + its decoded video frame → :class:`Sample`.
+
+    The portrait camera comes from the ARCamera's ``projection_matrix`` when it has one, else
+    from its ``intrinsics``, checked against the keypoints (as for the record forms:
+    :func:`catpose.data.frame_codec.resolve_camera`; the outcome counted in ``stats``).
+    """
     try:
         return _decode_frame_annotation(
-            fa, image, objects, category, sequence_id, where, fallback_camera
+            fa, image, objects, category, sequence_id, where, fallback_camera, stats
         )
     except DataFormatError:
         raise
@@ -485,7 +491,7 @@ def decode_frame_annotation(
 
 
 def _decode_frame_annotation(
-    fa, image, objects, category, sequence_id, where, fallback_camera
+    fa, image, objects, category, sequence_id, where, fallback_camera, stats
 ) -> Sample:
     h, w = image.shape[:2]
     cam_msg = (
@@ -495,9 +501,9 @@ def _decode_frame_annotation(
         raise DataFormatError(
             f"{where}: no camera intrinsics (9 values) in the annotation or geometry.pbdata"
         )
-    camera = camera_from_landscape_K(np.asarray(cam_msg.intrinsics), w, h)
     V = _view_matrix(cam_msg, where)
     objs = []
+    kp_pairs = []
     for k, oa in enumerate(fa.annotations):
         kps = sorted(oa.keypoints, key=lambda kp: kp.id)
         if len(kps) != 9:
@@ -506,6 +512,7 @@ def _decode_frame_annotation(
             )
         p2 = np.array([[kp.point_2d.x, kp.point_2d.y, kp.point_2d.depth] for kp in kps])
         p3 = np.array([[kp.point_3d.x, kp.point_3d.y, kp.point_3d.z] for kp in kps])
+        kp_pairs.append((p3, p2[:, :2] * np.array([w, h], dtype=np.float64)))
         o = objects.get(oa.object_id)
         R = t = s = None
         mug = False
@@ -532,6 +539,18 @@ def _decode_frame_annotation(
                 where=f"{where}, object {k}",
             )
         )
+    P = cam_msg.projection_matrix
+    resolved = resolve_camera(
+        np.asarray(cam_msg.intrinsics, dtype=np.float64),
+        np.asarray(P, dtype=np.float64) if len(P) == 16 else None,
+        w,
+        h,
+        kp_pairs,
+        where,
+    )
+    camera = resolved.camera
+    if stats is not None and resolved.outcome != "unchecked":
+        stats.intrinsics(resolved.outcome, resolved.message(where))
     plane = None
     if (
         len(fa.plane_center) == 3
@@ -600,6 +619,7 @@ def iter_raw_sequence(
                     sequence_id=seq_id,
                     where=where,
                     fallback_camera=fallback,
+                    stats=stats,
                 )
             except DataFormatError as err:
                 if not str(err).startswith(str(paths.annotation)):

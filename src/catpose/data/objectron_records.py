@@ -37,8 +37,6 @@ from google.protobuf.message import DecodeError
 from catpose.data.errors import DataFormatError, ReadStats
 from catpose.data.example_proto import FeatureKind, FeatureView, fill_feature, fill_features
 from catpose.data.frame_codec import (
-    camera_from_landscape_K,
-    camera_from_projection,
     camera_to_landscape_K,
     decode_image,
     decode_object,
@@ -46,6 +44,7 @@ from catpose.data.frame_codec import (
     encode_object_points,
     landscape_projection_matrix,
     pose_gl,
+    resolve_camera,
 )
 from catpose.data.index import category_from_path, category_from_sequence_id
 from catpose.data.proto import example_pb2
@@ -211,22 +210,30 @@ def parse_frame(
     *,
     path_category: str | None = None,
     sequence_id: str | None = None,
+    stats: ReadStats | None = None,
 ) -> Sample:
     """Decode one frame's features into a :class:`Sample` (errors name ``view.where``).
+
+    The portrait camera comes from ``camera/projection`` when present, else from
+    ``camera/intrinsics`` (ARKit's convention), and is checked: ``point_3d`` must reproject
+    onto ``point_2d`` within 0.5 px (:func:`catpose.data.frame_codec.resolve_camera`); the
+    outcome is counted in ``stats`` and a failure logged.
 
     Raises:
         DataFormatError: a feature is missing or malformed, the image does not decode, or the
             values make no valid camera/annotation (e.g. non-finite intrinsics).
     """
     try:
-        return _parse_frame(view, path_category, sequence_id)
+        return _parse_frame(view, path_category, sequence_id, stats)
     except DataFormatError:
         raise
     except ValueError as err:
         raise view.error(str(err)) from None
 
 
-def _parse_frame(view: FeatureView, path_category: str | None, sequence_id: str | None) -> Sample:
+def _parse_frame(
+    view: FeatureView, path_category: str | None, sequence_id: str | None, stats: ReadStats | None
+) -> Sample:
     for name in REQUIRED_FEATURES:
         if not view.has(name):
             raise view.error(f"missing feature {name!r}")
@@ -235,12 +242,6 @@ def _parse_frame(view: FeatureView, path_category: str | None, sequence_id: str 
     for name, got in (("image/width", w), ("image/height", h)):
         if view.has(name) and view.scalar_int(name) != got:
             raise view.error(f"{name} is {view.scalar_int(name)} but the decoded image is {w}x{h}")
-    if view.has("camera/intrinsics"):
-        camera = camera_from_landscape_K(view.floats("camera/intrinsics", 9), w, h)
-    elif view.has("camera/projection"):
-        camera = camera_from_projection(view.floats("camera/projection", 16), w, h)
-    else:
-        raise view.error("missing feature 'camera/intrinsics'")
 
     n = view.scalar_int("instance_num")
     if n < 0:
@@ -261,6 +262,17 @@ def _parse_frame(view: FeatureView, path_category: str | None, sequence_id: str 
     oids = view.ints("object/id", n) if view.has("object/id") else np.arange(n)
     if names and len(names) != n:
         raise view.error(f"object/name: expected {n} names, got {len(names)}")
+    resolved = resolve_camera(
+        view.floats("camera/intrinsics", 9) if view.has("camera/intrinsics") else None,
+        view.floats("camera/projection", 16) if view.has("camera/projection") else None,
+        w,
+        h,
+        [(p3d[i], p2d[i, :, :2] * np.array([w, h], dtype=np.float64)) for i in range(n)],
+        view.where,
+    )
+    camera = resolved.camera
+    if stats is not None and resolved.outcome != "unchecked":
+        stats.intrinsics(resolved.outcome, resolved.message(view.where))
 
     seq_id = sequence_id if sequence_id is not None else view.text("image/filename", default="")
     fallback = category_from_sequence_id(seq_id) or path_category
@@ -318,12 +330,16 @@ def _parse_proto(msg, data: bytes, what: str, where: str):
     return msg
 
 
-def decode_example(data: bytes, where: str, path_category: str | None = None) -> Sample:
-    """A serialised ``tf.train.Example`` → :class:`Sample`."""
+def decode_example(
+    data: bytes, where: str, path_category: str | None = None, stats: ReadStats | None = None
+) -> Sample:
+    """A serialised ``tf.train.Example`` → :class:`Sample` (intrinsics check counted in ``stats``)."""
     ex = _parse_proto(example_pb2.Example(), data, "tf.train.Example", where)
     if not ex.HasField("features") or not ex.features.feature:
         raise DataFormatError(f"{where}: tf.train.Example has no features (wrong proto?)")
-    return parse_frame(FeatureView(ex.features.feature, where), path_category=path_category)
+    return parse_frame(
+        FeatureView(ex.features.feature, where), path_category=path_category, stats=stats
+    )
 
 
 def record_kind(data: bytes) -> str:
@@ -399,7 +415,9 @@ def decode_sequence_example(
     for i in range(len(frames)):
         view = frames.view(i)
         try:
-            yield parse_frame(view, path_category=path_category, sequence_id=seq_id or None)
+            yield parse_frame(
+                view, path_category=path_category, sequence_id=seq_id or None, stats=stats
+            )
         except DataFormatError as err:
             if not skip_bad:
                 raise
@@ -414,7 +432,7 @@ def iter_example_shard(
     cat = category_from_path(path)
     for rec in iter_records(path, skip_bad=skip_bad, stats=stats):
         try:
-            sample = decode_example(rec.data, _where(rec), cat)
+            sample = decode_example(rec.data, _where(rec), cat, stats)
         except DataFormatError as err:
             if not skip_bad:
                 raise
