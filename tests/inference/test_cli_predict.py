@@ -38,8 +38,8 @@ def test_predict_folder_writes_jsonl_and_overlays(tmp_path, tiny_checkpoint, cap
     line = json.loads((out / "predictions.jsonl").read_text().splitlines()[0])
     assert set(line) >= {"sequence_id", "frame_id", "intrinsics", "image_size", "objects"}
     pngs = sorted(p.name for p in (out / "overlays").iterdir())
-    assert pngs == ["img_0.png", "img_1.png"]
-    assert cv2.imread(str(out / "overlays" / "img_0.png")).shape == (120, 160, 3)
+    assert pngs == ["img_0.png.png", "img_1.png.png"]
+    assert cv2.imread(str(out / "overlays" / "img_0.png.png")).shape == (120, 160, 3)
 
 
 def test_predict_video(tmp_path, tiny_checkpoint):
@@ -66,9 +66,10 @@ def test_predict_video(tmp_path, tiny_checkpoint):
 
 def test_predict_errors_are_clear(tmp_path, tiny_checkpoint, capsys):
     img = _write_images(tmp_path / "one", 1) / "img_0.png"
-    rc = main(["predict", str(img), "--weights", str(tiny_checkpoint), "--out", str(tmp_path / "o")])
-    assert rc == 2
-    assert "--intrinsics fx,fy,cx,cy is required" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exc:  # argparse: a required option
+        main(["predict", str(img), "--weights", str(tiny_checkpoint), "--out", str(tmp_path / "o")])
+    assert exc.value.code == 2
+    assert "the following arguments are required: --intrinsics" in capsys.readouterr().err
     rc = main(["predict", str(img), "--weights", str(tiny_checkpoint), "--intrinsics", "150,150",
                "--out", str(tmp_path / "o")])
     assert rc == 2 and "expected fx,fy,cx,cy" in capsys.readouterr().err
@@ -96,3 +97,154 @@ def test_export_onnx_cli_then_predict_with_it(tmp_path, tiny_checkpoint, capsys)
     rc = main(["export", "onnx", "--weights", str(tiny_checkpoint), "--out", str(tmp_path / "x.onnx"),
                "--input-size", "100,96"])
     assert rc == 2 and "multiples of 32" in capsys.readouterr().err
+
+
+# ---------------------------------------------------------------------------------------------
+# Outputs: atomic, one-to-one with the input files, with the sub-class (issue 11)
+
+
+def _predict(src, ckpt, out, *extra):
+    return main(["predict", str(src), "--weights", str(ckpt), "--intrinsics", INTR, "--threshold", "0",
+                 "--out", str(out), *extra])
+
+
+def _folder_with_corrupt_image(tmp_path):
+    src = tmp_path / "imgs"
+    _write_images(src, 2)  # img_0.png, img_1.png
+    (src / "img_05.png").write_bytes(b"\x89PNG\r\n\x1a\n not really")  # sorts between them
+    return src
+
+
+def test_predict_corrupt_image_fails_without_partial_outputs(tmp_path, tiny_checkpoint, capsys):
+    src = _folder_with_corrupt_image(tmp_path)
+    out = tmp_path / "out"
+    assert _predict(src, tiny_checkpoint, out) == 2
+    err = capsys.readouterr().err
+    assert "img_05.png: cannot read this image" in err and "--skip-bad" in err
+    assert not out.exists()  # no overlays of the frames before it, no predictions.jsonl
+    # a failed run leaves an earlier result as it was
+    assert _predict(src / "img_0.png", tiny_checkpoint, out) == 0
+    before = {p.relative_to(out): p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    assert _predict(src, tiny_checkpoint, out) == 2
+    after = {p.relative_to(out): p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    assert after == before
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no staging left
+
+
+def test_predict_skip_bad_names_and_counts_skips(tmp_path, tiny_checkpoint, capsys):
+    src = _folder_with_corrupt_image(tmp_path)
+    out = tmp_path / "out"
+    assert _predict(src, tiny_checkpoint, out, "--skip-bad") == 0
+    text = capsys.readouterr().out
+    assert "2 frames" in text and "skipped 1: img_05.png" in text
+    lines = [json.loads(x) for x in (out / "predictions.jsonl").read_text().splitlines()]
+    assert [(x["file"], x["frame_id"]) for x in lines] == [("img_0.png", 0), ("img_1.png", 2)]
+
+
+def test_predict_same_stem_files_and_subfolders_map_one_to_one(tmp_path, tiny_checkpoint):
+    src = tmp_path / "imgs"
+    rng = np.random.default_rng(1)
+    (src / "sub").mkdir(parents=True)
+    for name in ("a.png", "a.jpg", "sub/a.png"):
+        cv2.imwrite(str(src / name), rng.integers(0, 256, (120, 160, 3), dtype=np.uint8))
+    out = tmp_path / "out"
+    assert _predict(src, tiny_checkpoint, out) == 0
+    lines = [json.loads(x) for x in (out / "predictions.jsonl").read_text().splitlines()]
+    assert [x["file"] for x in lines] == ["a.jpg", "a.png", "sub/a.png"]
+    assert len({x["frame_id"] for x in lines}) == 3
+    overlays = sorted(p.relative_to(out / "overlays").as_posix() for p in (out / "overlays").rglob("*.png"))
+    assert overlays == ["a.jpg.png", "a.png.png", "sub/a.png.png"]
+    assert all("subclass" in o for x in lines for o in x["objects"])
+    assert len(read_jsonl(out / "predictions.jsonl", kind="pred")) == 3  # extra fields are fine
+
+
+def test_predict_writes_subclass_of_mug_channel(tmp_path):
+    from inference_helpers import tiny_config
+
+    from catpose.models.centerpose import build_model
+    from catpose.models.checkpoint import save_checkpoint
+
+    torch = pytest.importorskip("torch")
+    torch.manual_seed(0)
+    cfg = tiny_config(categories=("cup", "mug"))
+    ckpt = tmp_path / "mug.pt"
+    save_checkpoint(ckpt, build_model(cfg.model).eval(), cfg, step=0)
+    src = _write_images(tmp_path / "imgs", 1)
+    assert _predict(src, ckpt, tmp_path / "out", "--no-overlays") == 0
+    objects = json.loads((tmp_path / "out" / "predictions.jsonl").read_text())["objects"]
+    assert {o["category"] for o in objects} == {"cup"}
+    assert {o["subclass"] for o in objects} == {"mug", None}  # threshold 0: both channels
+
+
+def test_predict_output_is_read_by_catpose_eval(tmp_path, tiny_checkpoint, capsys):
+    from catpose.evaluation.formats import FrameRecord, ObjectRecord, write_jsonl
+
+    src = _write_images(tmp_path / "imgs", 2)
+    out = tmp_path / "out"
+    assert _predict(src, tiny_checkpoint, out, "--object-height", "0.2", "--no-overlays") == 0
+    preds = read_jsonl(out / "predictions.jsonl", kind="pred")
+    gt = [FrameRecord(p.sequence_id, p.frame_id, (ObjectRecord(
+        o.category, o.keypoints_2d, o.keypoints_3d, scale=o.scale, visibility=1.0),), p.camera,
+        None, o.category) for p in preds for o in p.objects[:1]]  # the top detection as GT
+    write_jsonl(tmp_path / "gt.jsonl", gt)
+    capsys.readouterr()
+    assert main(["eval", "--gt", str(tmp_path / "gt.jsonl"), "--pred", str(out / "predictions.jsonl"),
+                 "--rescale", "none", "--symmetric", ""]) == 0
+    assert "3D IoU" in capsys.readouterr().out
+
+
+def test_predict_mixed_sizes_refused_or_rescaled(tmp_path, tiny_checkpoint, capsys):
+    src = tmp_path / "imgs"
+    src.mkdir()
+    rng = np.random.default_rng(2)
+    cv2.imwrite(str(src / "a.png"), rng.integers(0, 256, (120, 160, 3), dtype=np.uint8))
+    cv2.imwrite(str(src / "b.png"), rng.integers(0, 256, (240, 320, 3), dtype=np.uint8))
+    assert _predict(src, tiny_checkpoint, tmp_path / "o1") == 2
+    err = capsys.readouterr().err
+    assert "b.png: image is 320x240, expected 160x120 like a.png" in err and "--intrinsics-size" in err
+    assert not (tmp_path / "o1").exists()
+    assert _predict(src, tiny_checkpoint, tmp_path / "o2", "--intrinsics-size", "160,120") == 0
+    recs = {r.frame_id: r.camera for r in read_jsonl(tmp_path / "o2" / "predictions.jsonl", kind="pred")}
+    assert (recs[0].fx, recs[0].cx, recs[0].size) == (150, 80, (160, 120))
+    assert (recs[1].fx, recs[1].cx, recs[1].cy, recs[1].size) == (300, 160, 120, (320, 240))
+
+
+def test_predict_principal_point_outside_image_refused(tmp_path, tiny_checkpoint, capsys):
+    src = _write_images(tmp_path / "imgs", 1)  # 160x120
+    rc = main(["predict", str(src), "--weights", str(tiny_checkpoint), "--intrinsics", "150,150,900,60",
+               "--out", str(tmp_path / "o")])
+    assert rc == 2
+    assert "principal point (cx, cy) = (900, 60) lies outside the 160x120 image" in capsys.readouterr().err
+    rc = main(["predict", str(src), "--weights", str(tiny_checkpoint), "--intrinsics", "150,150,900,60",
+               "--intrinsics-size", "1920,1440", "--no-overlays", "--out", str(tmp_path / "o")])
+    assert rc == 0  # inside the 1920x1440 image they refer to
+
+
+def test_predict_bad_options_are_one_line_errors(tmp_path, tiny_checkpoint, capsys, monkeypatch):
+    import torch
+
+    src = _write_images(tmp_path / "imgs", 1)
+    (tmp_path / "file").write_text("x")
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: False)
+    cases = {
+        ("--device", "cuda"): "--device cuda: no CUDA GPU is available",
+        ("--device", "gpu"): "--device 'gpu': expected cpu, cuda or cuda:N",
+        ("--out", str(tmp_path / "file")): "is an existing file; expected a folder",
+        ("--max-frames", "-1"): "--max-frames: expected 0 (all) or a positive number, got -1",
+    }
+    for extra, message in cases.items():
+        argv = ["predict", str(src), "--weights", str(tiny_checkpoint), "--intrinsics", INTR,
+                "--out", str(tmp_path / "o"), *extra]
+        assert main(argv) == 2, extra
+        err = capsys.readouterr().err
+        assert message in err and len(err.strip().splitlines()) == 1, err
+    assert main(["predict", str(src), "--weights", str(tmp_path), "--intrinsics", INTR,
+                 "--out", str(tmp_path / "o")]) == 2
+    assert "is a folder; expected a file" in capsys.readouterr().err
+
+
+def test_predict_help_marks_intrinsics_required(capsys):
+    with pytest.raises(SystemExit):
+        main(["predict", "--help"])
+    usage = capsys.readouterr().out.split("\n\n")[0]
+    assert "--intrinsics FX,FY,CX,CY" in usage and "[--intrinsics FX" not in usage

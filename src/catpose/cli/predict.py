@@ -1,7 +1,15 @@
 """``catpose predict``: 6-DoF poses for an image, a folder of images or a video.
 
-Writes ``OUT/predictions.jsonl`` (the evaluator's prediction format, one line per frame) and
-``OUT/overlays/*.png`` (cuboid + axes drawn on each frame).
+Writes ``OUT/predictions.jsonl`` (the evaluator's prediction format, one line per frame, plus
+``file`` and each object's ``subclass``: docs/formats.md) and ``OUT/overlays/`` (cuboid + axes
+drawn on each frame). A folder is read recursively (hidden entries and the output folder left
+out); ``overlays/`` mirrors its sub-folders and names each overlay after its whole input file
+name (``a.jpg`` → ``overlays/a.jpg.png``), so no two collide. Outputs appear only when the
+command succeeds: a failed run leaves the previous results as they were.
+
+Intrinsics: ``--intrinsics`` are those of the first image (or of ``--intrinsics-size W,H``,
+rescaled to each image's size). Without ``--intrinsics-size`` every image must have the first
+image's size.
 
 Example::
 
@@ -13,30 +21,32 @@ Example::
 from __future__ import annotations
 
 import argparse
+import json
 import logging
 import time
 from collections.abc import Iterator
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from catpose.cli import CatposeError
+from catpose.cli._args import check_count, check_device, check_in_file, check_out_dir
 
 log = logging.getLogger(__name__)
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp")
 VIDEO_SUFFIXES = (".mp4", ".mov", ".avi", ".mkv", ".webm", ".m4v")
 
+_INTRINSICS_HELP = (
+    "fx,fy,cx,cy: pinhole intrinsics in pixels of the input images (e.g. 520,520,240,320); "
+    "for Objectron frames use the portrait conversion of camera/intrinsics "
+    "(catpose.geometry.Camera.from_objectron)"
+)
 
-def parse_intrinsics(text: str | None) -> tuple[float, float, float, float]:
+
+def parse_intrinsics(text: str) -> tuple[float, float, float, float]:
     """``"fx,fy,cx,cy"`` (pixels) → 4 floats, with a clear error otherwise."""
-    if text is None:
-        raise CatposeError(
-            "--intrinsics fx,fy,cx,cy is required: the pinhole intrinsics in pixels of the input "
-            "images (e.g. --intrinsics 520,520,240,320). Without them no 3D pose can be computed; "
-            "for Objectron frames use the portrait conversion of camera/intrinsics "
-            "(catpose.geometry.Camera.from_objectron)"
-        )
     parts = [p.strip() for p in text.split(",")]
     try:
         vals = tuple(float(p) for p in parts)
@@ -59,23 +69,37 @@ def _pair(text: str | None, name: str) -> tuple[int, int] | None:
     return w, h
 
 
+def check_principal_point(intr: tuple[float, float, float, float], size: tuple[int, int],
+                          where: str) -> None:
+    """Refuse a principal point outside the ``size`` = (W, H) image the intrinsics refer to."""
+    _, _, cx, cy = intr
+    w, h = size
+    if not (0 <= cx <= w and 0 <= cy <= h):
+        raise CatposeError(
+            f"--intrinsics: principal point (cx, cy) = ({cx:g}, {cy:g}) lies outside the {w}x{h} "
+            f"image ({where}); expected 0 <= cx <= {w}, 0 <= cy <= {h}. Intrinsics of another "
+            f"image size? Give that size with --intrinsics-size W,H"
+        )
+
+
 def register(subparsers) -> None:
     p = subparsers.add_parser(
         "predict",
         help="estimate 6-DoF object poses in images or a video",
-        description=__doc__.splitlines()[0],
+        description=__doc__.split("\n\n")[0] + "\n\n" + __doc__.split("\n\n")[1],
     )
     p.add_argument("source", type=Path, help="an image file, a folder of images, or a video file")
     p.add_argument("--weights", type=Path, required=True, help="checkpoint (.pt) or exported model (.onnx)")
-    p.add_argument("--intrinsics", help="fx,fy,cx,cy in pixels of the input images (required)")
+    p.add_argument("--intrinsics", required=True, metavar="FX,FY,CX,CY", help=_INTRINSICS_HELP)
     p.add_argument("--intrinsics-size", metavar="W,H",
-                   help="image size the intrinsics refer to; rescaled to each frame (default: as given)")
+                   help="image size the intrinsics refer to; rescaled to each image's size "
+                        "(default: the first image's size, and every image must have it)")
     p.add_argument("--object-height", type=float, metavar="H",
                    help="known object height in metres (metric poses); default: relative (height 1)")
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument("--backend", choices=("torch", "onnx"), default=None,
                    help="network runtime (default: onnx for .onnx weights, else torch)")
-    p.add_argument("--device", default="cpu", help="cpu or cuda (default cpu)")
+    p.add_argument("--device", default="cpu", help="cpu, cuda or cuda:N (default cpu)")
     p.add_argument("--strategy", default="disp_heatmap",
                    help="keypoint strategy: displacement, heatmap, disp_heatmap (default), distance, sampling")
     p.add_argument("--pnp", default="iterative", help="PnP solver: iterative (default), epnp, sqpnp")
@@ -84,32 +108,102 @@ def register(subparsers) -> None:
     p.add_argument("--sequence-id", help="sequence_id written to the JSONL (default: source name)")
     p.add_argument("--max-frames", type=int, default=0, help="stop after this many frames (0 = all)")
     p.add_argument("--no-overlays", action="store_true", help="do not write overlay images")
+    p.add_argument("--skip-bad", action="store_true",
+                   help="skip unreadable images (each named in a warning, counted in the summary) "
+                        "instead of stopping")
     p.set_defaults(func=run)
 
 
-def iter_frames(source: Path, max_frames: int = 0) -> Iterator[tuple[int, str, np.ndarray]]:
-    """(frame_id, name, RGB uint8 image) for an image, a folder of images or a video."""
+@dataclass(frozen=True)
+class Frame:
+    """One input frame.
+
+    Attributes:
+        frame_id: index of the file in the sorted folder listing (skipped files keep theirs),
+            or of the frame in the video.
+        file: the input file, relative to the source folder (posix), or the source's name.
+        overlay: path of its overlay, relative to ``OUT/overlays``.
+        image: (H, W, 3) RGB uint8.
+    """
+
+    frame_id: int
+    file: str
+    overlay: str
+    image: np.ndarray
+
+
+@dataclass
+class SkipLog:
+    """Inputs left out with ``--skip-bad``: (file, reason)."""
+
+    skipped: list[tuple[str, str]] = field(default_factory=list)
+
+
+def list_images(folder: Path, exclude: tuple[Path, ...] = ()) -> list[Path]:
+    """Image files under ``folder`` (recursively, sorted by relative path); hidden entries and
+    anything under ``exclude`` left out."""
+    excluded = [e.resolve() for e in exclude]
+    out = []
+    for f in folder.rglob("*"):
+        rel = f.relative_to(folder)
+        if any(part.startswith(".") for part in rel.parts):
+            continue
+        if f.suffix.lower() not in IMAGE_SUFFIXES or not f.is_file():
+            continue
+        r = f.resolve()
+        if any(r == e or e in r.parents for e in excluded):
+            continue
+        out.append(f)
+    return sorted(out, key=lambda p: p.relative_to(folder).as_posix())
+
+
+def iter_frames(source: Path, max_frames: int = 0, *, skip_bad: bool = False,
+                skips: SkipLog | None = None, exclude: tuple[Path, ...] = ()) -> Iterator[Frame]:
+    """The frames of an image, a folder of images (recursively) or a video.
+
+    With ``skip_bad`` an unreadable image is logged, recorded in ``skips`` and left out;
+    otherwise it is an error naming the file. ``max_frames`` counts frames yielded.
+    """
+    skips = skips if skips is not None else SkipLog()
     if not source.exists():
         raise FileNotFoundError(f"{source}: no such file or folder")
     if source.is_dir():
-        files = sorted(f for f in source.iterdir() if f.suffix.lower() in IMAGE_SUFFIXES)
+        files = list_images(source, exclude)
         if not files:
             raise CatposeError(f"{source}: no images ({', '.join(IMAGE_SUFFIXES)}) in this folder")
+        n = 0
         for i, f in enumerate(files):
-            if max_frames and i >= max_frames:
+            if max_frames and n >= max_frames:
                 return
-            yield i, f.stem, _read_image(f)
+            rel = f.relative_to(source).as_posix()
+            image = _read_image_or_skip(f, rel, skip_bad, skips)
+            if image is not None:
+                n += 1
+                yield Frame(i, rel, rel + ".png", image)
         return
     suffix = source.suffix.lower()
     if suffix in IMAGE_SUFFIXES:
-        yield 0, source.stem, _read_image(source)
+        image = _read_image_or_skip(source, source.name, skip_bad, skips)
+        if image is not None:
+            yield Frame(0, source.name, source.name + ".png", image)
     elif suffix in VIDEO_SUFFIXES:
-        yield from _read_video(source, max_frames)
+        yield from _read_video(source, max_frames, skip_bad, skips)
     else:
         raise CatposeError(
             f"{source}: unknown file type {suffix!r}; expected an image ({', '.join(IMAGE_SUFFIXES)}), "
             f"a video ({', '.join(VIDEO_SUFFIXES)}) or a folder of images"
         )
+
+
+def _read_image_or_skip(path: Path, rel: str, skip_bad: bool, skips: SkipLog) -> np.ndarray | None:
+    try:
+        return _read_image(path)
+    except CatposeError as exc:
+        if not skip_bad:
+            raise CatposeError(f"{exc} (--skip-bad skips such files)") from None
+        log.warning("skipped %s", exc)
+        skips.skipped.append((rel, str(exc)))
+        return None
 
 
 def _read_image(path: Path) -> np.ndarray:
@@ -121,7 +215,7 @@ def _read_image(path: Path) -> np.ndarray:
     return np.ascontiguousarray(img[:, :, ::-1])
 
 
-def _read_video(path: Path, max_frames: int) -> Iterator[tuple[int, str, np.ndarray]]:
+def _read_video(path: Path, max_frames: int, skip_bad: bool, skips: SkipLog) -> Iterator[Frame]:
     import av
 
     try:
@@ -131,57 +225,123 @@ def _read_video(path: Path, max_frames: int) -> Iterator[tuple[int, str, np.ndar
     with container:
         if not container.streams.video:
             raise CatposeError(f"{path}: no video stream")
-        for i, frame in enumerate(container.decode(video=0)):
-            if max_frames and i >= max_frames:
+        frames = container.decode(video=0)
+        i = 0
+        while not max_frames or i < max_frames:
+            try:
+                frame = next(frames)
+            except StopIteration:
                 return
-            yield i, f"frame_{i:06d}", frame.to_ndarray(format="rgb24")
+            except Exception as exc:  # av.error.* on corrupt data
+                msg = f"{path}: cannot decode frame {i} ({type(exc).__name__}: {exc})"
+                if not skip_bad:
+                    raise CatposeError(msg + " (--skip-bad keeps the frames before it)") from None
+                log.warning("skipped the rest of the video: %s", msg)
+                skips.skipped.append((path.name, msg))
+                return
+            yield Frame(i, path.name, f"frame_{i:06d}.png", frame.to_ndarray(format="rgb24"))
+            i += 1
+
+
+class _Cameras:
+    """Per-frame intrinsics from ``--intrinsics`` (and ``--intrinsics-size``), checked."""
+
+    def __init__(self, intr: tuple[float, float, float, float], size: tuple[int, int] | None):
+        self.intr, self.size, self.first = intr, size, None
+        if size is not None:
+            check_principal_point(intr, size, "the --intrinsics-size")
+
+    def __call__(self, frame: Frame):
+        from catpose.geometry.camera import Camera
+
+        h, w = frame.image.shape[:2]
+        if self.size is not None:
+            W, H = self.size
+            if abs(w / h - W / H) > 0.01 * W / H:
+                log.warning("%s: %dx%d has another aspect ratio than --intrinsics-size %dx%d; "
+                            "the intrinsics are scaled anisotropically", frame.file, w, h, W, H)
+            return Camera(*self.intr, W, H).resized(w, h)
+        if self.first is None:
+            check_principal_point(self.intr, (w, h), f"the size of the first image, {frame.file}")
+            self.first = (w, h, frame.file)
+        elif (w, h) != self.first[:2]:
+            fw, fh, ffile = self.first
+            raise CatposeError(
+                f"{frame.file}: image is {w}x{h}, expected {fw}x{fh} like {ffile} (the size "
+                f"--intrinsics refers to); give --intrinsics-size W,H to rescale the intrinsics "
+                f"to each image"
+            )
+        return Camera(*self.intr, w, h)
+
+
+def prediction_line(record, frame: Frame, poses) -> dict:
+    """One ``predictions.jsonl`` line: the evaluator's record plus ``file`` and each object's
+    ``subclass`` (null when the model has none for its category)."""
+    d = record.to_json()
+    line = {"sequence_id": d.pop("sequence_id"), "frame_id": d.pop("frame_id"), "file": frame.file}
+    line.update(d)
+    for obj, pose in zip(line["objects"], poses, strict=True):
+        obj["subclass"] = pose.subclass
+    return line
 
 
 def run(args: argparse.Namespace) -> int:
-    from catpose.evaluation.formats import FrameRecord, frame_record_from_poses, write_jsonl
-    from catpose.geometry.camera import Camera
+    from catpose.evaluation.formats import FrameRecord, frame_record_from_poses
     from catpose.inference.config import DecodeConfig
     from catpose.inference.predictor import Predictor
+    from catpose.io import staged_dir
     from catpose.viz.draw_pose import draw_poses
 
-    fx, fy, cx, cy = parse_intrinsics(args.intrinsics)
-    intr_size = _pair(args.intrinsics_size, "--intrinsics-size")
+    cameras = _Cameras(parse_intrinsics(args.intrinsics),
+                       _pair(args.intrinsics_size, "--intrinsics-size"))
     if args.object_height is not None and not (args.object_height > 0 and np.isfinite(args.object_height)):
         raise CatposeError(f"--object-height: expected a positive number of metres, got {args.object_height}")
-    if not args.weights.is_file():
-        raise FileNotFoundError(f"--weights {args.weights}: no such file")
+    check_count(args.max_frames, "--max-frames")
+    check_in_file(args.weights, "--weights")
+    if not args.source.exists():
+        raise FileNotFoundError(f"{args.source}: no such file or folder")
+    out = check_out_dir(args.out)
     backend = args.backend or ("onnx" if args.weights.suffix == ".onnx" else "torch")
+    device = check_device(args.device, backend)
     decode_cfg = DecodeConfig(
         hm_threshold=args.threshold, strategy=args.strategy, pnp_method=args.pnp,
         dims_mode="lifting" if args.lifting else "predicted",
     )
-    predictor = Predictor.from_checkpoint(args.weights, backend=backend, device=args.device, decode_cfg=decode_cfg)
+    predictor = Predictor.from_checkpoint(args.weights, backend=backend, device=device, decode_cfg=decode_cfg)
     seq = args.sequence_id or args.source.stem
-    out = Path(args.out)
-    overlay_dir = out / "overlays"
-    if not args.no_overlays:
-        overlay_dir.mkdir(parents=True, exist_ok=True)
     if args.object_height is None:
         log.info("no --object-height: poses are relative (object height 1, scale_source 'none')")
-    records, n_obj, t0 = [], 0, time.perf_counter()
-    for frame_id, name, image in iter_frames(args.source, args.max_frames):
-        h, w = image.shape[:2]
-        if intr_size is not None:
-            camera = Camera(fx, fy, cx, cy, *intr_size).resized(w, h)
-        else:
-            camera = Camera(fx, fy, cx, cy, w, h)
-        poses = predictor.predict(image, camera, object_height=args.object_height)
-        n_obj += len(poses)
-        records.append(frame_record_from_poses(FrameRecord(seq, frame_id, (), camera), poses))
-        if not args.no_overlays:
-            import cv2
-
-            overlay = draw_poses(image, poses, camera)
-            cv2.imwrite(str(overlay_dir / f"{name}.png"), overlay[:, :, ::-1])
-        log.debug("%s: %d objects", name, len(poses))
-    n = write_jsonl(out / "predictions.jsonl", records)
+    skips = SkipLog()
+    n, n_obj, t0 = 0, 0, time.perf_counter()
+    with staged_dir(out, replace_dirs=("overlays",)) as stage:
+        lines = []
+        for frame in iter_frames(args.source, args.max_frames, skip_bad=args.skip_bad, skips=skips,
+                                 exclude=(out,)):
+            camera = cameras(frame)
+            poses = predictor.predict(frame.image, camera, object_height=args.object_height)
+            n_obj += len(poses)
+            record = frame_record_from_poses(FrameRecord(seq, frame.frame_id, (), camera), poses)
+            lines.append(json.dumps(prediction_line(record, frame, poses), separators=(",", ":")))
+            if not args.no_overlays:
+                _write_overlay(stage / "overlays" / frame.overlay,
+                               draw_poses(frame.image, poses, camera))
+            log.debug("%s: %d objects", frame.file, len(poses))
+            n += 1
+        if n == 0:
+            raise CatposeError(f"{args.source}: no readable frame (skipped {len(skips.skipped)})")
+        (stage / "predictions.jsonl").write_text("".join(x + "\n" for x in lines), encoding="utf-8")
     dt = time.perf_counter() - t0
-    print(f"{n} frames, {n_obj} objects ({dt / max(n, 1) * 1000:.0f} ms/frame) → {out / 'predictions.jsonl'}")
+    skipped = f", skipped {len(skips.skipped)}: {', '.join(f for f, _ in skips.skipped)}" if skips.skipped else ""
+    print(f"{n} frames, {n_obj} objects ({dt / max(n, 1) * 1000:.0f} ms/frame){skipped} "
+          f"→ {out / 'predictions.jsonl'}")
     if not args.no_overlays:
-        print(f"overlays → {overlay_dir}")
+        print(f"overlays → {out / 'overlays'}")
     return 0
+
+
+def _write_overlay(path: Path, image_rgb: np.ndarray) -> None:
+    import cv2
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if not cv2.imwrite(str(path), image_rgb[:, :, ::-1]):
+        raise CatposeError(f"{path}: could not write the overlay image")

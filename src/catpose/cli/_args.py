@@ -1,0 +1,87 @@
+"""Checks of command-line arguments shared by several subcommands (``--device``, ``--out``).
+
+Each raises :class:`~catpose.cli.CatposeError` with one line naming the option, the value and
+what was expected, before any work is done.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from catpose.cli import CatposeError
+from catpose.io import OutputPathError, check_output_dir, check_output_file
+
+_DEVICE = re.compile(r"(cpu|cuda)(?::(\d+))?")
+
+
+def check_device(device: str, backend: str = "torch") -> str:
+    """Validate ``--device`` (``cpu``, ``cuda`` or ``cuda:N``) for ``backend``; returns it.
+
+    ``cuda`` needs a visible CUDA GPU (PyTorch backend) or onnxruntime's CUDA execution
+    provider (ONNX backend).
+    """
+    text = str(device).strip().lower()
+    m = _DEVICE.fullmatch(text)
+    if m is None:
+        raise CatposeError(f"--device {device!r}: expected cpu, cuda or cuda:N")
+    if m[1] == "cpu":
+        if m[2] is not None:
+            raise CatposeError(f"--device {device!r}: expected cpu, cuda or cuda:N")
+        return text
+    if backend == "onnx":
+        import onnxruntime as ort
+
+        if "CUDAExecutionProvider" not in ort.get_available_providers():
+            raise CatposeError(
+                f"--device {device}: onnxruntime has no CUDA execution provider here "
+                f"(available: {', '.join(ort.get_available_providers())}); use --device cpu"
+            )
+        return text
+    import torch
+
+    if not torch.cuda.is_available():
+        raise CatposeError(
+            f"--device {device}: no CUDA GPU is available to PyTorch on this machine; "
+            f"use --device cpu"
+        )
+    index = int(m[2] or 0)
+    if index >= torch.cuda.device_count():
+        raise CatposeError(
+            f"--device {device}: only {torch.cuda.device_count()} CUDA GPU(s) here "
+            f"(cuda:0 .. cuda:{torch.cuda.device_count() - 1})"
+        )
+    return text
+
+
+def check_out_dir(path: str | Path, option: str = "--out") -> Path:
+    """``--out`` must be a folder (existing or not), not an existing file."""
+    try:
+        return check_output_dir(path, option)
+    except OutputPathError as exc:
+        raise CatposeError(str(exc)) from None
+
+
+def check_out_file(path: str | Path, option: str = "--out") -> Path:
+    """``--out`` must be a file name, not an existing folder."""
+    try:
+        return check_output_file(path, option)
+    except OutputPathError as exc:
+        raise CatposeError(str(exc)) from None
+
+
+def check_in_file(path: str | Path, option: str) -> Path:
+    """An input file that must exist and be a file (not a folder)."""
+    path = Path(path)
+    if path.is_dir():
+        raise CatposeError(f"{option} {path}: is a folder; expected a file")
+    if not path.is_file():
+        raise CatposeError(f"{option} {path}: no such file")
+    return path
+
+
+def check_count(value: int, option: str) -> int:
+    """A frame count option: 0 (= all) or a positive integer."""
+    if value < 0:
+        raise CatposeError(f"{option}: expected 0 (all) or a positive number, got {value}")
+    return value
