@@ -13,6 +13,7 @@ import logging
 from pathlib import Path
 
 from catpose.cli import CatposeError
+from catpose.cli._args import check_in_file, check_out_dir
 
 log = logging.getLogger(__name__)
 
@@ -76,18 +77,20 @@ def run(args: argparse.Namespace) -> int:
         summary_text,
         write_report,
     )
+    from catpose.io import staged_dir
 
+    out = check_out_dir(args.out) if args.out is not None else None
     if args.rescore is not None:
         if args.gt or args.pred:
             raise CatposeError("--rescore replaces --gt/--pred; give one or the other")
-        frames = read_per_frame(args.rescore)
+        frames = _read(read_per_frame, check_in_file(args.rescore, "--rescore"))
         settings = {"rescored_from": str(args.rescore), "symmetric": sorted(args.symmetric)}
         result = aggregate(frames, symmetric=args.symmetric, settings=settings)
     else:
         if args.gt is None or args.pred is None:
             raise CatposeError("need --gt GT.jsonl and --pred PRED.jsonl (or --rescore PER_FRAME)")
-        gt = read_jsonl(args.gt, kind="gt")
-        pred = read_jsonl(args.pred, kind="pred")
+        gt = _read(read_jsonl, check_in_file(args.gt, "--gt"), kind="gt")
+        pred = _read(read_jsonl, check_in_file(args.pred, "--pred"), kind="pred")
         if args.rescale == "auto":
             log.info(
                 "rescale: auto (ground plane where given, unless a prediction's scale_source says metric)"
@@ -101,7 +104,18 @@ def run(args: argparse.Namespace) -> int:
             "no frame has a ground-truth instance that counts (visibility > 0.1, centre inside the image)"
         )
     print(summary_text(result, args.ap))
-    if args.out is not None:
-        paths = write_report(result, args.out, args.ap)
-        print(f"wrote {', '.join(p.name for p in paths.values())} to {args.out}")
+    if out is not None:
+        with staged_dir(out) as stage:  # all report files or none
+            paths = write_report(result, stage, args.ap)
+        print(f"wrote {', '.join(p.name for p in paths.values())} to {out}")
     return 0
+
+
+def _read(reader, path: Path, **kw):
+    """``reader(path)``, with a file that is not UTF-8 text named in the error."""
+    try:
+        return reader(path, **kw)
+    except UnicodeDecodeError as exc:
+        raise CatposeError(
+            f"{path}: not a UTF-8 text file (byte {exc.start}); expected JSON Lines"
+        ) from None

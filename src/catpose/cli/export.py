@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from catpose.cli import CatposeError
+from catpose.cli._args import check_in_file, check_out_file
 
 log = logging.getLogger(__name__)
 
@@ -69,23 +70,29 @@ def parity_check(model, onnx_path: Path, info, seed: int = 0) -> float:
 def run(args: argparse.Namespace) -> int:
     from catpose.inference.onnx import export_onnx
     from catpose.inference.predictor import ModelInfo
+    from catpose.io import atomic_path
     from catpose.models.checkpoint import load_checkpoint
 
     if args.out.suffix != ".onnx":
         raise CatposeError(f"--out {args.out}: expected a .onnx file name")
-    if not args.weights.is_file():
-        raise FileNotFoundError(f"--weights {args.weights}: no such file")
+    out = check_out_file(args.out)
+    check_in_file(args.weights, "--weights")
+    size = _input_size(args.input_size)
     model, cfg, _ = load_checkpoint(args.weights)
     info = ModelInfo.from_config(cfg)
-    size = _input_size(args.input_size)
     if size is not None:
         info = dataclasses.replace(info, input_size=size)
-    path = export_onnx(model, info, args.out, opset=args.opset, dynamo=True if args.dynamo else None)
-    print(f"exported {args.weights} → {path} (input {info.input_size[0]}x{info.input_size[1]}, "
-          f"heads {', '.join(info.heads)}, {path.stat().st_size / 1e6:.1f} MB)")
+    # Export and check a temporary file; it becomes --out only if both succeed.
+    with atomic_path(out) as tmp:
+        export_onnx(model, info, tmp, opset=args.opset, dynamo=True if args.dynamo else None)
+        size_mb = tmp.stat().st_size / 1e6
+        if not args.no_check:
+            diff = parity_check(model, tmp, info)
+            if diff > 1e-3:
+                raise CatposeError(f"{out}: onnxruntime outputs differ from PyTorch by {diff:.2e} "
+                                   f"(> 1e-3); nothing written")
+    print(f"exported {args.weights} → {out} (input {info.input_size[0]}x{info.input_size[1]}, "
+          f"heads {', '.join(info.heads)}, {size_mb:.1f} MB)")
     if not args.no_check:
-        diff = parity_check(model, path, info)
         print(f"onnxruntime vs PyTorch: max abs diff {diff:.2e}")
-        if diff > 1e-3:
-            raise CatposeError(f"{path}: onnxruntime outputs differ from PyTorch by {diff:.2e} (> 1e-3)")
     return 0

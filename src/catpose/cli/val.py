@@ -21,6 +21,7 @@ from itertools import product
 from pathlib import Path
 
 from catpose.cli import CatposeError
+from catpose.cli._args import check_count, check_device, check_in_file, check_out_dir
 
 log = logging.getLogger(__name__)
 
@@ -65,33 +66,40 @@ def run_val(args: argparse.Namespace) -> int:
     from catpose.evaluation.report import summary_text
     from catpose.inference.config import DecodeConfig
     from catpose.inference.predictor import Predictor
+    from catpose.io import staged_dir
 
     variants = _variants(args.strategy, args.dims)
+    check_count(args.max_frames, "--max-frames")
+    check_in_file(args.weights, "--weights")
+    out = check_out_dir(args.out)
+    device = check_device(args.device, args.backend)
     frames = _load_frames(args.data, args.max_frames, args.skip_bad)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     gt = [frame_record_from_sample(s) for s in frames]
-    write_jsonl(out / "gt.jsonl", gt)
     symmetric = tuple(c.strip() for c in args.symmetric.split(",") if c.strip())
 
-    base = Predictor.from_checkpoint(args.weights, backend=args.backend, device=args.device)
+    base = Predictor.from_checkpoint(args.weights, backend=args.backend, device=device)
     results = {}
-    for strategy, dims in variants:
-        name = strategy if dims == "predicted" else f"{strategy}+{dims}"
-        cfg = DecodeConfig(strategy=strategy, dims_mode=dims, hm_threshold=args.threshold)
-        predictor = Predictor(None, base.info, decode_cfg=cfg, backend=base.backend)
-        preds = []
-        for sample in tqdm(frames, desc=f"predict [{name}]", unit="frame"):
-            poses = predictor.predict(sample.image, sample.camera, plane=None if args.no_plane else sample.plane)
-            preds.append(frame_record_from_poses(sample, poses))
-        write_jsonl(out / f"pred_{name}.jsonl", preds)
-        ev = ObjectronEvaluator(symmetric=symmetric)
-        ev.reset()
-        for g, p in zip(gt, preds, strict=True):
-            ev.process(g, p)
-        result = ev.evaluate()
-        write_report(result, out / name, "ranked")
-        results[name] = result
+    with staged_dir(out) as stage:  # every file of the run, or none
+        write_jsonl(stage / "gt.jsonl", gt)
+        for strategy, dims in variants:
+            name = strategy if dims == "predicted" else f"{strategy}+{dims}"
+            cfg = DecodeConfig(strategy=strategy, dims_mode=dims, hm_threshold=args.threshold)
+            predictor = Predictor(None, base.info, decode_cfg=cfg, backend=base.backend)
+            preds = []
+            for sample in tqdm(frames, desc=f"predict [{name}]", unit="frame"):
+                plane = None if args.no_plane else sample.plane
+                poses = predictor.predict(sample.image, sample.camera, plane=plane)
+                preds.append(frame_record_from_poses(sample, poses))
+            write_jsonl(stage / f"pred_{name}.jsonl", preds)
+            ev = ObjectronEvaluator(symmetric=symmetric)
+            ev.reset()
+            for g, p in zip(gt, preds, strict=True):
+                ev.process(g, p)
+            result = ev.evaluate()
+            write_report(result, stage / name, "ranked")
+            results[name] = result
+        if len(results) > 1:
+            (stage / "ablation.md").write_text(ablation_table(results) + "\n", encoding="utf-8")
 
     first = "disp_heatmap" if "disp_heatmap" in results else next(iter(results))  # the default
     print(f"catpose val: {args.weights} on {len(frames)} frames of {', '.join(args.data)}\n")
@@ -99,7 +107,6 @@ def run_val(args: argparse.Namespace) -> int:
     print(summary_text(results[first], "ranked"))
     if len(results) > 1:
         print("\n" + ablation_table(results))
-        (out / "ablation.md").write_text(ablation_table(results) + "\n")
     print(f"\nwrote gt.jsonl, pred_*.jsonl and per-variant reports to {out}")
     return 0
 
@@ -143,7 +150,7 @@ def register(subparsers) -> None:
                    help="do not use the ground plane for metric scale (the evaluator rescales instead)")
     p.add_argument("--backend", choices=("torch", "onnx"), default=None,
                    help="network runtime (default: onnx for .onnx weights, else torch)")
-    p.add_argument("--device", default="cpu")
+    p.add_argument("--device", default="cpu", help="cpu, cuda or cuda:N [cpu]")
     p.add_argument("--skip-bad", action="store_true", help="skip unreadable records and continue")
     p.set_defaults(func=_main)
 
