@@ -90,8 +90,11 @@ def atomic_path(path: str | os.PathLike, *, durable: bool = True) -> Iterator[Pa
     path (``<tmp>.data`` and the like) are removed too.
     """
     path = check_output_file(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.tmp", suffix=path.suffix, dir=path.parent)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.tmp", suffix=path.suffix, dir=path.parent)
+    except OSError as exc:
+        raise OutputPathError(f"{path}: cannot write in {path.parent} ({exc.strerror})") from None
     os.close(fd)
     try:
         yield Path(tmp)
@@ -153,8 +156,11 @@ def staged_dir(
     created).
     """
     out = check_output_dir(out_dir)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp", dir=out.parent))
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp", dir=out.parent))
+    except OSError as exc:
+        raise OutputPathError(f"{out}: cannot write in {out.parent} ({exc.strerror})") from None
     try:
         yield stage
         _publish(stage, out, replace_dirs)

@@ -185,3 +185,19 @@ def test_export_onnx_parity_failure_leaves_no_file_and_out_dir_refused(tmp_path,
     assert main(["export", "onnx", "--weights", str(ckpt), "--out", str(out)]) == 2
     assert "differ from PyTorch by 5.00e-01" in capsys.readouterr().err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["d.onnx"]  # no m.onnx, no temporary
+
+
+def test_unwritable_out_and_os_errors_are_one_line_errors(tmp_path, monkeypatch, capsys):
+    import catpose.evaluation as evaluation
+
+    gt, pred = f"{EXAMPLES}/gt.jsonl", f"{EXAMPLES}/pred.jsonl"
+    assert main(["eval", "--gt", gt, "--pred", pred, "--out", "/proc/catpose_out"]) == 2
+    err = capsys.readouterr().err
+    assert "/proc/catpose_out: cannot write in /proc" in err and ".tmp" not in err
+
+    def denied(path, **kwargs):
+        raise PermissionError(13, "Permission denied", str(path))
+
+    monkeypatch.setattr(evaluation, "read_jsonl", denied)
+    assert main(["eval", "--gt", gt, "--pred", pred]) == 2
+    assert "Permission denied: 'src/catpose/evaluation/examples/gt.jsonl'" in capsys.readouterr().err

@@ -66,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     try:
         return int(args.func(args) or 0)
-    except (CatposeError, FileNotFoundError, ValueError) as exc:
+    except (CatposeError, OSError, ValueError) as exc:  # OSError: permission denied, disk full ...
         print(f"catpose {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
