@@ -185,6 +185,9 @@ def test_export_onnx_parity_failure_leaves_no_file_and_out_dir_refused(tmp_path,
     assert main(["export", "onnx", "--weights", str(ckpt), "--out", str(out)]) == 2
     assert "differ from PyTorch by 5.00e-01" in capsys.readouterr().err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["d.onnx"]  # no m.onnx, no temporary
+    (tmp_path / "given.onnx").write_bytes(b"x")
+    assert main(["export", "onnx", "--weights", str(tmp_path / "given.onnx"), "--out", str(out)]) == 2
+    assert "already an ONNX model; expected a catpose checkpoint (.pt)" in capsys.readouterr().err
 
 
 def test_unwritable_out_and_os_errors_are_one_line_errors(tmp_path, monkeypatch, capsys):

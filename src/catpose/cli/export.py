@@ -77,6 +77,9 @@ def run(args: argparse.Namespace) -> int:
         raise CatposeError(f"--out {args.out}: expected a .onnx file name")
     out = check_out_file(args.out)
     check_in_file(args.weights, "--weights")
+    if args.weights.suffix == ".onnx":
+        raise CatposeError(f"--weights {args.weights}: already an ONNX model; expected a catpose "
+                           f"checkpoint (.pt)")
     size = _input_size(args.input_size)
     model, cfg, _ = load_checkpoint(args.weights)
     info = ModelInfo.from_config(cfg)
