@@ -183,7 +183,17 @@ class EvalConfig:
     every_min: float = 15.0
     every_epochs: int = 0
     iou_threshold: float = 0.5
-    metric: str = "ap_iou50"
+    metric: str = "ap_iou50"  # one of eval_metric_names(model): checked at load
+
+
+def eval_metric_names(model: ModelConfig) -> tuple[str, ...]:
+    """The metrics ``eval.metric`` may name (higher is better): the keys of
+    :func:`catpose.engine.train.evaluate_model`'s result for a model with ``model.categories``.
+
+    ``ap_iou50`` (mean AP at 3D IoU 0.5), ``ap_iou50_<category>`` per reported category,
+    ``ap_2d`` (2D error AP), ``ap_azimuth`` (azimuth error AP).
+    """
+    return ("ap_iou50", *(f"ap_iou50_{c}" for c in model.output_categories), "ap_2d", "ap_azimuth")
 
 
 @dataclass(frozen=True)
@@ -339,7 +349,17 @@ def _data_problems(d: DataConfig) -> list[tuple[str, str]]:
     return out
 
 
-_CHECKS = {ModelConfig: _model_problems, TrainConfig: _train_problems, DataConfig: _data_problems}
+def _experiment_problems(e: ExperimentConfig) -> list[tuple[str, str]]:
+    known = list(eval_metric_names(e.model))
+    if e.eval.metric not in known:
+        match = difflib.get_close_matches(e.eval.metric, known, n=1, cutoff=0.5)
+        hint = f"did you mean {match[0]!r}? " if match else ""
+        return [("eval.metric", f"unknown metric {e.eval.metric!r}; {hint}known: {', '.join(known)}")]
+    return []
+
+
+_CHECKS = {ModelConfig: _model_problems, TrainConfig: _train_problems, DataConfig: _data_problems,
+           ExperimentConfig: _experiment_problems}
 
 
 def _validate(obj: Any, where: str) -> None:

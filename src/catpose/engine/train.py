@@ -358,6 +358,39 @@ class _Precision:
     channels_last: bool
 
 
+#: Model keys that may change on ``--resume`` (they do not change the network or its weights).
+_RESUMABLE_MODEL_KEYS = ("pretrained",)
+
+
+def check_resume(cfg: ExperimentConfig, path: Path) -> None:
+    """Refuse ``--resume`` of ``path`` (``run_dir/last.pt``) before anything is written when it
+    is missing or was trained with another model config, naming each differing ``model.*`` key.
+
+    Raises:
+        FileNotFoundError: no checkpoint to resume.
+        ValueError: the checkpoint's model config differs from ``cfg.model``.
+    """
+    from catpose.config import config_from_dict, config_to_dict
+    from catpose.models.checkpoint import read_checkpoint
+
+    if not path.is_file():
+        raise FileNotFoundError(f"--resume: no checkpoint {path} (train without --resume to start "
+                                f"this run)")
+    saved = read_checkpoint(path).get("config", {}).get("model", {})
+    try:  # defaults filled in for keys added since the run was started
+        saved = config_to_dict(config_from_dict({"model": saved}).model)
+    except ValueError:
+        pass
+    current = config_to_dict(cfg.model)
+    diff = [k for k in sorted(set(saved) | set(current))
+            if k not in _RESUMABLE_MODEL_KEYS and saved.get(k) != current.get(k)]
+    if diff:
+        changes = "; ".join(f"model.{k}: run has {saved.get(k)!r}, config has {current.get(k)!r}"
+                            for k in diff)
+        raise ValueError(f"--resume {path}: the model config differs from the run's ({changes}); "
+                         f"resume with the run's model settings or start a new run with name=...")
+
+
 def _prepare_run_dir(cfg: ExperimentConfig, info: DistInfo, resume: bool) -> Path:
     run_dir = cfg.run_dir
     if info.is_main:
@@ -520,6 +553,8 @@ def train(cfg: ExperimentConfig, resume: bool = False, hooks: list[Hook] | None 
         torch.set_num_threads(t.num_threads)
     torch.manual_seed(t.seed + info.rank)
     np.random.seed(t.seed + info.rank)
+    if resume:  # before anything in the run folder is touched
+        check_resume(cfg, cfg.run_dir / LAST)
     run_dir = _prepare_run_dir(cfg, info, resume)
     if train_frames is None:
         if not cfg.data.train:
