@@ -69,17 +69,17 @@ def main(argv: list[str] | None = None) -> int:
         code = int(args.func(args) or 0)
         sys.stdout.flush()  # a closed pipe shows up here, not at interpreter exit
         return code
-    except (CatposeError, FileNotFoundError, ValueError) as exc:
+    except BrokenPipeError:  # before OSError, its base class
+        # The reader of our output went away (``catpose data inspect --json | head``): stop
+        # quietly. Python's recipe: point stdout at devnull so the final flush cannot fail.
+        _silence_stdout()
+        return 0
+    except (CatposeError, OSError, ValueError) as exc:  # OSError: permission denied, disk full ...
         print(f"catpose {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"catpose {args.command}: interrupted", file=sys.stderr)
         return 130
-    except BrokenPipeError:
-        # The reader of our output went away (``catpose data inspect --json | head``): stop
-        # quietly. Python's recipe: point stdout at devnull so the final flush cannot fail.
-        _silence_stdout()
-        return 0
 
 
 def _silence_stdout() -> None:
