@@ -85,3 +85,31 @@ def check_count(value: int, option: str) -> int:
     if value < 0:
         raise CatposeError(f"{option}: expected 0 (all) or a positive number, got {value}")
     return value
+
+
+def weights_path(text: str) -> Path:
+    """argparse ``type`` of ``--weights``: ``default``, a bundled model's name, or a file path.
+
+    Bundled names resolve to their ``best.pt`` (:mod:`catpose.models.zoo`, offline); anything
+    else is returned as a path (checked later by :func:`check_in_file`).
+    """
+    import argparse
+
+    from catpose.models.zoo import bundled_models, resolve_weights
+
+    if text == "default" or text in bundled_models():
+        try:
+            return resolve_weights(text)
+        except FileNotFoundError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+    return Path(text)
+
+
+def add_weights_argument(parser, what: str = "checkpoint (.pt) or exported model (.onnx)") -> None:
+    """``--weights W`` (default: the bundled default model)."""
+    from catpose.models.zoo import DEFAULT_MODEL
+
+    parser.add_argument(
+        "--weights", type=weights_path, default="default",
+        help=f"{what}, or 'default' / a bundled model's name [default: {DEFAULT_MODEL}]",
+    )

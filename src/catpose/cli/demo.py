@@ -12,7 +12,6 @@
 from __future__ import annotations
 
 import logging
-from importlib import resources
 from pathlib import Path
 
 log = logging.getLogger(__name__)
@@ -22,8 +21,10 @@ DEMO_SIZE = (120, 160)  # the bundled model's training frames (W, H)
 
 
 def bundled_weights() -> Path:
-    """Path of the bundled checkpoint (may not exist in a stripped install)."""
-    return Path(str(resources.files("catpose") / "assets" / "weights" / "cpu_cup_mug_shoe" / "best.pt"))
+    """Path of the default bundled checkpoint (may not exist in a stripped install)."""
+    from catpose.models.zoo import DEFAULT_MODEL, weights_root
+
+    return weights_root() / DEFAULT_MODEL / "best.pt"
 
 
 def run_estimator_demo(out_dir: Path, videos_per_category: int = 2, frames: int = 4,

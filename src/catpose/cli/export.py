@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from catpose.cli import CatposeError
-from catpose.cli._args import check_in_file, check_out_file
+from catpose.cli._args import add_weights_argument, check_in_file, check_out_file
 
 log = logging.getLogger(__name__)
 
@@ -29,7 +29,7 @@ log = logging.getLogger(__name__)
 def register(subparsers) -> None:
     p = subparsers.add_parser("export", help="export a checkpoint (ONNX)", description=__doc__.splitlines()[0])
     p.add_argument("format", choices=("onnx",), help="export format")
-    p.add_argument("--weights", type=Path, required=True, help="catpose checkpoint (.pt)")
+    add_weights_argument(p, "catpose checkpoint (.pt)")
     p.add_argument("--out", type=Path, required=True, help="output file (.onnx)")
     p.add_argument("--input-size", metavar="W,H", help="network input size (default: the checkpoint's)")
     p.add_argument("--opset", type=int, default=None, help="ONNX opset (default 17, 19 with deformable conv)")

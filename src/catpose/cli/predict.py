@@ -31,7 +31,13 @@ from pathlib import Path
 import numpy as np
 
 from catpose.cli import CatposeError
-from catpose.cli._args import check_count, check_device, check_in_file, check_out_dir
+from catpose.cli._args import (
+    add_weights_argument,
+    check_count,
+    check_device,
+    check_in_file,
+    check_out_dir,
+)
 
 log = logging.getLogger(__name__)
 
@@ -89,7 +95,7 @@ def register(subparsers) -> None:
         description=__doc__.split("\n\n")[0] + "\n\n" + __doc__.split("\n\n")[1],
     )
     p.add_argument("source", type=Path, help="an image file, a folder of images, or a video file")
-    p.add_argument("--weights", type=Path, required=True, help="checkpoint (.pt) or exported model (.onnx)")
+    add_weights_argument(p)
     p.add_argument("--intrinsics", required=True, metavar="FX,FY,CX,CY", help=_INTRINSICS_HELP)
     p.add_argument("--intrinsics-size", metavar="W,H",
                    help="image size the intrinsics refer to; rescaled to each image's size "

@@ -21,7 +21,13 @@ from itertools import product
 from pathlib import Path
 
 from catpose.cli import CatposeError
-from catpose.cli._args import check_count, check_device, check_in_file, check_out_dir
+from catpose.cli._args import (
+    add_weights_argument,
+    check_count,
+    check_device,
+    check_in_file,
+    check_out_dir,
+)
 
 log = logging.getLogger(__name__)
 
@@ -136,7 +142,7 @@ def register(subparsers) -> None:
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--weights", required=True, help="checkpoint (.pt) or exported model (.onnx)")
+    add_weights_argument(p)
     p.add_argument("--data", required=True, nargs="+", help="shards / folders in any Objectron form")
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--strategy", default="disp_heatmap",
