@@ -35,10 +35,16 @@ def test_official_accumulates_per_image_not_per_prediction():
     assert ranked_ap(np.array([[True], [False]]), np.array([0.9, 0.1]), 2)[0] == pytest.approx(0.5)
 
 
-def test_recall_exceeds_one_when_predictions_outnumber_instances():
-    # one instance, two predictions that both hit it: recall 2, AP 2 (not capped)
+def test_official_recall_exceeds_one_but_ranked_is_one_to_one():
+    # one instance, two predictions that both hit it. Official (kept as the official code
+    # behaves): recall 2, AP 2 (not capped). Ranked: the second hit is a duplicate, a false
+    # positive: recall 1 reached at precision 1 → AP 1.
     assert official_ap(np.array([[2.0]]), np.array([[0.0]]), 1)[0] == pytest.approx(2.0)
-    assert ranked_ap(np.array([[True], [True]]), np.array([0.9, 0.8]), 1)[0] == pytest.approx(2.0)
+    hits, scores = np.array([[True], [True]]), np.array([0.9, 0.8])
+    assert ranked_ap(hits, scores, 1, instances=np.array([0, 0]))[0] == pytest.approx(1.0)
+    # without instance ids every prediction is its own instance: more TPs than instances
+    with pytest.raises(ValueError, match="2 true positives but 1 instances"):
+        ranked_ap(hits, scores, 1)
 
 
 def test_ranked_differs_from_official_on_crafted_case():
@@ -127,13 +133,22 @@ def test_vectorised_ap_equals_plain_loops_on_random_data():
         p = int(rng.integers(1, 30))
         h = rng.random((p, t)) < 0.5
         s = rng.random(p)
-        got = ranked_ap(h, s, n)
+        inst = rng.integers(-1, 8, p)  # 8 instances; -1 = unmatched
+        h[inst < 0] = False
+        counted = rng.random(8) < 0.8
+        got = ranked_ap(h, s, 8, inst, np.where(inst >= 0, counted[inst], True))
         order = sorted(range(p), key=lambda i: -s[i])
         for j in range(t):
-            tp = np.cumsum([h[i, j] for i in order])
-            fp = np.cumsum([not h[i, j] for i in order])
-            prec = [a / (a + b) for a, b in zip(tp, fp, strict=True)]
-            assert got[j] == pytest.approx(_loop_voc(list(tp / n), prec))
+            taken, tp, fp = set(), [], []
+            for i in order:  # COCO's greedy loop: the first hit takes the instance
+                first = h[i, j] and inst[i] not in taken
+                if first:
+                    taken.add(inst[i])
+                tp.append(first and counted[inst[i]])
+                fp.append(not first)
+            tp, fp = np.cumsum(tp), np.cumsum(fp)
+            prec = [a / (a + b) if a + b else 0.0 for a, b in zip(tp, fp, strict=True)]
+            assert got[j] == pytest.approx(_loop_voc(list(tp / 8), prec))
 
 
 def test_ranked_ap_ignores_image_order():

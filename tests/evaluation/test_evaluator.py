@@ -113,12 +113,15 @@ def test_missing_duplicate_and_unmatched_predictions(helpers):
     res = evaluate_records(gts, preds, ObjectronEvaluator(rescale="none"))
     shoe = res["shoe"]
     assert shoe.num_instances == 2 and shoe.num_matched == 2
-    # ranked: two hits on frame 0's single shoe count as 2 TPs over 2 instances → AP 1,
-    # although frame 1's shoe was missed (no one-to-one matching)
-    assert shoe.ap("iou3d", "ranked") == pytest.approx(1.0)
-    # official: frame 1 had no match → skipped; recall 2 / 1 instance
+    # ranked, one-to-one: frame 0's shoe is a TP (0.9), the second hit on it a duplicate, a
+    # false positive (0.8); frame 1's shoe was missed → recall 1/2 at precision 1 → AP 0.5
+    assert shoe.num_duplicates == 1
+    assert shoe.ap("iou3d", "ranked") == pytest.approx(0.5)
+    # official (as the official code): frame 1 had no match → skipped; recall 2 / 1 instance
     assert shoe.num_instances_official == 1
     assert shoe.ap("iou3d", "official") == pytest.approx(2.0)
+    assert shoe.official_recall("iou3d") == pytest.approx(2.0)
+    assert res.recall_over_one() == {"shoe": pytest.approx(2.0)}
     assert res["cup"].num_predictions == 0 and res["cup"].ap("iou3d") == 0.0
 
 
@@ -215,11 +218,21 @@ def test_auto_rescale_trusts_metric_scale_source(helpers):
     assert fe.predictions[0].scale_factor == pytest.approx(1 / 1.05)
 
 
-def test_symmetric_categories_come_from_the_evaluator(helpers):
+def test_symmetric_follows_the_ground_truth_flag_then_the_categories(helpers):
     gt, pred = _rotated_prediction(helpers, "bottle", (0.08, 0.25, 0.08), 73.0)
-    gt = ObjectRecord(gt.category, gt.keypoints_2d, gt.keypoints_3d, gt.scale, symmetric=True)
-    (fe,) = ObjectronEvaluator(symmetric=(), rescale="none").process(
-        helpers.frame([gt]), helpers.frame([pred])
-    )
-    assert fe.predictions[0].azimuth == pytest.approx(73.0, abs=1.0)
-    assert fe.predictions[0].iou3d < 0.9
+
+    def with_flag(flag):
+        return ObjectRecord(gt.category, gt.keypoints_2d, gt.keypoints_3d, gt.scale, symmetric=flag)
+
+    def azimuth(flag, categories):
+        (fe,) = ObjectronEvaluator(symmetric=categories, rescale="none").process(
+            helpers.frame([with_flag(flag)]), helpers.frame([pred])
+        )
+        return fe.predictions[0].azimuth
+
+    # no flag: the evaluator's categories decide
+    assert azimuth(None, ()) == pytest.approx(73.0, abs=1.0)
+    assert azimuth(None, ("bottle",)) < 3.6
+    # a flag wins over the categories, either way
+    assert azimuth(True, ()) < 3.6
+    assert azimuth(False, ("bottle",)) == pytest.approx(73.0, abs=1.0)

@@ -17,12 +17,18 @@ from catpose.evaluation.formats import (
 from catpose.geometry.camera import Camera, gl_to_cv
 from catpose.structures import ObjectAnnotation, ObjectPose, Plane, Sample
 
+#: A 0.1 x 0.2 x 0.1 box 1 m in front of the camera: centre, then corners in Objectron order.
+_BOX_3D = [[0.0, 0.0, -1.0]] + [
+    [0.05 * (1 if k & 4 else -1), 0.1 * (1 if k & 2 else -1), -1.0 + 0.05 * (1 if k & 1 else -1)]
+    for k in range(8)
+]
+
 
 def _gt_line(**over) -> dict:
     obj = {
         "category": "cup",
         "keypoints_2d": [[1.0 * i, 2.0 * i] for i in range(9)],
-        "keypoints_3d": [[0.1 * i, 0.0, -1.0] for i in range(9)],
+        "keypoints_3d": _BOX_3D,
         "scale": [0.1, 0.2, 0.1],
         "visibility": 0.8,
     }

@@ -40,7 +40,8 @@ def register(subparsers) -> None:
         "--symmetric",
         type=_symmetric,
         default=("bottle", "cup"),
-        help="comma-separated symmetric categories (default: bottle,cup; '' for none)",
+        help="comma-separated categories treated as symmetric where a ground-truth object has "
+        "no 'symmetric' flag (the flag wins; default: bottle,cup; '' for none)",
     )
     p.add_argument(
         "--ap",
@@ -61,6 +62,14 @@ def register(subparsers) -> None:
         help="rotations tried for symmetric objects (default 100)",
     )
     p.add_argument(
+        "--fp-threshold",
+        type=float,
+        default=None,
+        metavar="SCORE",
+        help="count false positives among predictions with score >= SCORE (default: every "
+        "prediction in the file, i.e. the predictor's own threshold)",
+    )
+    p.add_argument(
         "--out", type=Path, help="write metrics.md/.csv/.json, per_frame.jsonl, ap_curves.png here"
     )
     p.set_defaults(func=run)
@@ -72,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
         aggregate,
         evaluate_records,
         read_jsonl,
-        read_per_frame,
+        read_per_frame_file,
         summary_text,
         write_report,
     )
@@ -80,9 +89,21 @@ def run(args: argparse.Namespace) -> int:
     if args.rescore is not None:
         if args.gt or args.pred:
             raise CatposeError("--rescore replaces --gt/--pred; give one or the other")
-        frames = read_per_frame(args.rescore)
+        frames, census = read_per_frame_file(args.rescore)
         settings = {"rescored_from": str(args.rescore), "symmetric": sorted(args.symmetric)}
-        result = aggregate(frames, symmetric=args.symmetric, settings=settings)
+        if not census:
+            log.warning(
+                "%s has no frame census (written by an older version): false positives on "
+                "negative frames are not available",
+                args.rescore,
+            )
+        result = aggregate(
+            frames,
+            symmetric=args.symmetric,
+            settings=settings,
+            census=census,
+            fp_threshold=args.fp_threshold,
+        )
     else:
         if args.gt is None or args.pred is None:
             raise CatposeError("need --gt GT.jsonl and --pred PRED.jsonl (or --rescore PER_FRAME)")
@@ -93,7 +114,10 @@ def run(args: argparse.Namespace) -> int:
                 "rescale: auto (ground plane where given, unless a prediction's scale_source says metric)"
             )
         ev = ObjectronEvaluator(
-            symmetric=args.symmetric, num_angles=args.num_angles, rescale=args.rescale
+            symmetric=args.symmetric,
+            num_angles=args.num_angles,
+            rescale=args.rescale,
+            fp_threshold=args.fp_threshold,
         )
         result = evaluate_records(gt, pred, ev)
     if not result.categories:

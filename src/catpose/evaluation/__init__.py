@@ -8,7 +8,7 @@ Example:
     >>> result.ap("iou3d", "ranked")["mean"]        # AP @ 0.5 3D IoU, mean over categories
 """
 
-from catpose.evaluation.ap import official_ap, ranked_ap, voc_ap
+from catpose.evaluation.ap import first_hits, official_ap, official_recall, ranked_ap, voc_ap
 from catpose.evaluation.evaluator import (
     RESCALE_MODES,
     EvalSettings,
@@ -27,13 +27,21 @@ from catpose.evaluation.formats import (
     write_jsonl,
 )
 from catpose.evaluation.matching import counted_instances, match_predictions
-from catpose.evaluation.report import format_table, read_per_frame, summary_text, write_report
+from catpose.evaluation.report import (
+    format_table,
+    read_per_frame,
+    read_per_frame_file,
+    summary_text,
+    write_report,
+)
 from catpose.evaluation.results import (
     METRICS,
     VARIANTS,
     CategoryResult,
     Curve,
     EvalResult,
+    FalsePositives,
+    FrameCensus,
     FrameEvaluation,
     MetricSpec,
     PredictionErrors,
@@ -49,7 +57,9 @@ __all__ = [
     "Curve",
     "EvalResult",
     "EvalSettings",
+    "FalsePositives",
     "FieldError",
+    "FrameCensus",
     "FrameEvaluation",
     "FrameRecord",
     "MetricSpec",
@@ -60,15 +70,18 @@ __all__ = [
     "counted_instances",
     "default_metric_specs",
     "evaluate_records",
+    "first_hits",
     "format_table",
     "frame_record_from_poses",
     "frame_record_from_sample",
     "match_predictions",
     "official_ap",
+    "official_recall",
     "parse_lines",
     "ranked_ap",
     "read_jsonl",
     "read_per_frame",
+    "read_per_frame_file",
     "summary_text",
     "symmetric_error_2d",
     "voc_ap",

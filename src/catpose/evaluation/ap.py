@@ -14,10 +14,16 @@ accumulated and in which order.
 - Recall is **not capped**: there is no one-to-one matching, so when several predictions hit the
   same instance ``cumTP`` can exceed ``#instances``; recall then goes over 1 and AP can exceed 1.
 
-**Ranked** (CenterPose's ``metrics_nvidia.py``, :func:`ranked_ap`): one entry per prediction
-(hit or miss, with its confidence); all predictions of all images are sorted by decreasing
-confidence (stable sort here, so ties keep image order; CenterPose's ``argsort`` is not
-stable), then the same cumulation and VOC integration.
+**Ranked** (the default, :func:`ranked_ap`): one entry per prediction (with its confidence);
+all predictions of all images are sorted by decreasing confidence (stable sort here, so ties keep
+image order; CenterPose's ``argsort`` is not stable), matched **one-to-one** (COCO's rule, which
+is also what the Objectron paper's text describes): at each threshold, in that order, a hit on an
+instance is a true positive only if no earlier prediction already took that instance; a second
+hit on it (a duplicate) is a false positive, and so is every miss. The same cumulation and VOC
+integration follow; recall, and so AP, never exceed 1. (CenterPose's ``metrics_nvidia.py`` has
+no one-to-one rule; neither has the official code.) A hit on an instance that does not count
+towards #instances (e.g. centre outside the image) is *ignored* (neither TP nor FP; COCO's
+"ignore" instances), once; a further hit on it is a duplicate.
 """
 
 from __future__ import annotations
@@ -70,6 +76,19 @@ def _curve(tp: np.ndarray, fp: np.ndarray, num_instances: float) -> np.ndarray:
     return voc_ap(ctp / num_instances, precision)
 
 
+def official_recall(hits_per_image: np.ndarray, num_instances: float) -> np.ndarray:
+    """(T,) final recall of the official accumulation: total hits / #instances (may exceed 1).
+
+    Args:
+        hits_per_image: (M, T) hits of each image at each threshold.
+        num_instances: instances of those M images (0 gives zeros).
+    """
+    tp = np.asarray(hits_per_image, dtype=np.float64)
+    if num_instances <= 0:
+        return np.zeros(tp.shape[1] if tp.ndim == 2 else 0)
+    return tp.sum(axis=0) / num_instances
+
+
 def official_ap(
     hits_per_image: np.ndarray, misses_per_image: np.ndarray, num_instances: float
 ) -> np.ndarray:
@@ -91,21 +110,85 @@ def official_ap(
     return _curve(tp, fp, num_instances)
 
 
-def ranked_ap(hits: np.ndarray, scores: np.ndarray, num_instances: float) -> np.ndarray:
-    """AP with predictions ranked by confidence (CenterPose's variant).
+def first_hits(hits: np.ndarray, instances: np.ndarray) -> np.ndarray:
+    """Which hits take their instance: the first hit on each instance, per threshold.
 
     Args:
-        hits: (P, T) bool, whether each of P predictions (all images) hits at each threshold.
-        scores: (P,) confidences; sorted decreasingly with a stable sort.
-        num_instances: total ground-truth instances.
+        hits: (P, T) bool, in rank order (row 0 = most confident).
+        instances: (P,) int instance id of each prediction; -1 = matched to none.
 
     Returns:
-        (T,) AP per threshold (NaN if ``num_instances`` is 0).
+        (P, T) bool: ``hits[p, t]`` and no row before p with the same instance id hits at t.
+        Rows with instance -1 are False.
+
+    Example:
+        >>> first_hits(np.array([[True], [True], [False], [True]]), np.array([0, 0, 1, 1]))[:, 0]
+        array([ True, False, False,  True])
+    """
+    h = np.asarray(hits, dtype=bool)
+    inst = np.asarray(instances, dtype=np.int64)
+    out = np.zeros_like(h)
+    rows = np.flatnonzero(inst >= 0)
+    if rows.size == 0:
+        return out
+    rows = rows[np.argsort(inst[rows], kind="stable")]  # grouped by instance, rank order kept
+    g = inst[rows]
+    hh = h[rows].astype(np.int64)
+    inclusive = np.cumsum(hh, axis=0)
+    exclusive = inclusive - hh
+    starts = np.concatenate([[True], g[1:] != g[:-1]])
+    start_of = np.maximum.accumulate(np.where(starts, np.arange(len(g)), 0))
+    within = inclusive - exclusive[start_of]  # hits so far within the instance's group
+    out[rows] = (hh == 1) & (within == 1)
+    return out
+
+
+def ranked_ap(
+    hits: np.ndarray,
+    scores: np.ndarray,
+    num_instances: float,
+    instances: np.ndarray | None = None,
+    counted: np.ndarray | None = None,
+) -> np.ndarray:
+    """AP with predictions ranked by confidence and matched one-to-one (see module doc).
+
+    Args:
+        hits: (P, T) bool, whether each of P predictions (all images) hits its matched instance
+            at each of T thresholds (unmatched predictions never hit).
+        scores: (P,) confidences; sorted decreasingly with a stable sort.
+        num_instances: total ground-truth instances that count.
+        instances: (P,) int id of the instance each prediction is matched to (unique over all
+            images; -1 = unmatched). None: every prediction is matched to its own instance
+            (the caller guarantees one-to-one).
+        counted: (P,) bool, whether that instance counts towards ``num_instances``; a first
+            hit on an instance that does not count is ignored. None: all count.
+
+    Returns:
+        (T,) AP per threshold (NaN if ``num_instances`` is 0), in [0, 1].
+
+    Raises:
+        ValueError: on shape mismatches, or if more predictions take a counted instance than
+            there are instances (``num_instances`` too small for the ids given).
     """
     h = np.asarray(hits, dtype=bool)
     s = np.asarray(scores, dtype=np.float64)
     if h.ndim != 2 or s.shape != (h.shape[0],):
         raise ValueError(f"hits {h.shape} and scores {s.shape}: expected (P, T) and (P,)")
+    n = h.shape[0]
+    inst = np.arange(n) if instances is None else np.asarray(instances, dtype=np.int64)
+    cnt = np.ones(n, bool) if counted is None else np.asarray(counted, dtype=bool)
+    if inst.shape != (n,) or cnt.shape != (n,):
+        raise ValueError(
+            f"instances {inst.shape} and counted {cnt.shape}: expected ({n},) like the scores"
+        )
     order = np.argsort(-s, kind="stable")
-    h = h[order].astype(np.float64)
-    return _curve(h, 1.0 - h, num_instances)
+    taken = first_hits(h[order], inst[order])
+    cnt = cnt[order][:, None]
+    tp = taken & cnt
+    fp = ~taken  # ignored: a first hit on an instance that does not count
+    if n and num_instances > 0 and tp.sum(axis=0).max() > num_instances:
+        raise ValueError(
+            f"{int(tp.sum(axis=0).max())} true positives but {num_instances} instances: "
+            "instance ids must identify the counted instances"
+        )
+    return _curve(tp.astype(np.float64), fp.astype(np.float64), num_instances)

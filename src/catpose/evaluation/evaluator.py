@@ -14,8 +14,8 @@ Per matched prediction (ground truth ``G``, prediction ``P``, Objectron camera f
   ``"auto"`` (default) keeps P if its ``scale_source`` says it is metric (anything but
   ``"none"``), else uses ``"plane"`` where the frame has a plane, else ``"none"``.
 - **3D IoU** (:func:`catpose.geometry.iou3d_batch`, one call per frame). For symmetric objects
-  (category in ``symmetric`` and the ground-truth object not marked ``"symmetric": false``,
-  e.g. a mug) P is rotated about its own up axis at ``num_angles`` angles and the best IoU kept
+  (as the ground-truth object's ``symmetric`` flag says; where it is absent, its category is
+  in ``symmetric``) P is rotated about its own up axis at ``num_angles`` angles and the best IoU kept
   (:func:`catpose.geometry.symmetric_best_rotation`); the viewpoint and ADD errors are then
   those of that best rotation, and the azimuth error is taken modulo ``360/num_angles``.
 - **2D error**: mean distance of the 8 corners in normalised image coordinates
@@ -25,6 +25,10 @@ Per matched prediction (ground truth ``G``, prediction ``P``, Objectron camera f
   rotation (that rotation can be ~90° off for a near-square cross-section, permuting corners).
 - **azimuth / elevation** errors (:func:`catpose.geometry.viewpoint_error`), degrees.
 - **ADD / ADD-S** over the 9 keypoints, metres; thresholded relative to G's diagonal.
+
+Besides, per ground-truth frame, a :class:`~catpose.evaluation.results.FrameCensus` records the
+categories present and the scores of predictions of the other categories (false positives on
+negative frames, which the Objectron protocol ignores).
 """
 
 from __future__ import annotations
@@ -38,10 +42,11 @@ from typing import Literal
 import numpy as np
 
 from catpose import geometry as geo
-from catpose.evaluation.formats import FrameRecord, ObjectRecord
+from catpose.evaluation.formats import FrameRecord, ObjectRecord, box_problem
 from catpose.evaluation.matching import VISIBILITY_THRESHOLD, counted_instances, match_predictions
 from catpose.evaluation.results import (
     EvalResult,
+    FrameCensus,
     FrameEvaluation,
     MetricSpec,
     PredictionErrors,
@@ -65,6 +70,7 @@ class EvalSettings:
     num_angles: int = 100
     rescale: Rescale = "auto"
     visibility_threshold: float = VISIBILITY_THRESHOLD
+    fp_threshold: float | None = None
 
     def __post_init__(self) -> None:
         if self.rescale not in RESCALE_MODES:
@@ -74,6 +80,8 @@ class EvalSettings:
         if int(self.num_angles) < 1:
             raise ValueError(f"num_angles: expected >= 1, got {self.num_angles}")
         object.__setattr__(self, "symmetric", frozenset(self.symmetric))
+        if self.fp_threshold is not None and not math.isfinite(self.fp_threshold):
+            raise ValueError(f"fp_threshold: expected a finite number, got {self.fp_threshold}")
 
     def to_json(self) -> dict:
         return {
@@ -81,7 +89,13 @@ class EvalSettings:
             "num_angles": int(self.num_angles),
             "rescale": self.rescale,
             "visibility_threshold": self.visibility_threshold,
+            "fp_threshold": self.fp_threshold,
         }
+
+
+def _score(p: ObjectRecord) -> float:
+    """A prediction's confidence (1 for a record without one, e.g. ground truth as prediction)."""
+    return float(p.score) if p.score is not None else 1.0
 
 
 def _normalised(kp_px: np.ndarray, camera: Camera) -> np.ndarray:
@@ -129,11 +143,14 @@ class ObjectronEvaluator:
         >>> result.ap("iou3d", "ranked")["mean"]
 
     Args:
-        symmetric: categories treated as rotationally symmetric about their up axis.
+        symmetric: categories whose ground-truth objects without a ``symmetric`` flag are
+            treated as rotationally symmetric about their up axis (the flag, where given, wins).
         num_angles: rotations tried for symmetric objects (``linspace(0, 2π, num_angles)``).
         rescale: ``"auto"`` | ``"plane"`` | ``"none"`` | ``"gt_height"`` (see module doc).
         visibility_threshold: the official 0.1.
         specs: metric thresholds (default :func:`default_metric_specs`).
+        fp_threshold: false positives are counted among predictions with
+            ``score >= fp_threshold`` (None: all predictions).
     """
 
     def __init__(
@@ -143,9 +160,10 @@ class ObjectronEvaluator:
         rescale: Rescale = "auto",
         visibility_threshold: float = VISIBILITY_THRESHOLD,
         specs: Mapping[str, MetricSpec] | None = None,
+        fp_threshold: float | None = None,
     ) -> None:
         self.settings = EvalSettings(
-            frozenset(symmetric), int(num_angles), rescale, visibility_threshold
+            frozenset(symmetric), int(num_angles), rescale, visibility_threshold, fp_threshold
         )
         self.specs = dict(specs or default_metric_specs())
         self.reset()
@@ -153,6 +171,7 @@ class ObjectronEvaluator:
     def reset(self) -> None:
         """Forget everything processed so far."""
         self._frames: list[FrameEvaluation] = []
+        self._census: list[FrameCensus] = []
         self.num_ignored_predictions = 0
 
     def process(self, gt: FrameRecord, pred: FrameRecord | None) -> list[FrameEvaluation]:
@@ -160,7 +179,12 @@ class ObjectronEvaluator:
 
         Returns the frame's evaluations (one per category with ≥ 1 counted instance), which
         are also kept for :meth:`evaluate`. Predictions of a category with no counted instance
-        in the frame are ignored, as in the official code (``num_ignored_predictions``).
+        in the frame are ignored by the AP, as in the official code
+        (``num_ignored_predictions``); those of a category with no ground-truth object at all
+        in the frame are false positives on a negative frame.
+
+        Raises:
+            ValueError: no intrinsics, mismatched frames, or a ground-truth box of zero volume.
         """
         if gt.camera is None:
             raise ValueError(f"frame {gt.key}: ground truth has no intrinsics/image_size")
@@ -168,9 +192,20 @@ class ObjectronEvaluator:
             raise ValueError(
                 f"process: prediction frame {pred.key} paired with ground truth {gt.key}"
             )
+        for i, o in enumerate(gt.objects):
+            problem = box_problem(o.keypoints_3d)
+            if problem:
+                raise ValueError(
+                    f"frame {gt.key}: ground-truth objects[{i}].keypoints_3d: {problem}"
+                )
         preds = pred.objects if pred is not None else ()
         out = []
         categories = {o.category for o in gt.objects}
+        negative: dict[str, list[float]] = {}
+        for p in preds:
+            if p.category not in categories:
+                negative.setdefault(p.category, []).append(_score(p))
+        self._census.append(FrameCensus(gt.sequence_id, gt.frame_id, tuple(categories), negative))
         for cat in sorted(categories):
             idx = [i for i, o in enumerate(gt.objects) if o.category == cat]
             fe = self._process_category(gt, idx, [p for p in preds if p.category == cat], cat)
@@ -191,7 +226,14 @@ class ObjectronEvaluator:
         settings = self.settings.to_json() | {
             "num_ignored_predictions": self.num_ignored_predictions
         }
-        return aggregate(self._frames, self.specs, self.settings.symmetric, settings)
+        return aggregate(
+            self._frames,
+            self.specs,
+            self.settings.symmetric,
+            settings,
+            census=self._census,
+            fp_threshold=self.settings.fp_threshold,
+        )
 
     @property
     def frames(self) -> tuple[FrameEvaluation, ...]:
@@ -215,9 +257,21 @@ class ObjectronEvaluator:
             p2 = np.stack([_normalised(p.keypoints_2d, cam) for p in preds])
             match = match_predictions(p2, g2, vis, self.settings.visibility_threshold)
             for k in np.flatnonzero(match < 0):
-                errors[k] = PredictionErrors(score=float(preds[k].score or 0.0))
+                errors[k] = PredictionErrors(score=_score(preds[k]))
             self._score_matched(gt, idx, preds, p2, match, errors)
-        return FrameEvaluation(gt.sequence_id, gt.frame_id, cat, int(counted.sum()), tuple(errors))
+        return FrameEvaluation(
+            gt.sequence_id,
+            gt.frame_id,
+            cat,
+            int(counted.sum()),
+            tuple(errors),
+            counted=tuple(int(idx[i]) for i in np.flatnonzero(counted)),
+            symmetric=tuple(i for i in idx if self._is_symmetric(gt.objects[i])),
+        )
+
+    def _is_symmetric(self, g: ObjectRecord) -> bool:
+        """The ground truth's ``symmetric`` flag; where absent, the category decides."""
+        return g.symmetric if g.symmetric is not None else g.category in self.settings.symmetric
 
     def _rescaled(
         self, pred: ObjectRecord, gtobj: ObjectRecord, gt: FrameRecord
@@ -250,9 +304,8 @@ class ObjectronEvaluator:
             return
         scaled = {k: self._rescaled(preds[k], gts[match[k]], gt) for k in ks}
 
-        def is_sym(k: int) -> bool:  # category listed, and the GT object not marked asymmetric
-            g = gts[match[k]]
-            return g.category in self.settings.symmetric and g.symmetric is not False
+        def is_sym(k: int) -> bool:
+            return self._is_symmetric(gts[match[k]])
 
         plain = [k for k in ks if not is_sym(k)]
         ious = {}
@@ -279,7 +332,7 @@ class ObjectronEvaluator:
                 err2d = float(geo.projection_error_2d(kp2, g2))
             az, el = geo.viewpoint_error(box3, g.keypoints_3d, symmetric_n=sym_n)
             errors[k] = PredictionErrors(
-                score=float(preds[k].score if preds[k].score is not None else 1.0),
+                score=_score(preds[k]),
                 gt_index=int(idx[match[k]]),
                 iou3d=float(iou),
                 error_2d=err2d,

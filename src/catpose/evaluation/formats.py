@@ -21,6 +21,9 @@ Units and frames:
   the evaluator rescales them (ground plane by default).
 - Prediction objects carry ``score`` (confidence, used by the ranked AP).
 
+Fields not listed here (e.g. a prediction line's ``file``, an object's ``subclass``) are
+accepted and ignored. A ground-truth box must have positive volume.
+
 Readers reject a malformed line with ``ValueError("FILE:LINE: field 'objects[2].keypoints_2d':
 expected 9x2 numbers, got ...")``.
 """
@@ -28,6 +31,7 @@ expected 9x2 numbers, got ...")``.
 from __future__ import annotations
 
 import json
+import logging
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -39,6 +43,8 @@ import numpy as np
 from catpose.geometry.box import NUM_KEYPOINTS
 from catpose.geometry.camera import Camera, cv_to_gl
 from catpose.structures import ObjectPose, Plane, Sample
+
+log = logging.getLogger(__name__)
 
 RecordKind = Literal["gt", "pred"]
 
@@ -98,6 +104,23 @@ def _string(value: Any, field: str) -> str:
     return value
 
 
+def box_problem(keypoints_3d: np.ndarray) -> str | None:
+    """Why a box given by its 9 keypoints cannot be evaluated, or None if it can.
+
+    A box must have finite keypoints and a volume ``|det(v2−v1, v3−v1, v5−v1)|`` (the
+    official formula) above ``1e-9`` of the cube of its longest edge from corner 1.
+    """
+    kp = np.asarray(keypoints_3d, dtype=np.float64)
+    if not np.all(np.isfinite(kp)):
+        return "expected finite numbers, got non-finite values"
+    edges = kp[[2, 3, 5]] - kp[1]
+    volume = abs(float(np.linalg.det(edges)))
+    longest = float(np.max(np.linalg.norm(edges, axis=1)))
+    if not volume > 1e-9 * longest**3 or longest == 0.0:
+        return f"expected a box of positive volume, got volume {volume:.3g} (degenerate corners)"
+    return None
+
+
 @dataclass(frozen=True, eq=False)
 class ObjectRecord:
     """One object (ground truth or prediction) of one frame.
@@ -110,8 +133,8 @@ class ObjectRecord:
         scale: (3,) side lengths [sx, sy, sz] in the units of ``keypoints_3d`` (required for
             ground truth; optional for predictions).
         visibility: fraction visible in [0, 1] (ground truth; Objectron ``object/visibility``).
-        symmetric: ground truth: ``False`` marks an object of a symmetric category as not
-            symmetric (a mug); ``True``/None: the category decides.
+        symmetric: ground truth: whether the object is rotationally symmetric about its up axis
+            (``False`` for a mug); None (not given): the evaluator's symmetric categories decide.
         score: detection confidence (required for predictions, None for ground truth).
         scale_source: for predictions, which cue fixed the metric scale (``"none"`` = relative).
     """
@@ -171,6 +194,10 @@ class ObjectRecord:
             )
         if scale is not None and np.any(scale <= 0):
             raise FieldError(path + "scale", f"expected 3 positive numbers, got {scale.tolist()}")
+        if kind == "gt":
+            problem = box_problem(kp3)
+            if problem:
+                raise FieldError(path + "keypoints_3d", problem)
         visibility = _number(d.get("visibility", 1.0), path + "visibility", 0.0, 1.0)
         symmetric = d.get("symmetric")
         if symmetric is not None and not isinstance(symmetric, bool):
@@ -329,12 +356,32 @@ def parse_lines(lines: Iterable[str], source: str, kind: RecordKind = "gt") -> l
 
 
 def read_jsonl(path: str | Path, kind: RecordKind = "gt") -> list[FrameRecord]:
-    """Read a ground-truth (``kind="gt"``) or prediction (``kind="pred"``) file."""
+    """Read a ground-truth (``kind="gt"``) or prediction (``kind="pred"``) file.
+
+    A prediction file without any frame, or without any object, is read (it is a valid
+    "detected nothing") but logs a warning naming the file: it usually means a wrong path or
+    a failed predictor run.
+    """
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such file")
     with path.open(encoding="utf-8") as f:
-        return parse_lines(f, str(path), kind)
+        records = parse_lines(f, str(path), kind)
+    if kind == "pred":
+        if not records:
+            log.warning(
+                "%s: the prediction file is empty (no frames): every ground-truth instance "
+                "counts as missed",
+                path,
+            )
+        elif not any(r.objects for r in records):
+            log.warning(
+                "%s: the prediction file has %d frames but no predicted object: every "
+                "ground-truth instance counts as missed",
+                path,
+                len(records),
+            )
+    return records
 
 
 def write_jsonl(path: str | Path, records: Iterable[FrameRecord]) -> int:
@@ -354,8 +401,8 @@ def frame_record_from_sample(sample: Sample) -> FrameRecord:
 
     ``keypoints_3d`` = the annotation's ``keypoints_3d_gl`` (Objectron camera frame, metres);
     ``keypoints_2d`` = its pixel keypoints; the frame's category is that of its first object.
-    ``symmetric`` is ``false`` for mugs (a cup with a handle), ``true`` if the annotation says
-    so, else omitted (the category default applies).
+    ``symmetric`` is always written, as the annotation says (``false`` for a mug, a cup with a
+    handle, and for any object not marked symmetric), so the evaluator follows the ground truth.
     """
     objects = tuple(
         ObjectRecord(
@@ -364,7 +411,7 @@ def frame_record_from_sample(sample: Sample) -> FrameRecord:
             keypoints_3d=a.keypoints_3d_gl,
             scale=a.scale,
             visibility=float(a.visibility),
-            symmetric=False if a.mug else (True if a.symmetric else None),
+            symmetric=bool(a.symmetric) and not a.mug,
         )
         for a in sample.objects
     )
