@@ -236,3 +236,49 @@ def test_symmetric_follows_the_ground_truth_flag_then_the_categories(helpers):
     # a flag wins over the categories, either way
     assert azimuth(True, ()) < 3.6
     assert azimuth(False, ("bottle",)) == pytest.approx(73.0, abs=1.0)
+
+
+def _cups(helpers, flags, category="cup"):
+    """One frame per flag: a cup (or ``category``) with that GT ``symmetric`` flag, and a
+    perfect prediction of it."""
+    gts, preds = [], []
+    for i, flag in enumerate(flags):
+        o = helpers.make_object(category, t_cv=(0.0, 0.05, 1.0 + 0.1 * i), dims=(0.09, 0.1, 0.09))
+        o = ObjectRecord(o.category, o.keypoints_2d, o.keypoints_3d, o.scale, symmetric=flag)
+        gts.append(helpers.frame([o], fid=i))
+        preds.append(helpers.frame([helpers.as_prediction(o)], fid=i))
+    return gts, preds
+
+
+def test_table_marks_symmetry_as_the_ground_truth_says(helpers, tmp_path, capsys):
+    from catpose.cli import main
+    from catpose.evaluation import format_table, write_jsonl
+
+    def header(flags, category="cup", **kw):
+        res = evaluate_records(*_cups(helpers, flags, category), ObjectronEvaluator(**kw))
+        return format_table(res).splitlines()[0], res[category]
+
+    # every cup a mug (symmetric: false): no star, although cup is a symmetric category
+    head, cup = header([False, False])
+    assert head == "| Metric (ranked AP) | cup | Mean |" and not cup.symmetric
+    assert cup.num_symmetric_instances == 0
+    # some: cup(*); all: cup*; no flag: the category list decides
+    assert header([True, False])[0] == "| Metric (ranked AP) | cup(*) | Mean |"
+    assert header([True, True])[0] == "| Metric (ranked AP) | cup* | Mean |"
+    assert header([None, None])[0] == "| Metric (ranked AP) | cup* | Mean |"
+    assert header([None], symmetric=())[0] == "| Metric (ranked AP) | cup | Mean |"
+    # a category not in the list, flagged symmetric by its ground truth
+    assert header([True], "laptop")[0] == "| Metric (ranked AP) | laptop* | Mean |"
+
+    # re-scoring keeps what was evaluated, whatever --symmetric says
+    gts, preds = _cups(helpers, [False, True])
+    write_jsonl(tmp_path / "gt.jsonl", gts)
+    write_jsonl(tmp_path / "pred.jsonl", preds)
+    args = ["eval", "--gt", str(tmp_path / "gt.jsonl"), "--pred", str(tmp_path / "pred.jsonl")]
+    assert main(args + ["--out", str(tmp_path / "run")]) == 0
+    assert "| cup(*) | Mean |" in capsys.readouterr().out
+    assert (
+        main(["eval", "--rescore", str(tmp_path / "run" / "per_frame.jsonl"), "--symmetric", ""])
+        == 0
+    )
+    assert "| cup(*) | Mean |" in capsys.readouterr().out

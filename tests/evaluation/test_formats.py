@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -204,3 +205,71 @@ def test_frame_record_from_poses_converts_cv_to_gl():
     line = json.dumps(r.to_json())
     again = FrameRecord.from_json(json.loads(line), kind="pred")
     np.testing.assert_allclose(again.objects[0].keypoints_3d, o.keypoints_3d, atol=1e-6)
+
+
+@pytest.mark.parametrize(
+    "keypoints_3d, message",
+    [
+        ([[0.0, 0.0, -1.0]] * 9, "volume 0"),  # all corners at one point
+        ([[0.1 * i, 0.0, -1.0] for i in range(9)], "volume 0"),  # corners on a line
+        ([p[:2] + [-1.0] for p in _BOX_3D], "volume 0"),  # flat: every corner at z = -1
+    ],
+)
+def test_zero_volume_ground_truth_box_is_an_error_with_file_and_line(
+    tmp_path, keypoints_3d, message
+):
+    p = _write(tmp_path, _gt_line(), _gt_line(frame_id=9, obj_keypoints_3d=keypoints_3d))
+    with pytest.raises(
+        ValueError,
+        match=rf"^{p}:2: field 'objects\[0\]\.keypoints_3d': expected a box of positive "
+        rf"volume, got {message}",
+    ):
+        read_jsonl(p)
+    # a prediction may be degenerate (it just scores IoU 0)
+    pred = _gt_line(frame_id=9, obj_keypoints_3d=keypoints_3d, obj_score=0.5)
+    assert len(read_jsonl(_write(tmp_path, pred, name="pred.jsonl"), kind="pred")) == 1
+
+
+def test_non_finite_ground_truth_box_is_an_error_with_file_and_line(tmp_path):
+    box = [list(p) for p in _BOX_3D]
+    box[4][1] = float("inf")
+    p = _write(tmp_path, _gt_line(obj_keypoints_3d=box))  # json writes Infinity
+    with pytest.raises(
+        ValueError, match=rf"^{p}:1: field 'objects\[0\]\.keypoints_3d': .*non-finite"
+    ):
+        read_jsonl(p)
+
+
+def test_empty_prediction_file_warns_naming_it(tmp_path, caplog):
+    empty = tmp_path / "empty_pred.jsonl"
+    empty.write_text("\n")
+    with caplog.at_level("WARNING", logger="catpose.evaluation.formats"):
+        assert read_jsonl(empty, kind="pred") == []
+    assert f"{empty}: the prediction file is empty" in caplog.text
+    caplog.clear()
+    line = _gt_line(intrinsics=None, image_size=None, objects=[])
+    nothing = _write(tmp_path, line, name="nothing.jsonl")
+    with caplog.at_level("WARNING", logger="catpose.evaluation.formats"):
+        assert len(read_jsonl(nothing, kind="pred")) == 1
+    assert f"{nothing}: the prediction file has 1 frames but no predicted object" in caplog.text
+    caplog.clear()
+    with caplog.at_level("WARNING", logger="catpose.evaluation.formats"):
+        read_jsonl(_write(tmp_path, _gt_line(obj_score=0.5), name="ok.jsonl"), kind="pred")
+    assert caplog.text == ""
+
+
+def test_unknown_extra_fields_are_accepted(tmp_path):
+    # e.g. the prediction lines' `file` and the objects' `subclass` written by `catpose predict`
+    line = _gt_line(file="images/a.png", obj_score=0.5, obj_subclass="mug", obj_extra={"x": 1})
+    (rec,) = read_jsonl(_write(tmp_path, line, name="pred.jsonl"), kind="pred")
+    assert rec.objects[0].score == 0.5
+
+
+def test_frame_record_from_sample_writes_the_symmetry_it_knows():
+    s = _sample()
+    plain = replace(s.objects[0], mug=False, symmetric=True)
+    asym = replace(s.objects[0], category="bottle", mug=False, symmetric=False)
+    r = frame_record_from_sample(replace(s, objects=(s.objects[0], plain, asym)))
+    # mug → false; symmetric cup → true; a bottle not symmetric → false (was: omitted, so the
+    # category default made it symmetric)
+    assert [o.symmetric for o in r.objects] == [False, True, False]

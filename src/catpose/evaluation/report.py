@@ -63,15 +63,13 @@ def _fmt(x: float) -> str:
 
 
 def _columns(result: EvalResult, fp_only: bool = True) -> list[tuple[str, str]]:
-    """(key, label) of the table's columns: evaluated categories, then (``fp_only``) categories
-    with false positives but no evaluated frame, then the mean."""
+    """(key, label) of the table's columns: evaluated categories, then (``fp_only``) the
+    categories that are only predicted (or have no counted instance), then the mean."""
     cols = [(c.category, c.label) for c in result.categories]
     if fp_only:
         evaluated = {c.category for c in result.categories}
         cols += [
-            (f.category, f.category)
-            for f in result.false_positives
-            if f.category not in evaluated and (f.num_fp_negative or f.num_fp_positive)
+            (f.category, f.category) for f in result.false_positives if f.category not in evaluated
         ]
     return cols + [("mean", "Mean")]
 
