@@ -24,3 +24,8 @@ def test_bundled_example_matches_generator():
     assert cats == {"bottle", "chair", "cup", "shoe"}
     assert any(o.visibility < 0.1 for r in gt for o in r.objects)
     assert all(o.scale_source == "none" for r in pred for o in r.objects)
+    # some predictions are of a category the frame does not show (false positives on a
+    # negative frame), and every GT object says whether it is symmetric
+    shown = {r.key: {o.category for o in r.objects} for r in gt}
+    assert sum(o.category not in shown[r.key] for r in pred for o in r.objects) >= 3
+    assert all(o.symmetric is not None for r in gt for o in r.objects)

@@ -28,6 +28,8 @@ VARIANTS: tuple[Variant, ...] = ("ranked", "official")
 
 #: Metric names, in report order.
 METRICS = ("iou3d", "error_2d", "azimuth", "elevation", "add", "adds")
+#: Metrics thresholded relative to the ground-truth diagonal.
+_RELATIVE = ("add", "adds")
 
 
 @dataclass(frozen=True)
@@ -110,7 +112,7 @@ class PredictionErrors:
     def value(self, metric: str) -> float:
         """The value compared with the thresholds (ADD/ADD-S relative to the diagonal)."""
         v = getattr(self, metric)
-        return v / self.diagonal if metric in ("add", "adds") else v
+        return v / self.diagonal if metric in _RELATIVE else v
 
     def to_json(self) -> dict:
         return {
@@ -559,30 +561,31 @@ def _category_result(
     # Official: per image, matched predictions only; frames without a match are skipped.
     kept = [f for f in frames if any(p.matched for p in f.predictions)]
     n_inst_off = sum(f.num_instances for f in kept)
+    diagonal = np.fromiter((p.diagonal for p in preds), np.float64, len(preds))
+    sizes = np.array([len(f.predictions) for f in frames], dtype=np.int64)
+    starts = (np.cumsum(sizes) - sizes)[sizes > 0]
     curves, means = {}, {}
     took = np.zeros(len(preds), dtype=bool)
     for m, spec in specs.items():
-        vals = np.array([p.value(m) for p in preds], dtype=np.float64)
+        raw = np.fromiter((getattr(p, m) for p in preds), np.float64, len(preds))
+        vals = raw / diagonal if m in _RELATIVE else raw  # as PredictionErrors.value
         hits = (
             _hits(vals, matched, spec) if len(preds) else np.zeros((0, len(spec.thresholds)), bool)
         )
-        rows_h, rows_m = [], []
-        start = 0
-        for f in frames:
-            n = len(f.predictions)
-            h, mt = hits[start : start + n], matched[start : start + n]
-            start += n
-            if mt.any():
-                rows_h.append(h.sum(axis=0))
-                rows_m.append(mt.sum() - h.sum(axis=0))
         t = len(spec.thresholds)
-        rows_h, rows_m = np.reshape(rows_h, (-1, t)), np.reshape(rows_m, (-1, t))
+        if starts.size:  # per frame with predictions (contiguous rows): hits, matched
+            per_h = np.add.reduceat(hits.astype(np.int64), starts, axis=0)
+            per_m = np.add.reduceat(matched.astype(np.int64), starts)
+            keep = per_m > 0  # frames with a matched prediction, in frame order
+            rows_h, rows_m = per_h[keep], per_m[keep, None] - per_h[keep]
+        else:
+            rows_h = rows_m = np.zeros((0, t), dtype=np.int64)
         off = official_ap(rows_h, rows_m, n_inst_off)
         if n_inst_off == 0:
             off = np.zeros(t)  # no matched prediction at all: nothing found
         ranked = ranked_ap(hits, scores, n_inst, inst, counted)
         curves[m] = Curve(spec.thresholds, off, ranked, official_recall(rows_h, n_inst_off))
-        raw = np.array([getattr(p, m) for p in preds], dtype=np.float64)[matched]
+        raw = raw[matched]
         means[m] = float(np.mean(raw)) if raw.size else math.nan
         if m == "iou3d" and len(preds):
             col = hits[order][:, [spec.headline_index]]

@@ -4,8 +4,9 @@ Each frame is a 480x640 portrait camera looking down at a ground plane with one 
 one category standing on it (ground truth, metric). Predictions are the same boxes with noise
 in yaw, tilt, position and dimensions, given **up to scale** (height 1, ``scale_source =
 "none"``) like a monocular detector's, with 2D keypoints = projection + pixel noise, a score that
-drops with the yaw error, some missed objects and some low-score false positives. A few
-objects get visibility < 0.1 (they do not count).
+drops with the yaw error, some missed objects and some low-score false positives, a few of them
+of another category than the frame shows (false positives on a negative frame). A few objects get
+visibility < 0.1 (they do not count).
 
 Usage: ``python -m catpose.evaluation.examples.make_example [--out DIR] [--seed N]``.
 """
@@ -141,6 +142,9 @@ def _false_positive(
 def make_example(seed: int = SEED) -> tuple[list[FrameRecord], list[FrameRecord]]:
     """(ground-truth records, prediction records), deterministic for a given seed."""
     rng = np.random.default_rng(seed)
+    # false detections of other categories (on frames negative for them) draw from their own
+    # stream, so the frames, boxes and in-category predictions do not depend on them
+    rng_other = np.random.default_rng(seed + 1)
     gts, preds = [], []
     for cat in DIMENSIONS:
         for i in range(FRAMES_PER_CATEGORY):
@@ -150,6 +154,9 @@ def make_example(seed: int = SEED) -> tuple[list[FrameRecord], list[FrameRecord]
             poses = [_noisy_pose(rng, o, up) for o in sample.objects if rng.random() > 0.1]
             if rng.random() < 0.2:
                 poses.append(_false_positive(rng, cat, up, height))
+            if rng_other.random() < 0.15:
+                other = str(rng_other.choice([c for c in DIMENSIONS if c != cat]))
+                poses.append(_false_positive(rng_other, other, up, height))
             gts.append(frame_record_from_sample(sample))
             preds.append(frame_record_from_poses(sample, poses))
     return gts, preds
