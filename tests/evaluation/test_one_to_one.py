@@ -51,11 +51,11 @@ def test_hit_on_an_instance_that_does_not_count_is_ignored_once():
     res = aggregate([fe])["shoe"]
     # 0.9: ignored; 0.8: TP; 0.7: duplicate of the ignored instance → FP → AP 1 (recall 1 at p 1)
     assert res.ap("iou3d", "ranked") == pytest.approx(1.0)
-    # before one-to-one: 3 hits over 1 instance → 3.0; old per-frame files (no `counted`)
-    # treat every matched instance as counted: 2 TPs but 1 instance → an error, not AP 2
+    # before one-to-one: 3 hits over 1 instance → 3.0. Per-frame files of older versions do
+    # not record which instances count: at most num_instances of the matched ones do (here
+    # the first, instance 0) — still <= 1
     old = FrameEvaluation("s", 0, "shoe", 1, preds)
-    with pytest.raises(ValueError, match="true positives but 1 instances"):
-        aggregate([old])
+    assert aggregate([old])["shoe"].ap("iou3d", "ranked") == pytest.approx(1.0)
 
 
 def test_bundled_example_with_copies_never_exceeds_one():
@@ -114,7 +114,9 @@ def _frames(draw):
             else PredictionErrors(s)
             for s, g, i, a in draw(st.lists(_pred, max_size=6))
         )
-        frames.append(FrameEvaluation("s", k, "cup", n_inst, preds, counted))
+        # counted=None: a per-frame file of an older version (which instances count unknown)
+        known = draw(st.booleans())
+        frames.append(FrameEvaluation("s", k, "cup", n_inst, preds, counted if known else None))
     return frames
 
 

@@ -13,6 +13,7 @@ positive at the 3D IoU headline threshold (0.5). See :class:`FalsePositives`.
 
 from __future__ import annotations
 
+import logging
 import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field, replace
@@ -22,6 +23,8 @@ import numpy as np
 
 from catpose.evaluation.ap import first_hits, official_ap, official_recall, ranked_ap
 from catpose.structures import CATEGORIES, SYMMETRIC_CATEGORIES
+
+log = logging.getLogger(__name__)
 
 Variant = Literal["ranked", "official"]
 VARIANTS: tuple[Variant, ...] = ("ranked", "official")
@@ -522,6 +525,22 @@ def _instance_ids(frames: list[FrameEvaluation]) -> tuple[np.ndarray, np.ndarray
     ids, counted = [], []
     for k, f in enumerate(frames):
         listed = None if f.counted is None else set(f.counted)
+        if listed is None:
+            # not recorded (older per-frame files): at most num_instances matched instances
+            # can count; if more were matched, which do is unknown — take the first ones
+            matched = sorted({p.gt_index for p in f.predictions if p.matched})
+            if len(matched) > f.num_instances:
+                log.warning(
+                    "frame (%r, %d) %s: %d matched instances but %d counted, and the per-frame "
+                    "record does not say which count; taking the first %d",
+                    f.sequence_id,
+                    f.frame_id,
+                    f.category,
+                    len(matched),
+                    f.num_instances,
+                    f.num_instances,
+                )
+                listed = set(matched[: f.num_instances])
         for p in f.predictions:
             ids.append((k, p.gt_index) if p.matched else None)
             counted.append(listed is None or p.gt_index in listed)
