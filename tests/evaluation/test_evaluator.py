@@ -121,7 +121,7 @@ def test_missing_duplicate_and_unmatched_predictions(helpers):
     assert shoe.num_instances_official == 1
     assert shoe.ap("iou3d", "official") == pytest.approx(2.0)
     assert shoe.official_recall("iou3d") == pytest.approx(2.0)
-    assert res.recall_over_one() == {"shoe": pytest.approx(2.0)}
+    assert res.recall_over_one()["shoe"]["iou3d"] == pytest.approx(2.0)
     assert res["cup"].num_predictions == 0 and res["cup"].ap("iou3d") == 0.0
 
 

@@ -76,10 +76,14 @@ def test_bundled_example_with_copies_never_exceeds_one():
     # the official variant is kept as the official code behaves: 5 copies give 5x the hits
     # (every copy hits, none is a duplicate there), so its recall exceeds 1 — and is flagged
     assert five.ap("iou3d", "official")["cup"] == pytest.approx(5.0)
-    assert set(five.recall_over_one()) == {c.category for c in five.categories}
-    text = summary_text(five)
-    assert "WARNING official recall > 1 at 0.5 3D IoU" in text
-    assert "WARNING" not in summary_text(once)
+    over = five.recall_over_one()
+    assert {c for c, row in over.items() if "iou3d" in row} == {c.category for c in five.categories}
+    assert over["cup"]["iou3d"] == pytest.approx(5.0)
+    assert "WARNING official recall > 1 (bottle iou3d@0.5 " in summary_text(five)
+    # without copies: at 0.5 IoU the recall stays <= 1, but a chair false positive matched to
+    # the nearest chair is an elevation hit: official recall 10/9 at 10°
+    assert once.recall_over_one() == {"chair": {"elevation": pytest.approx(10 / 9)}}
+    assert "WARNING official recall > 1 (chair elevation@10 1.1111)" in summary_text(once)
 
 
 # -- properties ----------------------------------------------------------------------------

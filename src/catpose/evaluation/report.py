@@ -110,13 +110,17 @@ def other_variant_line(result: EvalResult, variant: Variant = "ranked") -> str:
 
 def recall_flag_line(result: EvalResult) -> str | None:
     """A warning line when the official AP's recall exceeds 1 (duplicates counted), else None."""
-    over = result.recall_over_one("iou3d")
+    over = result.recall_over_one()
     if not over:
         return None
-    cells = ", ".join(f"{c} {r:.4f}" for c, r in over.items())
+    cells = ", ".join(
+        f"{c} {m}@{result.specs[m].headline_threshold:g} {r:.4f}"
+        for c, row in over.items()
+        for m, r in row.items()
+    )
     return (
-        f"WARNING official recall > 1 at 0.5 3D IoU ({cells}): the official code has no "
-        "one-to-one matching, so several predictions hit one instance; its AP can exceed 1"
+        f"WARNING official recall > 1 ({cells}): the official code has no one-to-one "
+        "matching, so several predictions hit one instance; its AP can exceed 1"
     )
 
 

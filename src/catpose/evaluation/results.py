@@ -143,7 +143,8 @@ class FrameEvaluation:
         predictions: one entry per prediction of that category, in file order.
         counted: indices (into the ground-truth frame's ``objects``) of the instances that
             count; a hit on a matched instance not listed is ignored by the ranked AP. None
-            (per-frame files written before it was recorded): every matched instance counts.
+            (per-frame files written before it was recorded): the matched instances count, at
+            most ``num_instances`` of them (the lowest indices; a warning says when it matters).
         symmetric: indices of this category's instances evaluated as rotationally symmetric
             (as the ground truth says). None: unknown (the ``symmetric`` categories of
             :func:`aggregate` decide the table's marking).
@@ -411,13 +412,19 @@ class EvalResult:
         out["mean"] = float(np.mean(vals)) if vals else math.nan
         return out
 
-    def recall_over_one(self, metric: str = "iou3d") -> dict[str, float]:
-        """Categories whose official recall exceeds 1 at the headline threshold → that recall."""
-        out = {}
+    def recall_over_one(
+        self, metrics: Iterable[str] = ("iou3d", "azimuth", "elevation")
+    ) -> dict[str, dict[str, float]]:
+        """Where the official recall exceeds 1 at a metric's headline threshold (the table's
+        AP rows by default): category → metric → that recall."""
+        out: dict[str, dict[str, float]] = {}
         for c in self.categories:
-            r = c.official_recall(metric, self.specs[metric].headline_index)
-            if r > 1.0 + 1e-12:
-                out[c.category] = r
+            for m in metrics:
+                if m not in c.curves or m not in self.specs:
+                    continue
+                r = c.official_recall(m, self.specs[m].headline_index)
+                if r > 1.0 + 1e-12:
+                    out.setdefault(c.category, {})[m] = r
         return out
 
     def __getitem__(self, category: str) -> CategoryResult:
