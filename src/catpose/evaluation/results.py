@@ -677,6 +677,8 @@ def aggregate(
             negative frames; without it those are NaN).
         fp_threshold: count false positives with ``score >= fp_threshold`` (None: all).
     """
+    if fp_threshold is not None and not math.isfinite(fp_threshold):
+        raise ValueError(f"fp_threshold: expected a finite number, got {fp_threshold}")
     frames = tuple(frames)
     census = tuple(census)
     specs = dict(specs or default_metric_specs())
