@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from catpose.cli import CatposeError
+from catpose.cli._args import add_weights_argument, check_in_file, check_out_file
 
 log = logging.getLogger(__name__)
 
@@ -28,7 +29,7 @@ log = logging.getLogger(__name__)
 def register(subparsers) -> None:
     p = subparsers.add_parser("export", help="export a checkpoint (ONNX)", description=__doc__.splitlines()[0])
     p.add_argument("format", choices=("onnx",), help="export format")
-    p.add_argument("--weights", type=Path, required=True, help="catpose checkpoint (.pt)")
+    add_weights_argument(p, "catpose checkpoint (.pt)")
     p.add_argument("--out", type=Path, required=True, help="output file (.onnx)")
     p.add_argument("--input-size", metavar="W,H", help="network input size (default: the checkpoint's)")
     p.add_argument("--opset", type=int, default=None, help="ONNX opset (default 17, 19 with deformable conv)")
@@ -69,23 +70,32 @@ def parity_check(model, onnx_path: Path, info, seed: int = 0) -> float:
 def run(args: argparse.Namespace) -> int:
     from catpose.inference.model_info import ModelInfo
     from catpose.inference.onnx import export_onnx
+    from catpose.io import atomic_path
     from catpose.models.checkpoint import load_checkpoint
 
     if args.out.suffix != ".onnx":
         raise CatposeError(f"--out {args.out}: expected a .onnx file name")
-    if not args.weights.is_file():
-        raise FileNotFoundError(f"--weights {args.weights}: no such file")
+    out = check_out_file(args.out)
+    check_in_file(args.weights, "--weights")
+    if args.weights.suffix == ".onnx":
+        raise CatposeError(f"--weights {args.weights}: already an ONNX model; expected a catpose "
+                           f"checkpoint (.pt)")
+    size = _input_size(args.input_size)
     model, cfg, _ = load_checkpoint(args.weights)
     info = ModelInfo.from_config(cfg)
-    size = _input_size(args.input_size)
     if size is not None:
         info = dataclasses.replace(info, input_size=size)
-    path = export_onnx(model, info, args.out, opset=args.opset, dynamo=True if args.dynamo else None)
-    print(f"exported {args.weights} → {path} (input {info.input_size[0]}x{info.input_size[1]}, "
-          f"heads {', '.join(info.heads)}, {path.stat().st_size / 1e6:.1f} MB)")
+    # Export and check a temporary file; it becomes --out only if both succeed.
+    with atomic_path(out) as tmp:
+        export_onnx(model, info, tmp, opset=args.opset, dynamo=True if args.dynamo else None)
+        size_mb = tmp.stat().st_size / 1e6
+        if not args.no_check:
+            diff = parity_check(model, tmp, info)
+            if diff > 1e-3:
+                raise CatposeError(f"{out}: onnxruntime outputs differ from PyTorch by {diff:.2e} "
+                                   f"(> 1e-3); nothing written")
+    print(f"exported {args.weights} → {out} (input {info.input_size[0]}x{info.input_size[1]}, "
+          f"heads {', '.join(info.heads)}, {size_mb:.1f} MB)")
     if not args.no_check:
-        diff = parity_check(model, path, info)
         print(f"onnxruntime vs PyTorch: max abs diff {diff:.2e}")
-        if diff > 1e-3:
-            raise CatposeError(f"{path}: onnxruntime outputs differ from PyTorch by {diff:.2e} (> 1e-3)")
     return 0

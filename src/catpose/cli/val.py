@@ -21,6 +21,13 @@ from itertools import product
 from pathlib import Path
 
 from catpose.cli import CatposeError
+from catpose.cli._args import (
+    add_weights_argument,
+    check_count,
+    check_device,
+    check_in_file,
+    check_out_dir,
+)
 
 log = logging.getLogger(__name__)
 
@@ -65,34 +72,42 @@ def run_val(args: argparse.Namespace) -> int:
     from catpose.evaluation.report import summary_text
     from catpose.evaluation.scoring import predict_and_score
     from catpose.inference.predictor import Predictor
+    from catpose.io import staged_dir
     from catpose.structures import SYMMETRIC_CATEGORIES
 
-    base = Predictor.from_checkpoint(args.weights, backend=args.backend, device=args.device)
+    if args.strategy is not None:
+        _variants(args.strategy, args.dims)  # bad options fail before any work
+    check_count(args.max_frames, "--max-frames")
+    check_in_file(args.weights, "--weights")
+    out = check_out_dir(args.out)
+    device = check_device(args.device, args.backend)
+    base = Predictor.from_checkpoint(args.weights, backend=args.backend, device=device)
     default = base.decode_cfg  # the checkpoint config's decode section
     variants = _variants(args.strategy or default.strategy, args.dims)
     threshold = default.hm_threshold if args.threshold is None else args.threshold
     frames = _load_frames(args.data, args.max_frames, args.skip_bad)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     gt = [frame_record_from_sample(s) for s in frames]
-    write_jsonl(out / "gt.jsonl", gt)
     if args.symmetric is None:
         symmetric = tuple(sorted(SYMMETRIC_CATEGORIES))
     else:
         symmetric = tuple(c.strip() for c in args.symmetric.split(",") if c.strip())
 
     results = {}
-    for strategy, dims in variants:
-        name = strategy if dims == "predicted" else f"{strategy}+{dims}"
-        cfg = default.replace(strategy=strategy, dims_mode=dims, hm_threshold=threshold)
-        predictor = Predictor(None, base.info, decode_cfg=cfg, backend=base.backend)
-        run = predict_and_score(
-            predictor, frames, ObjectronEvaluator(symmetric=symmetric), use_plane=not args.no_plane,
-            gt=gt, progress=lambda f, name=name: tqdm(f, desc=f"predict [{name}]", unit="frame"),
-        )
-        write_jsonl(out / f"pred_{name}.jsonl", run.predictions)
-        write_report(run.result, out / name, "ranked")
-        results[name] = run.result
+    with staged_dir(out) as stage:  # every file of the run, or none
+        write_jsonl(stage / "gt.jsonl", gt)
+        for strategy, dims in variants:
+            name = strategy if dims == "predicted" else f"{strategy}+{dims}"
+            cfg = default.replace(strategy=strategy, dims_mode=dims, hm_threshold=threshold)
+            predictor = Predictor(None, base.info, decode_cfg=cfg, backend=base.backend)
+            run = predict_and_score(
+                predictor, frames, ObjectronEvaluator(symmetric=symmetric), use_plane=not args.no_plane,
+                gt=gt, progress=lambda f, name=name: tqdm(f, desc=f"predict [{name}]", unit="frame"),
+            )
+            write_jsonl(stage / f"pred_{name}.jsonl", run.predictions)
+            write_report(run.result, stage / name, "ranked")
+            results[name] = run.result
+        if len(results) > 1:
+            (stage / "ablation.md").write_text(ablation_table(results) + "\n", encoding="utf-8")
 
     first = default.strategy if default.strategy in results else next(iter(results))
     print(f"catpose val: {args.weights} on {len(frames)} frames of {', '.join(args.data)}\n")
@@ -100,7 +115,6 @@ def run_val(args: argparse.Namespace) -> int:
     print(summary_text(results[first], "ranked"))
     if len(results) > 1:
         print("\n" + ablation_table(results))
-        (out / "ablation.md").write_text(ablation_table(results) + "\n")
     print(f"\nwrote gt.jsonl, pred_*.jsonl and per-variant reports to {out}")
     return 0
 
@@ -130,7 +144,7 @@ def register(subparsers) -> None:
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--weights", required=True, help="checkpoint (.pt) or exported model (.onnx)")
+    add_weights_argument(p)
     p.add_argument("--data", required=True, nargs="+", help="shards / folders in any Objectron form")
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--strategy", default=None,
@@ -147,6 +161,6 @@ def register(subparsers) -> None:
     p.add_argument("--backend", choices=("torch", "onnx"), default="torch",
                    help="network runtime: torch (default) or onnx (needed for .onnx weights; with a "
                         ".pt checkpoint it exports to a temporary ONNX file)")
-    p.add_argument("--device", default="cpu")
+    p.add_argument("--device", default="cpu", help="cpu, cuda or cuda:N [cpu]")
     p.add_argument("--skip-bad", action="store_true", help="skip unreadable records and continue")
     p.set_defaults(func=run_val)

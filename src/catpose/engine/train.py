@@ -44,7 +44,7 @@ from catpose.engine.optim import lr_factor, make_optimizer
 from catpose.engine.run_folder import graceful_sigterm, prepare_run_dir, worker_ignores_sigterm
 from catpose.engine.state import Hook, LoopState, TrainResult
 from catpose.engine.training_data import TrainingDataset, load_frames
-from catpose.engine.training_state import FINAL, LAST, load_training_state
+from catpose.engine.training_state import FINAL, LAST, check_resume, load_training_state
 from catpose.models import build_model
 from catpose.models.checkpoint import save_checkpoint
 
@@ -174,6 +174,8 @@ def train(cfg: ExperimentConfig, resume: bool = False, hooks: list[Hook] | None 
         torch.set_num_threads(t.num_threads)
     torch.manual_seed(t.seed + info.rank)
     np.random.seed(t.seed + info.rank)
+    if resume:  # before anything in the run folder is touched
+        check_resume(cfg, cfg.run_dir / LAST)
     run_dir = prepare_run_dir(cfg, info, resume)
     if train_frames is None:
         if not cfg.data.train:
