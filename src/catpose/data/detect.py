@@ -27,7 +27,8 @@ from pathlib import Path
 from typing import Literal
 
 from catpose.data.errors import DataFormatError
-from catpose.data.index import _SHARD_NAME
+from catpose.data.example_proto import read_varint
+from catpose.data.index import SHARD_NAME
 from catpose.data.tfrecord import find_next_record, masked_crc32c
 
 Form = Literal["example", "sequence", "raw"]
@@ -82,18 +83,6 @@ class DataFile:
     form: Form
 
 
-def _read_varint(buf: bytes, pos: int) -> tuple[int, int]:
-    value, shift = 0, 0
-    while pos < len(buf):
-        b = buf[pos]
-        pos += 1
-        value |= (b & 0x7F) << shift
-        if not b & 0x80:
-            return value, pos
-        shift += 7
-    raise IndexError("varint runs past the buffer")
-
-
 def tfrecord_payload_kind(path: str | os.PathLike, offset: int = 0) -> Form | None:
     """``"example"``/``"sequence"`` for a TFRecord file, None if it is not one.
 
@@ -114,12 +103,12 @@ def tfrecord_payload_kind(path: str | os.PathLike, offset: int = 0) -> Form | No
         if not head:
             return "example"
         try:
-            tag, pos = _read_varint(head, 0)
+            tag, pos = read_varint(head, 0)
             if tag == 0x12:
                 return "sequence"
             if tag != 0x0A:
                 return "example"  # not a valid Example either; the reader will say so
-            n, pos = _read_varint(head, pos)
+            n, pos = read_varint(head, pos)
             if pos + n >= length:
                 return "example"
             f.seek(offset + 12 + pos + n)
@@ -166,7 +155,7 @@ def _is_binary(p: Path) -> bool:
 
 def _looks_like_shard(p: Path) -> bool:
     """Shard-like name, a TFRecord suffix, or binary content without a known non-data suffix."""
-    if _SHARD_NAME.match(p.name) or _SHARD_LIKE_NAME.search(p.name):
+    if SHARD_NAME.match(p.name) or _SHARD_LIKE_NAME.search(p.name):
         return True
     if p.suffix.lower() in _TFRECORD_SUFFIXES:
         return True

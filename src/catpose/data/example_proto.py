@@ -1,5 +1,8 @@
 """Typed access to ``tf.train.Feature`` maps (Example features, SequenceExample frames).
 
+The one protobuf varint reader (:func:`read_varint`, bounds-checked) serves the readers that
+peek at record headers without parsing them.
+
 Writing: :func:`fill_feature` puts bytes / floats / ints into one ``Feature``.
 Reading: :class:`FeatureView` wraps a ``name -> Feature`` mapping and returns numpy arrays,
 raising :class:`~catpose.data.errors.DataFormatError` that names the record (``where``), the
@@ -18,7 +21,24 @@ from catpose.data.proto import example_pb2
 
 FeatureKind = Literal["bytes", "float", "int64"]
 
-__all__ = ["FeatureKind", "FeatureView", "example_pb2", "fill_feature"]
+__all__ = ["FeatureKind", "FeatureView", "example_pb2", "fill_feature", "read_varint"]
+
+
+def read_varint(buf: bytes, pos: int) -> tuple[int, int]:
+    """A protobuf base-128 varint at ``buf[pos:]`` → (value, position after it).
+
+    Raises:
+        IndexError: the varint runs past the end of ``buf`` (a truncated header).
+    """
+    value, shift = 0, 0
+    while pos < len(buf):
+        b = buf[pos]
+        pos += 1
+        value |= (b & 0x7F) << shift
+        if not b & 0x80:
+            return value, pos
+        shift += 7
+    raise IndexError("varint runs past the buffer")
 
 
 def _as_bytes(v) -> bytes:

@@ -20,6 +20,7 @@ from google.protobuf.message import DecodeError
 
 from catpose.data.detect import DataFile, detect
 from catpose.data.errors import DataFormatError, ReadStats
+from catpose.data.example_proto import read_varint
 from catpose.data.index import category_from_path
 from catpose.data.objectron_raw import (
     VideoFrames,
@@ -60,24 +61,13 @@ class FrameRef:
     frame: int
 
 
-def _read_varint(buf: bytes, pos: int) -> tuple[int, int]:
-    value, shift = 0, 0
-    while True:
-        b = buf[pos]
-        pos += 1
-        value |= (b & 0x7F) << shift
-        if not b & 0x80:
-            return value, pos
-        shift += 7
-
-
 def _sequence_count(f, path: str, offset: int, index: int) -> int:
     """Frames in the SequenceExample record at ``offset``, from its context when it has ``count``."""
     f.seek(offset + 12)
     head = f.read(64)
     try:
         if head[:1] == b"\x0a":
-            n, pos = _read_varint(head, 1)
+            n, pos = read_varint(head, 1)
             if pos + n > len(head):
                 f.seek(offset + 12)
                 head = f.read(pos + n)

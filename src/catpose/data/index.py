@@ -17,7 +17,7 @@ from catpose.structures import CATEGORIES
 
 Split = Literal["train", "test"]
 
-_SHARD_NAME = re.compile(r"^(?P<cls>[a-z_]+?)_(?P<split>train|test|val)-\d+-of-\d+$")
+SHARD_NAME = re.compile(r"^(?P<cls>[a-z_]+?)_(?P<split>train|test|val)-\d+-of-\d+$")
 _SEQ_ID = re.compile(r"^(?P<cls>[a-z_]+)/batch-\d+/\d+$")
 
 
@@ -29,7 +29,7 @@ def category_from_path(path: str | os.PathLike) -> str | None:
     strings are sometimes wrong, so the directory name wins.
     """
     p = Path(path)
-    m = _SHARD_NAME.match(p.name)
+    m = SHARD_NAME.match(p.name)
     if m and m["cls"] in CATEGORIES:
         return m["cls"]
     for part in reversed(p.parts):
@@ -40,7 +40,7 @@ def category_from_path(path: str | os.PathLike) -> str | None:
 
 def split_from_path(path: str | os.PathLike) -> str | None:
     """``"train"``/``"test"``/``"val"`` from a shard name like ``cup_test-00000-of-00002``."""
-    m = _SHARD_NAME.match(Path(path).name)
+    m = SHARD_NAME.match(Path(path).name)
     return m["split"] if m else None
 
 
