@@ -13,7 +13,8 @@ from catpose.config import config_from_dict
 from catpose.data.fixtures import make_fixture_samples
 from catpose.data.targets import build_targets, draw_gaussian, gaussian_radius, num_variants
 from catpose.data.transforms import Augmenter
-from catpose.geometry.box import Box, rotation_y
+from catpose.geometry.box import Box
+from catpose.geometry.se3 import rotation_y
 
 SIZE = (96, 128)
 

@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from catpose.evaluation.formats import FrameRecord, ObjectRecord
-from catpose.geometry.box import Box, rotation_y
+from catpose.geometry.box import Box
 from catpose.geometry.camera import Camera, cv_to_gl
+from catpose.geometry.se3 import rotation_y
 from catpose.structures import Plane
 
 CAMERA = Camera(500.0, 500.0, 240.0, 320.0, 480, 640)

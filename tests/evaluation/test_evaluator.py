@@ -9,8 +9,9 @@ from catpose.evaluation.evaluator import ObjectronEvaluator, evaluate_records, s
 from catpose.evaluation.formats import ObjectRecord
 from catpose.evaluation.report import read_per_frame, write_per_frame
 from catpose.evaluation.results import aggregate
-from catpose.geometry.box import Box, rotation_y
+from catpose.geometry.box import Box
 from catpose.geometry.camera import cv_to_gl, gl_to_cv
+from catpose.geometry.se3 import rotation_y
 
 HEADLINE = ("iou3d", "azimuth", "elevation", "error_2d", "add", "adds")
 

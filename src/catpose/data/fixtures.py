@@ -27,8 +27,8 @@ from collections.abc import Sequence
 import cv2
 import numpy as np
 
-from catpose.geometry.box import rotation_y
 from catpose.geometry.camera import M_CV_TO_GL, Camera
+from catpose.geometry.se3 import rotation_y
 from catpose.structures import MUG_CATEGORY, ObjectAnnotation, Plane, Sample, is_symmetric
 
 #: Default categories cycled through by the fixtures: two symmetric ones first.

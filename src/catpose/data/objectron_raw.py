@@ -49,6 +49,7 @@ from catpose.data.proto import annotation_data_pb2 as ann_pb2
 from catpose.data.proto import object_pb2
 from catpose.geometry.box import UNIT_KEYPOINTS
 from catpose.geometry.camera import M_CV_TO_GL
+from catpose.geometry.se3 import rigid_inverse, rigid_transform
 from catpose.structures import Plane, Sample
 
 log = logging.getLogger(__name__)
@@ -101,23 +102,9 @@ def raw_paths(
 
 
 # ============================================================================ writing
-def _inv(T: np.ndarray) -> np.ndarray:
-    R, t = T[:3, :3], T[:3, 3]
-    out = np.eye(4)
-    out[:3, :3] = R.T
-    out[:3, 3] = -R.T @ t
-    return out
-
-
-def _T(R: np.ndarray, t: np.ndarray) -> np.ndarray:
-    T = np.eye(4)
-    T[:3, :3], T[:3, 3] = R, t
-    return T
-
-
 def _obj_T_cam_gl(obj) -> np.ndarray:
     """(4, 4) object → Objectron camera frame (rotation and translation, no scale)."""
-    return _T(M_CV_TO_GL @ obj.rotation_cv, M_CV_TO_GL @ obj.translation_cv)
+    return rigid_transform(M_CV_TO_GL @ obj.rotation_cv, M_CV_TO_GL @ obj.translation_cv)
 
 
 def _camera_poses(samples: Sequence[Sample]) -> list[np.ndarray]:
@@ -137,7 +124,7 @@ def _camera_poses(samples: Sequence[Sample]) -> list[np.ndarray]:
         else:
             known = [o for o in s.objects if o.object_id in anchors]
             T_wc = (
-                anchors[known[0].object_id] @ _inv(_obj_T_cam_gl(known[0])) if known else poses[-1]
+                anchors[known[0].object_id] @ rigid_inverse(_obj_T_cam_gl(known[0])) if known else poses[-1]
             )
         for o in s.objects:
             anchors.setdefault(o.object_id, T_wc @ _obj_T_cam_gl(o))
@@ -151,7 +138,7 @@ def _ar_camera(msg: ar_pb2.ARCamera, sample: Sample, T_wc: np.ndarray) -> None:
     msg.tracking_state = ar_pb2.ARCamera.NORMAL
     msg.tracking_state_reason = ar_pb2.ARCamera.NONE
     msg.transform.extend(T_wc.reshape(-1).tolist())
-    msg.view_matrix.extend(_inv(T_wc).reshape(-1).tolist())
+    msg.view_matrix.extend(rigid_inverse(T_wc).reshape(-1).tolist())
     msg.intrinsics.extend(K.reshape(-1).tolist())
     msg.projection_matrix.extend(landscape_projection_matrix(cam).reshape(-1).tolist())
     f = _landscape_factor(cam.width, cam.height)
@@ -317,7 +304,7 @@ def _plane_transform(center: np.ndarray, normal: np.ndarray) -> np.ndarray:
     x = np.cross(y, a)
     x /= np.linalg.norm(x)
     z = np.cross(x, y)
-    return _T(np.stack([x, y, z], axis=1), center)
+    return rigid_transform(np.stack([x, y, z], axis=1), center)
 
 
 def _atomic_write(path: Path, data: bytes) -> None:
@@ -459,7 +446,7 @@ def _view_matrix(cam: ar_pb2.ARCamera, where: str) -> np.ndarray | None:
     if len(cam.view_matrix) == 16:
         return np.asarray(cam.view_matrix, dtype=np.float64).reshape(4, 4)
     if len(cam.transform) == 16:
-        return _inv(np.asarray(cam.transform, dtype=np.float64).reshape(4, 4))
+        return rigid_inverse(np.asarray(cam.transform, dtype=np.float64).reshape(4, 4))
     return None
 
 

@@ -45,7 +45,8 @@ import math
 import numpy as np
 
 from catpose.config import ExperimentConfig
-from catpose.geometry.box import Box, rotation_y
+from catpose.geometry.box import Box
+from catpose.geometry.se3 import rotation_y
 from catpose.heads import HEADS, NUM_CORNERS
 from catpose.structures import SYMMETRIC_CATEGORIES, ObjectAnnotation, Sample, annotation_class
 

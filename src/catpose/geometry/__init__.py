@@ -13,7 +13,6 @@ from catpose.geometry.box import (
     UNIT_KEYPOINTS,
     Box,
     fit_box_parameters,
-    rotation_y,
 )
 from catpose.geometry.camera import (
     M_CV_TO_GL,
@@ -49,6 +48,13 @@ from catpose.geometry.metrics import (
     viewpoint_batch,
     viewpoint_error,
 )
+from catpose.geometry.se3 import (
+    rigid_inverse,
+    rigid_transform,
+    rotation_x,
+    rotation_y,
+    rotation_z,
+)
 
 __all__ = [
     "EDGES",
@@ -65,7 +71,12 @@ __all__ = [
     "portrait_resize_factor",
     "rotation_cv_to_gl",
     "rotation_gl_to_cv",
+    # rotations and rigid transforms
+    "rigid_inverse",
+    "rigid_transform",
+    "rotation_x",
     "rotation_y",
+    "rotation_z",
     # 3D IoU and metrics
     "add",
     "adds",

@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from catpose.geometry.se3 import rigid_transform, rotation_y
+
 NUM_KEYPOINTS = 9
 
 #: (9, 3) keypoints of the unit box (half-extent 0.5): centre, then corners 1..8.
@@ -130,10 +132,7 @@ class Box:
     @property
     def transform(self) -> np.ndarray:
         """(4, 4) homogeneous transform [R | t] (scale not included)."""
-        T = np.eye(4)
-        T[:3, :3] = self.rotation
-        T[:3, 3] = self.translation
-        return T
+        return rigid_transform(self.rotation, self.translation)
 
     def transformed(self, rotation: np.ndarray, translation: np.ndarray) -> Box:
         """The box after the rigid motion ``x ↦ rotation · x + translation``."""
@@ -158,9 +157,3 @@ class Box:
             f"Box(translation={np.round(self.translation, 4).tolist()}, "
             f"scale={np.round(self.scale, 4).tolist()})"
         )
-
-
-def rotation_y(angle_rad: float) -> np.ndarray:
-    """(3, 3) rotation about +y by ``angle_rad``."""
-    c, s = np.cos(angle_rad), np.sin(angle_rad)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])

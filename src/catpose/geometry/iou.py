@@ -39,6 +39,7 @@ import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
 from catpose.geometry.box import EDGES, FACES, NUM_KEYPOINTS, UNIT_KEYPOINTS, fit_box_parameters
+from catpose.geometry.se3 import rigid_transform
 
 logger = logging.getLogger(__name__)
 
@@ -58,7 +59,8 @@ _EDGE_INDEX = np.asarray(EDGES).reshape(3, 4, 2)
 _FRONT, _ON, _BEHIND = 1, 0, -1
 
 
-def _check_keypoints(x, name: str) -> np.ndarray:
+def check_keypoints(x, name: str) -> np.ndarray:
+    """``x`` as (9, 3) float64 box keypoints, or a ValueError naming ``name`` and the shape."""
     arr = np.asarray(x, dtype=np.float64)
     if arr.shape != (NUM_KEYPOINTS, 3):
         raise ValueError(f"{name}: expected box keypoints of shape (9, 3), got {arr.shape}")
@@ -67,7 +69,8 @@ def _check_keypoints(x, name: str) -> np.ndarray:
     return arr
 
 
-def _check_batch(x, name: str) -> np.ndarray:
+def check_batch(x, name: str) -> np.ndarray:
+    """``x`` as (N, 9, 3) float64 box keypoints, or a ValueError naming ``name`` and the shape."""
     arr = np.asarray(x, dtype=np.float64)
     if arr.ndim != 3 or arr.shape[1:] != (NUM_KEYPOINTS, 3):
         raise ValueError(f"{name}: expected box keypoints of shape (N, 9, 3), got {arr.shape}")
@@ -146,9 +149,7 @@ def _collect_pass(src: np.ndarray, tmpl: np.ndarray, points: list[np.ndarray]) -
     R_t, t_t, s_t = fit_box_parameters(tmpl)
     if min(abs(np.linalg.det(R_s)), abs(np.linalg.det(R_t))) < _SINGULAR_DET:
         raise np.linalg.LinAlgError("singular fitted box rotation")
-    T = np.eye(4)
-    T[:3, :3], T[:3, 3] = R_s, t_s
-    inv = np.linalg.inv(T)
+    inv = np.linalg.inv(rigid_transform(R_s, t_s))
     iR, it = inv[:3, :3], inv[:3, 3]
     src_local = _box_vertices(iR @ R_s, it + iR @ t_s, s_s)  # axis-aligned at the origin
     tmpl_local = _box_vertices(iR @ R_t, it + iR @ t_t, s_t)
@@ -161,9 +162,7 @@ def _collect_pass(src: np.ndarray, tmpl: np.ndarray, points: list[np.ndarray]) -
         points.extend(R_s @ p + t_s for p in poly)
     # Template keypoints inside the (refitted) axis-aligned source box, inclusive.
     R_l, t_l, s_l = fit_box_parameters(src_local)
-    T_l = np.eye(4)
-    T_l[:3, :3], T_l[:3, 3] = R_l, t_l
-    inv_l = np.linalg.inv(T_l)
+    inv_l = np.linalg.inv(rigid_transform(R_l, t_l))
     for v in tmpl_local:
         local = inv_l[:3, :3] @ v + inv_l[:3, 3]
         if np.all(np.abs(local) <= s_l / 2.0):
@@ -184,8 +183,8 @@ def iou3d_reference(box_a: np.ndarray, box_b: np.ndarray) -> float:
         >>> round(iou3d_reference(a, a + [1.0, 0.0, 0.0]), 12)
         0.333333333333
     """
-    a = _check_keypoints(box_a, "box_a")
-    b = _check_keypoints(box_b, "box_b")
+    a = check_keypoints(box_a, "box_a")
+    b = check_keypoints(box_b, "box_b")
     points: list[np.ndarray] = []
     try:
         _collect_pass(a, b, points)
@@ -223,7 +222,7 @@ def fit_box_parameters_batch(keypoints: np.ndarray) -> tuple[np.ndarray, np.ndar
         >>> np.allclose(s, [[1, 2, 3]]) and np.allclose(R, np.eye(3))
         True
     """
-    kp = _check_batch(keypoints, "keypoints")
+    kp = check_batch(keypoints, "keypoints")
     lengths = np.linalg.norm(kp[:, _EDGE_INDEX[..., 0]] - kp[:, _EDGE_INDEX[..., 1]], axis=-1)
     scale = lengths.mean(axis=-1)  # (N, 3)
     translation = kp.mean(axis=1)
@@ -500,8 +499,8 @@ def iou3d_batch(
         >>> np.round(iou3d_batch(a, a + [1.0, 0.0, 0.0]), 12).tolist()
         [0.333333333333]
     """
-    a = _check_batch(boxes_a, "boxes_a")
-    b = _check_batch(boxes_b, "boxes_b")
+    a = check_batch(boxes_a, "boxes_a")
+    b = check_batch(boxes_b, "boxes_b")
     if a.shape != b.shape:
         raise ValueError(f"boxes_a and boxes_b: expected equal shapes, got {a.shape} and {b.shape}")
     if chunk_size < 1:
@@ -530,6 +529,6 @@ def iou3d(box_a: np.ndarray, box_b: np.ndarray) -> float:
         >>> round(iou3d(a, a), 12)
         1.0
     """
-    a = _check_keypoints(box_a, "box_a")
-    b = _check_keypoints(box_b, "box_b")
+    a = check_keypoints(box_a, "box_a")
+    b = check_keypoints(box_b, "box_b")
     return float(iou3d_batch(a[None], b[None])[0])

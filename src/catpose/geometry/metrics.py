@@ -12,7 +12,7 @@ import logging
 import numpy as np
 
 from catpose.geometry.box import NUM_KEYPOINTS, UNIT_KEYPOINTS
-from catpose.geometry.iou import _check_batch, _check_keypoints, iou3d_batch
+from catpose.geometry.iou import check_batch, check_keypoints, iou3d_batch
 
 logger = logging.getLogger(__name__)
 
@@ -50,7 +50,7 @@ def plane_scale_batch(
         >>> plane_scale_batch(box, [[0.0, -1.0, 0.0]], [[0.0, 1.0, 0.0]]).tolist()
         [2.0]
     """
-    kp = _check_batch(boxes, "boxes")
+    kp = check_batch(boxes, "boxes")
     n = len(kp)
     c = _check_vector(plane_centers, "plane_centers", (n, 3))
     nrm = _check_vector(plane_normals, "plane_normals", (n, 3))
@@ -70,7 +70,7 @@ def plane_scale(box: np.ndarray, plane_center: np.ndarray, plane_normal: np.ndar
         >>> plane_scale(UNIT_KEYPOINTS + [0.0, 0.0, -3.0], [0.0, -1.0, 0.0], [0.0, 1.0, 0.0])
         2.0
     """
-    kp = _check_keypoints(box, "box")
+    kp = check_keypoints(box, "box")
     c = _check_vector(plane_center, "plane_center", (3,))
     nrm = _check_vector(plane_normal, "plane_normal", (3,))
     return float(plane_scale_batch(kp[None], c[None], nrm[None])[0])
@@ -100,7 +100,7 @@ def camera_ray_batch(boxes: np.ndarray) -> np.ndarray:
         >>> camera_ray_batch(UNIT_KEYPOINTS[None] + [0.0, 0.0, -2.0]).round(12).tolist()
         [[0.0, 0.0, 2.0]]
     """
-    kp = _check_batch(boxes, "boxes")
+    kp = check_batch(boxes, "boxes")
     size = np.stack([np.linalg.norm(kp[:, 5] - kp[:, 1], axis=-1),
                      np.linalg.norm(kp[:, 3] - kp[:, 1], axis=-1),
                      np.linalg.norm(kp[:, 2] - kp[:, 1], axis=-1)], axis=-1)  # fmt: skip
@@ -136,7 +136,7 @@ def viewpoint_batch(boxes: np.ndarray) -> np.ndarray:
         >>> viewpoint_batch(UNIT_KEYPOINTS[None] + [0.0, 0.0, -2.0]).round(9).tolist()
         [[90.0, 0.0]]
     """
-    kp = _check_batch(boxes, "boxes")
+    kp = check_batch(boxes, "boxes")
     if np.any(kp[:, 0, 2] > 0):
         logger.debug("viewpoint: some box centres have z > 0 (Objectron boxes should have z < 0)")
     x, y, z = camera_ray_batch(kp).T
@@ -153,7 +153,7 @@ def viewpoint(box: np.ndarray) -> tuple[float, float]:
         >>> [round(v, 9) for v in viewpoint(UNIT_KEYPOINTS + [2.0, 0.0, 0.0])]
         [180.0, 0.0]
     """
-    kp = _check_keypoints(box, "box")
+    kp = check_keypoints(box, "box")
     az, el = viewpoint_batch(kp[None])[0]
     return float(az), float(el)
 
@@ -199,8 +199,8 @@ def viewpoint_error(
         >>> [round(e, 9) for e in viewpoint_error(box, box)]
         [0.0, 0.0]
     """
-    p = _check_keypoints(pred, "pred")
-    g = _check_keypoints(gt, "gt")
+    p = check_keypoints(pred, "pred")
+    g = check_keypoints(gt, "gt")
     (az_p, el_p), (az_g, el_g) = viewpoint_batch(np.stack([p, g]))
     d_az, d_el = angle_errors(az_p, el_p, az_g, el_g, symmetric_n)
     return float(d_az), float(d_el)
@@ -245,7 +245,7 @@ def symmetric_rotations(box: np.ndarray, num_angles: int = 100) -> np.ndarray:
         >>> symmetric_rotations(UNIT_KEYPOINTS, 5).shape
         (5, 9, 3)
     """
-    kp = _check_keypoints(box, "box")
+    kp = check_keypoints(box, "box")
     if int(num_angles) != num_angles or num_angles < 1:
         raise ValueError(f"num_angles: expected a positive integer, got {num_angles!r}")
     axis = kp[3] - kp[1]
@@ -274,7 +274,7 @@ def symmetric_best_rotation(
         >>> round(best, 9), rotated.shape
         (1.0, (9, 3))
     """
-    g = _check_keypoints(gt, "gt")
+    g = check_keypoints(gt, "gt")
     candidates = symmetric_rotations(pred, num_angles)
     ious = iou3d_batch(candidates, np.broadcast_to(g, candidates.shape))
     best = int(np.argmax(ious))
@@ -351,7 +351,7 @@ def box_points(box: np.ndarray, samples_per_axis: int | None = None) -> np.ndarr
         >>> box_points(UNIT_KEYPOINTS, 3).shape
         (27, 3)
     """
-    kp = _check_keypoints(box, "box")
+    kp = check_keypoints(box, "box")
     if samples_per_axis is None:
         return kp
     k = int(samples_per_axis)

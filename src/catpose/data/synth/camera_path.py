@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from catpose.geometry.camera import Camera
+from catpose.geometry.se3 import rigid_transform
 
 #: Objectron's typical focal length relative to the portrait image height (1578 px / 1920 px).
 OBJECTRON_FOCAL_OVER_HEIGHT = 0.822
@@ -64,10 +65,7 @@ def look_at(eye: np.ndarray, target: np.ndarray, roll: float = 0.0) -> np.ndarra
     c, s = np.cos(roll), np.sin(roll)
     right, down = c * right + s * down, -s * right + c * down
     R_world_from_cv = np.stack([right, down, fwd], axis=1)
-    T = np.eye(4)
-    T[:3, :3] = R_world_from_cv.T
-    T[:3, 3] = -R_world_from_cv.T @ eye
-    return T
+    return rigid_transform(R_world_from_cv.T, -R_world_from_cv.T @ eye)
 
 
 def look_at_many(eye: np.ndarray, target: np.ndarray, roll: np.ndarray) -> np.ndarray:

@@ -30,7 +30,8 @@ from catpose.data.synth.primitives import (
     rounded_box,
 )
 from catpose.data.synth.render import Drawable, Lighting, ShadowCaster
-from catpose.data.synth.shapes import ObjectModel, rot_y
+from catpose.data.synth.shapes import ObjectModel
+from catpose.geometry.se3 import rigid_transform, rotation_y
 from catpose.structures import CATEGORIES
 
 #: How dark each category's soft ground shadow is (sparse objects cast lighter shadows).
@@ -61,14 +62,11 @@ class PlacedObject:
 
     @property
     def R_world_from_obj(self) -> np.ndarray:
-        return rot_y(self.yaw)
+        return rotation_y(self.yaw)
 
     @property
     def T_world_from_obj(self) -> np.ndarray:
-        T = np.eye(4)
-        T[:3, :3] = self.R_world_from_obj
-        T[:3, 3] = self.position
-        return T
+        return rigid_transform(self.R_world_from_obj, self.position)
 
     @property
     def box_center_world(self) -> np.ndarray:
@@ -253,7 +251,7 @@ def compose_scene(rng: np.random.Generator, targets: list[tuple[ObjectModel, tup
                 if _far_enough(xz, r, used, 0.01):
                     break
         yaw = rng.uniform(0, 2 * np.pi)
-        c = rot_y(yaw) @ model.box_center
+        c = rotation_y(yaw) @ model.box_center
         pos = np.array([xz[0] - c[0], 0.0, xz[1] - c[2]])
         placed.append(PlacedObject(model, mats, yaw, pos, len(placed) + 1, True, inst))
         used.append((xz, r))

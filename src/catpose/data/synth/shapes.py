@@ -32,28 +32,13 @@ from catpose.data.synth.primitives import (
     torus,
     tube,
 )
+from catpose.geometry.se3 import rotation_x, rotation_z
 from catpose.structures import CATEGORIES
 
-
-def rot_x(a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[1.0, 0, 0], [0, c, -s], [0, s, c]])
-
-
-def rot_y(a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, 0, s], [0, 1.0, 0], [-s, 0, c]])
-
-
-def rot_z(a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])
-
-
 #: Rotation taking +y to +z (lathe axis → front).
-Y_TO_Z = rot_x(np.pi / 2)
+Y_TO_Z = rotation_x(np.pi / 2)
 #: Rotation taking +y to +x.
-Y_TO_X = rot_z(-np.pi / 2)
+Y_TO_X = rotation_z(-np.pi / 2)
 
 
 @dataclass(frozen=True, eq=False)
@@ -242,7 +227,7 @@ def make_book(rng: np.random.Generator, seed: int = -1) -> ObjectModel:
     standing = rng.random() < 0.3
     model = b.build("book", variant + ("_standing" if standing else ""), seed)
     if standing:
-        mesh = model.mesh.transformed(rot_x(np.pi / 2))
+        mesh = model.mesh.transformed(rotation_x(np.pi / 2))
         mesh = mesh.translated([0, -float(mesh.positions[:, 1].min()), 0])
         model = ObjectModel("book", mesh, model.roles, False, False, model.variant, seed)
     return model
@@ -298,7 +283,7 @@ def make_laptop(rng: np.random.Generator, seed: int = -1) -> ObjectModel:
                     center=[0, Ds * 0.52, 0.0003]),
     ])
     tilt = opening - np.pi / 2
-    lid = lid.transformed(rot_x(-tilt), [0.0, tb, -D / 2 + ts])
+    lid = lid.transformed(rotation_x(-tilt), [0.0, tb, -D / 2 + ts])
     b.add(lid)
     b.add(segment([-W * 0.4, tb, -D / 2 + ts * 0.5], [W * 0.4, tb, -D / 2 + ts * 0.5], tb * 0.35, shell))
     return b.build("laptop", f"open{int(np.rad2deg(opening))}", seed)
@@ -374,7 +359,7 @@ def _make_armchair(rng: np.random.Generator, seed: int) -> ObjectModel:
     lean = np.deg2rad(_u(rng, 0.0, 10.0))
     back = rounded_box([W - 2 * arm_w * _u(rng, 0.0, 1.0), top - base_h, tb], min(r * 1.5, tb / 3), fabric,
                        center=[0, (top - base_h) / 2, 0])
-    b.add(back.transformed(rot_x(-lean), [0, base_h, -D / 2 + tb / 2]))
+    b.add(back.transformed(rotation_x(-lean), [0, base_h, -D / 2 + tb / 2]))
     return b.build("chair", "armchair" + ("_plinth" if plinth else "_legs"), seed)
 
 
@@ -403,7 +388,7 @@ def make_chair(rng: np.random.Generator, seed: int = -1) -> ObjectModel:
                             center=[0, hb / 2, 0])
         if back_style == "cushion":
             b.add(segment([0, hs - ts, z_back - 0.05], [0, hs + 0.05, z_back - 0.05], 0.015, b.slot("legs")))
-        b.add(panel.transformed(rot_x(-lean), [0, hs, z_back]))
+        b.add(panel.transformed(rotation_x(-lean), [0, hs, z_back]))
     else:
         post_r = _u(rng, 0.01, 0.02)
         for sx in (-1, 1):
@@ -417,7 +402,7 @@ def make_chair(rng: np.random.Generator, seed: int = -1) -> ObjectModel:
                 hh = hb * f
                 slat_h = _u(rng, 0.03, 0.07)
                 slat = rounded_box([W - 0.06, slat_h, 0.015], 0.004, frame, center=[0, 0, 0])
-                b.add(slat.transformed(rot_x(-lean), [0, hs + hh - slat_h / 2, z_back - np.tan(lean) * hh]))
+                b.add(slat.transformed(rotation_x(-lean), [0, hs + hh - slat_h / 2, z_back - np.tan(lean) * hh]))
             else:
                 x = -(W / 2 - 0.03) + (W - 0.06) * (k + 1) / (n + 1)
                 b.add(segment([x, hs, z_back], [x, hs + hb * 0.9, z_back - np.tan(lean) * hb * 0.9],
@@ -425,7 +410,7 @@ def make_chair(rng: np.random.Generator, seed: int = -1) -> ObjectModel:
         if back_style == "spindles":
             top = hs + hb * 0.92
             b.add(rounded_box([W - 0.03, 0.05, 0.02], 0.006, frame, center=[0, 0, 0])
-                  .transformed(rot_x(-lean), [0, top, z_back - np.tan(lean) * hb * 0.92]))
+                  .transformed(rotation_x(-lean), [0, top, z_back - np.tan(lean) * hb * 0.92]))
     if rng.random() < 0.3:  # armrests
         arm_h = _u(rng, 0.18, 0.25)
         for sx in (-1, 1):

@@ -36,6 +36,7 @@ from catpose.data.synth.scene import (
 from catpose.data.synth.shapes import ObjectModel, make_object
 from catpose.geometry.box import Box
 from catpose.geometry.camera import M_CV_TO_GL, Camera
+from catpose.geometry.se3 import rigid_transform
 from catpose.structures import CATEGORIES, ObjectAnnotation, Plane, Sample
 
 DEFAULT_OPTIONS = SceneOptions()
@@ -202,11 +203,8 @@ class _Sensor:
 
 
 def _world_from_cam_objectron(T_cv_from_world: np.ndarray) -> np.ndarray:
-    T = np.eye(4)
     R_wc = T_cv_from_world[:3, :3].T
-    T[:3, :3] = R_wc @ M_CV_TO_GL
-    T[:3, 3] = -R_wc @ T_cv_from_world[:3, 3]
-    return T
+    return rigid_transform(R_wc @ M_CV_TO_GL, -R_wc @ T_cv_from_world[:3, 3])
 
 
 def ground_plane(T_cv_from_world: np.ndarray, point_world: np.ndarray) -> Plane:
