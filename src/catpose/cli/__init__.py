@@ -9,12 +9,13 @@ exit code.
 from __future__ import annotations
 
 import argparse
-import difflib
 import importlib
 import logging
 import os
 import pkgutil
 import sys
+
+from catpose.names import closest
 
 log = logging.getLogger(__name__)
 
@@ -33,8 +34,8 @@ class _Parser(argparse.ArgumentParser):
             for action in self._actions:
                 if isinstance(action, argparse._SubParsersAction):
                     known += list(action.choices)
-            hints = {w: difflib.get_close_matches(w, known, n=1) for w in words if w}
-            hints = {w: m[0] for w, m in hints.items() if m}
+            hints = {w: closest(w, known) for w in words if w}
+            hints = {w: m for w, m in hints.items() if m}
             if hints:
                 message += "; did you mean " + ", ".join(f"{m!r} for {w!r}" for w, m in hints.items()) + "?"
         super().error(message)

@@ -8,6 +8,7 @@ import time
 from pathlib import Path
 
 from catpose.cli import CatposeError
+from catpose.names import closest
 from catpose.structures import CATEGORIES
 
 log = logging.getLogger(__name__)
@@ -36,12 +37,11 @@ def parse_categories(text: str) -> tuple[str, ...]:
     if text.strip().lower() == "all":
         return CATEGORIES
     cats = tuple(c.strip() for c in text.split(",") if c.strip())
-    import difflib
 
     for c in cats:
         if c not in CATEGORIES:
-            hint = difflib.get_close_matches(c, CATEGORIES, n=1)
-            more = f"; did you mean {hint[0]!r}?" if hint else ""
+            hint = closest(c, CATEGORIES)
+            more = f"; did you mean {hint!r}?" if hint else ""
             raise CatposeError(f"--categories: unknown category {c!r} (known: {', '.join(CATEGORIES)}, or 'all'){more}")
     if not cats:
         raise CatposeError("--categories: expected at least one category or 'all'")

@@ -15,11 +15,12 @@ Example:
 
 from __future__ import annotations
 
-import difflib
 import logging
 
 import torch
 from torch import nn
+
+from catpose.names import closest
 
 log = logging.getLogger(__name__)
 
@@ -211,8 +212,8 @@ def create_backbone(name: str, pretrained: bool = False, max_stride: int = 32,
         frozen_bn: BatchNorm layers keep their (pretrained) statistics and affine parameters.
     """
     if name not in BACKBONES:
-        close = difflib.get_close_matches(name, list(BACKBONES), n=1)
-        hint = f" Did you mean {close[0]!r}?" if close else ""
+        close = closest(name, BACKBONES)
+        hint = f" Did you mean {close!r}?" if close else ""
         raise ValueError(
             f"unknown backbone {name!r}.{hint} Known: {', '.join(sorted(BACKBONES))}"
         )

@@ -11,9 +11,10 @@ Example:
 
 from __future__ import annotations
 
-import difflib
 from importlib import resources
 from pathlib import Path
+
+from catpose.names import closest
 
 #: The model ``--weights default`` and ``Predictor.pretrained()`` load.
 DEFAULT_MODEL = "cpu_cup_mug_shoe"
@@ -50,8 +51,8 @@ def resolve_weights(spec: str | Path) -> Path:
         )
     path = Path(text)
     if not path.is_file():
-        close = difflib.get_close_matches(text, ["default", *models], n=1)
-        hint = f"; did you mean {close[0]!r}?" if close else ""
+        close = closest(text, ["default", *models])
+        hint = f"; did you mean {close!r}?" if close else ""
         raise FileNotFoundError(
             f"--weights {text}: no such file, and not a bundled model{hint} "
             f"(bundled: default, {', '.join(models) or 'none'})"
