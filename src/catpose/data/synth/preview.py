@@ -1,4 +1,5 @@
-"""Contact sheets: several instances per category with their ground-truth cuboids drawn."""
+"""Contact sheets: several instances per category with their ground-truth cuboids drawn (tiled and
+drawn by :mod:`catpose.viz.overlay`, the one contact-sheet and cuboid-drawing code)."""
 
 from __future__ import annotations
 
@@ -9,33 +10,16 @@ import numpy as np
 
 from catpose.data.synth.scene import SceneOptions
 from catpose.data.synth.video import generate_video, instance_seed
-from catpose.geometry.box import EDGES
 from catpose.structures import CATEGORIES, Sample
-
-
-def _draw_cuboid(image: np.ndarray, keypoints_2d: np.ndarray, color=(255, 255, 0), thickness: int = 1) -> np.ndarray:
-    """Draw the 12 box edges (and the front face in another colour) on an RGB image."""
-    try:
-        from catpose.viz.overlay import draw_cuboid
-    except ImportError:
-        draw_cuboid = None
-    out = image.copy()
-    if draw_cuboid is not None:  # the project's overlay (may draw in place or return a copy)
-        res = draw_cuboid(out, keypoints_2d, color, thickness, draw_indices=False)
-        return res if isinstance(res, np.ndarray) else out
-    kp = np.round(np.asarray(keypoints_2d) * 4).astype(np.int32)  # 2 bits of sub-pixel precision
-    for i, j in EDGES:
-        front = i in (2, 4, 6, 8) and j in (2, 4, 6, 8)
-        cv2.line(out, tuple(kp[i]), tuple(kp[j]), (255, 80, 80) if front else color, thickness, cv2.LINE_AA, 2)
-    cv2.circle(out, tuple(kp[0]), 2 * 4, color, -1, cv2.LINE_AA, 2)
-    return out
+from catpose.viz.overlay import contact_sheet as tile_images
+from catpose.viz.overlay import draw_cuboid
 
 
 def annotate(sample: Sample, label: str = "") -> np.ndarray:
     """The sample's image with every object's cuboid and an optional label."""
     img = sample.image
     for obj in sample.objects:
-        img = _draw_cuboid(img, obj.keypoints_2d)
+        img = draw_cuboid(img.copy(), obj.keypoints_2d, (255, 255, 0), 1, draw_indices=False)
     if label:
         img = img.copy()
         (tw, th), _ = cv2.getTextSize(label, cv2.FONT_HERSHEY_SIMPLEX, 0.4, 1)
@@ -51,9 +35,8 @@ def contact_sheet(categories: Sequence[str], per_category: int = 4, size: tuple[
     Each cell is one frame of a fresh scene of that instance with its GT cuboid (front face marked);
     no occluders and no sensor noise, so that the objects are easy to see.
     """
-    rows = []
+    cells = []
     for cat in categories:
-        cells = []
         for k in range(per_category):
             s = instance_seed(split, k, seed)
             frame = generate_video(cat, s, seed * 7919 + 31 * k + CATEGORIES.index(cat), 1, size,
@@ -62,5 +45,4 @@ def contact_sheet(categories: Sequence[str], per_category: int = 4, size: tuple[
 
             variant = make_object(cat, s).variant
             cells.append(annotate(frame, f"{cat} {variant}"))
-        rows.append(np.concatenate(cells, axis=1))
-    return np.concatenate(rows, axis=0)
+    return tile_images(cells, cols=per_category, pad=0)
