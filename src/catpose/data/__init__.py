@@ -58,7 +58,7 @@ _LAZY = {
     "read_samples": "catpose.data.read",
     "read_sequences": "catpose.data.read",
     "detect_form": "catpose.data.detect",
-    "write_raw_sequence": "catpose.data.objectron_raw",
+    "write_raw_sequence": "catpose.data.objectron_raw_writer",
 }
 
 

@@ -110,7 +110,7 @@ def decode_image(data: bytes, where: str) -> np.ndarray:
 
 
 # ----------------------------------------------------------------------------- camera
-def _landscape_factor(width: int, height: int) -> float:
+def landscape_factor(width: int, height: int) -> float:
     """Factor f with portrait image = sensor / f. Objectron: 1440 / width (3:4 portrait frames).
 
     For other aspect ratios (our own synthetic frames) the same rule defines a virtual
@@ -131,13 +131,13 @@ def camera_from_landscape_K(
     K = np.asarray(K_landscape, dtype=np.float64).reshape(-1)
     if K.size != 9:
         raise ValueError(f"camera/intrinsics: expected 9 values, got {K.size}")
-    f = _landscape_factor(width, height)
+    f = landscape_factor(width, height)
     return Camera(*portrait_intrinsics_from_landscape_K(K, width, f, convention), width, height)
 
 
 def camera_to_landscape_K(camera: Camera, convention: PortraitConvention = "arkit") -> np.ndarray:
     """(3, 3) landscape-sensor intrinsics (inverse of :func:`camera_from_landscape_K`)."""
-    return landscape_K_from_portrait(camera, _landscape_factor(camera.width, camera.height), convention)
+    return landscape_K_from_portrait(camera, landscape_factor(camera.width, camera.height), convention)
 
 
 def landscape_projection_matrix(
