@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-from inference_helpers import empty_maps, logit, put_object
 
 from catpose.config import DecodeConfig
 from catpose.inference.decode import decode, gather_features, peak_nms
+from tests.inference.helpers import empty_maps, logit, put_object
 
 KPS = np.array([[-3, -3], [-3, 3], [3, -3], [3, 3], [-2, -2], [-2, 2], [2, -2], [2, 2]], dtype=float)
 

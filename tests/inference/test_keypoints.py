@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from inference_helpers import empty_maps, put_corner_peak, put_object
 
 from catpose.config import DecodeConfig
 from catpose.inference.decode import decode
 from catpose.inference.keypoints import match_heatmap_keypoints, select_keypoints
+from tests.inference.helpers import empty_maps, put_corner_peak, put_object
 
 # corners of a 12x12 box around the centre (20, 20) (output px, relative to the centre)
 KPS = np.array([[-6, -6], [-6, 6], [6, -6], [6, 6], [-4, -4], [-4, 4], [4, -4], [4, 4]], dtype=float)

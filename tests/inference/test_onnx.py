@@ -81,10 +81,9 @@ def test_checkpoint_with_onnx_backend_exports_on_the_fly(tiny_checkpoint):
 @pytest.mark.slow
 def test_onnx_parity_with_deformable_conv_and_gru(tmp_path):
     """The paper's layout (DLA-up neck with deformable conv, convGRU) through the dynamo exporter."""
-    from inference_helpers import tiny_config
-
     from catpose.inference.onnx import has_deformable_conv
     from catpose.models.centerpose import build_model
+    from tests.inference.helpers import tiny_config
 
     cfg = tiny_config(input_size=(64, 64), neck="dla_up", deform=True, gru=True)
     torch.manual_seed(0)

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from inference_helpers import tiny_config
 
 from catpose.config import DecodeConfig
 from catpose.geometry.camera import Camera
 from catpose.inference.predictor import STAGES, Predictor, output_to_image
 from catpose.structures import ObjectPose, Plane
+from tests.inference.helpers import tiny_config
 
 CAM = Camera(150.0, 150.0, 80.0, 60.0, 160, 120)
 IMG = np.random.default_rng(0).integers(0, 256, (120, 160, 3), dtype=np.uint8)

@@ -162,10 +162,9 @@ def test_predict_same_stem_files_and_subfolders_map_one_to_one(tmp_path, tiny_ch
 
 
 def test_predict_writes_subclass_of_mug_channel(tmp_path):
-    from inference_helpers import tiny_config
-
     from catpose.models.centerpose import build_model
     from catpose.models.checkpoint import save_checkpoint
+    from tests.inference.helpers import tiny_config
 
     torch = pytest.importorskip("torch")
     torch.manual_seed(0)
