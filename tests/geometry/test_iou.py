@@ -20,7 +20,7 @@ from catpose.geometry import (
     plane_scale,
 )
 
-# The Objectron IoU tutorial fixture (shared/spec/evaluation.md), Objectron camera frame.
+# The Objectron IoU tutorial fixture (docs/evaluation.md), Objectron camera frame.
 V1 = np.array([
     [-0.33968984, -0.05288385, -1.17507233], [-0.40124338, 0.05014238, -1.2934148],
     [-0.43014634, -0.06355323, -1.33895528], [-0.47653974, 0.04960908, -1.17049374],

@@ -1,6 +1,6 @@
 """Pieces shared by every Objectron form: image coding, the landscape camera, object decoding.
 
-Frames and units (``shared/spec/conventions.md``):
+Frames and units (``docs/conventions.md``):
 
 - ``camera/intrinsics`` / ``ARCamera.intrinsics`` are 3x3 row-major for Objectron's landscape
   sensor; :func:`camera_from_landscape_K` turns them into portrait OpenCV intrinsics.

@@ -5,8 +5,8 @@
   (bytes) and ``count`` (int64); every per-frame feature below is a ``FeatureList`` with one
   ``Feature`` per frame.
 
-Per-frame features (``shared/spec/objectron-format.md``): ``image/encoded``, ``image/filename``
-(the sequence id ``class/batch-i/j``), ``image/format``, ``image/id`` (frame index),
+Per-frame features (what the reader checks: ``docs/formats.md``): ``image/encoded``,
+``image/filename`` (the sequence id ``class/batch-i/j``), ``image/format``, ``image/id`` (frame index),
 ``image/width``, ``image/height``, ``image/channels``, ``image/timestamp`` (µs),
 ``instance_num``, ``point_num`` (9 per instance), ``point_2d`` (per instance 9 × [x, y, depth],
 normalised), ``point_3d`` (9 × [x, y, z], Objectron camera frame, metres), ``object/name``,

@@ -1,7 +1,7 @@
 """Oriented 3D boxes in the Objectron 9-keypoint convention.
 
 A box is ``R · (scale ⊙ unit_corner) + t``. Keypoint 0 is the centre, 1..8 the corners in
-the fixed order of ``UNIT_KEYPOINTS`` (see ``shared/spec/conventions.md``). The frame the box
+the fixed order of ``UNIT_KEYPOINTS`` (see ``docs/conventions.md``). The frame the box
 lives in is whatever frame ``R`` and ``t`` map into; callers name it (``*_cv`` for the OpenCV
 camera frame, ``*_gl`` for the Objectron/OpenGL camera frame).
 """

@@ -1,6 +1,6 @@
 """Pinhole cameras and the OpenCV ⇄ Objectron camera-frame conventions.
 
-Frames (see ``shared/spec/conventions.md``):
+Frames (see ``docs/conventions.md``):
 
 - **OpenCV camera frame** (``*_cv``): x right, y down, z forward; objects in front have z > 0.
 - **Objectron camera frame** (``*_gl``): Objectron's ``point_3d``; objects in front have z < 0.

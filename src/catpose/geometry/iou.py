@@ -1,6 +1,6 @@
 """Exact 3D IoU of two oriented boxes, as the Objectron evaluation defines it.
 
-Both implementations follow ``shared/spec/evaluation.md``: each box is replaced by the box fitted
+Both implementations follow ``docs/evaluation.md``: each box is replaced by the box fitted
 to its keypoints (:func:`~catpose.geometry.box.fit_box_parameters`); for the ordered pairs (A, B)
 and (B, A) the template box is expressed in the source box's frame (the inverse of the source's
 fitted 4x4 ``[R | t]``), each of its 6 faces is clipped against the source's 6 slab planes with

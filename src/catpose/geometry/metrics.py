@@ -2,7 +2,7 @@
 
 All boxes are (9, 3) keypoints in Objectron order (centre, then corners 1..8) in one common frame;
 the protocol uses the Objectron/OpenGL camera frame (``*_gl``: objects in front have z < 0), see
-``shared/spec/evaluation.md``. Angles are in degrees unless a name says ``_rad``.
+``docs/evaluation.md``. Angles are in degrees unless a name says ``_rad``.
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 Every coordinate here is in **output-map pixels** (input pixels / stride), x along columns.
 The centre of a detection is the integer peak of the centre heatmap plus the ``reg`` offset;
 displacement keypoints are ``integer centre + hps`` (``hps`` = corner − integer centre, see
-``shared/spec/conventions.md``); heatmap keypoints are the integer peaks of the corner heatmaps
+``docs/conventions.md``); heatmap keypoints are the integer peaks of the corner heatmaps
 plus the shared ``hp_offset``.
 
 Heads (``outputs`` keys, channels as in :data:`catpose.heads.HEADS`): ``hm`` (B, C, h, w) centre logits and ``hps`` (B, 16, h, w) are

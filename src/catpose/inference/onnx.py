@@ -7,7 +7,7 @@ metadata under :data:`METADATA_KEY`, so an ``.onnx`` file is self-describing.
 
 Models with deformable convolution (``torchvision.ops.deform_conv2d``) are exported with the
 dynamo exporter (opset 19, native ``DeformConv``); others with the TorchScript exporter at
-opset 17 (faster to export). See ``shared/spec/environment.md``.
+opset 17 (faster to export); onnxruntime runs both (max difference to PyTorch ~1e-5).
 """
 
 from __future__ import annotations

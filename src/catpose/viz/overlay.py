@@ -2,7 +2,7 @@
 
 Every function takes and returns ``(H, W, 3) uint8`` RGB arrays and never modifies its input
 (a copy is drawn on). Keypoints follow the Objectron order (0 = centre, 1..8 corners; see
-``shared/spec/conventions.md``); edges come from :data:`catpose.geometry.box.EDGES`. Points
+``docs/conventions.md``); edges come from :data:`catpose.geometry.box.EDGES`. Points
 that are not finite are skipped, so a box partly behind the camera still draws what it can.
 
 Example:
