@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test test-slow bench lint clean
+.PHONY: demo test test-slow bench lint clean baseline-mediapipe
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV) || python3 -m venv $(VENV)
@@ -29,5 +29,11 @@ bench: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks
 
+# MediaPipe Objectron baseline: its own venv (mediapipe 0.10.21 pins numpy<2, protobuf<5) with the
+# models from the npm package @mediapipe/objectron; needs npm. Then: catpose baseline mediapipe ...
+MP_VENV := .venv-mediapipe
+baseline-mediapipe:
+	PY=$(PY) scripts/setup_mediapipe.sh $(MP_VENV)
+
 clean:
-	rm -rf $(VENV) runs .pytest_cache
+	rm -rf $(VENV) $(MP_VENV) runs .pytest_cache
