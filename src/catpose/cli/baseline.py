@@ -71,10 +71,14 @@ def _is_media(path: Path) -> bool:
 
 
 def _media_frames(args: argparse.Namespace) -> Iterator:
-    from PIL import Image
-
     from catpose.baselines.mediapipe import InputFrame
-    from catpose.cli.predict import IMAGE_SUFFIXES, _pair, iter_frames, parse_intrinsics
+    from catpose.cli.predict import (
+        IMAGE_SUFFIXES,
+        _pair,
+        _read_image,
+        iter_frames,
+        parse_intrinsics,
+    )
     from catpose.geometry.camera import Camera
 
     fx, fy, cx, cy = parse_intrinsics(args.intrinsics)
@@ -93,11 +97,8 @@ def _media_frames(args: argparse.Namespace) -> Iterator:
         for i, f in enumerate(files):
             if args.max_frames and i >= args.max_frames:
                 return
-            try:
-                with Image.open(f) as im:
-                    w, h = im.size
-            except OSError as exc:
-                raise CatposeError(f"{f}: cannot read this image ({exc})") from None
+            # decoded as `catpose predict` and the runner do (cv2: EXIF orientation applied)
+            h, w = _read_image(f).shape[:2]
             yield InputFrame(seq, i, camera(w, h), path=f)
         return
     for i, _name, image in iter_frames(src, args.max_frames):
