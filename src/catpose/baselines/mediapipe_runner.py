@@ -194,7 +194,7 @@ class _Objectron:
         dets = []
         for d in res.detections or ():
             b = d.location_data.relative_bounding_box
-            dets.append((max(d.score), (b.xmin, b.ymin, b.xmin + b.width, b.ymin + b.height)))
+            dets.append((max(d.score, default=0.0), (b.xmin, b.ymin, b.xmin + b.width, b.ymin + b.height)))
         return objects, dets
 
     def close(self) -> None:
