@@ -2,6 +2,7 @@
 # Build the MediaPipe Objectron baseline's own virtual environment and install its models offline.
 #
 #   scripts/setup_mediapipe.sh [VENV]        (default VENV: .venv-mediapipe; `make baseline-mediapipe`)
+#   environment: PY (python, default python3.11), NPM (npm, default npm)
 #
 # mediapipe 0.10.21 is the last release with the legacy Objectron solution; it pins numpy<2 and
 # protobuf<5, so it lives in its own venv and never shares catpose's. Its wheel does not contain the
@@ -17,6 +18,7 @@ set -euo pipefail
 
 VENV=${1:-.venv-mediapipe}
 PY=${PY:-python3.11}
+NPM=${NPM:-npm}
 MP_VERSION=0.10.21
 NPM_PACKAGE=@mediapipe/objectron
 STAMP="$VENV/.catpose-mediapipe-ready"
@@ -29,7 +31,7 @@ if [[ -f "$STAMP" ]] && "$VENV/bin/python" -c "import mediapipe" 2>/dev/null; th
 fi
 
 command -v "$PY" >/dev/null || die "$PY not found: mediapipe $MP_VERSION needs Python 3.9-3.12 (set PY=...)"
-command -v npm >/dev/null || die "npm not found: the Objectron models come from the npm package \
+command -v "$NPM" >/dev/null || die "$NPM not found: the Objectron models come from the npm package \
 $NPM_PACKAGE (install Node.js/npm, e.g. apt-get install npm)"
 
 if [[ ! -x "$VENV/bin/python" ]]; then
@@ -50,7 +52,7 @@ MODDIR=$("$VENV/bin/python" -c \
 TMP=$(mktemp -d)
 trap 'rm -rf "$TMP"' EXIT
 echo "setup_mediapipe: fetching $NPM_PACKAGE with npm pack"
-(cd "$TMP" && npm pack --silent "$NPM_PACKAGE" >npm-pack.log 2>&1) \
+(cd "$TMP" && "$NPM" pack --silent "$NPM_PACKAGE" >npm-pack.log 2>&1) \
     || die "npm pack $NPM_PACKAGE failed (registry unreachable?): $(tail -n 3 "$TMP/npm-pack.log")"
 TGZ=$(ls "$TMP"/*.tgz 2>/dev/null | head -n 1)
 [[ -n "$TGZ" ]] || die "npm pack $NPM_PACKAGE produced no tarball"

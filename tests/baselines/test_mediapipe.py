@@ -246,3 +246,15 @@ def test_real_mediapipe_on_the_coffee_photo(tmp_path):
     assert len(rec.objects) == 1 and rec.objects[0].score > 0.3
     u, v = rec.objects[0].keypoints_2d[0]
     assert 200 < u < 400 and 100 < v < 300  # the cup is in the middle of the photo
+
+
+@pytest.mark.parametrize("var, message", [("NPM", "npm not found"), ("PY", "py not found")])
+def test_setup_script_names_what_is_missing(tmp_path, var, message):
+    env = {"PATH": "/usr/bin:/bin", var: str(tmp_path / ("npm" if var == "NPM" else "py"))}
+    if var == "NPM":
+        env["PY"] = sys.executable  # any existing python passes the first check
+    proc = subprocess.run(["bash", str(REPO / "scripts" / "setup_mediapipe.sh"), str(tmp_path / "venv")],
+                          env=env, capture_output=True, text=True)
+    assert proc.returncode == 1
+    assert message in proc.stderr and "setup_mediapipe: error:" in proc.stderr
+    assert not (tmp_path / "venv").exists()  # nothing built before the checks pass

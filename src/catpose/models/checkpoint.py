@@ -13,7 +13,6 @@ truncated checkpoint.
 from __future__ import annotations
 
 import dataclasses
-
 import os
 import tempfile
 from pathlib import Path
