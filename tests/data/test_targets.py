@@ -177,8 +177,8 @@ def test_max_objects():
 
 
 def test_half_precision_variant_heatmaps_keep_only_exact_peaks():
-    from catpose.data.targets import _to_half_keep_peaks
+    from catpose.data.targets import to_half_keep_peaks
 
     a = np.array([1.0, 0.99999, 0.5, 0.0], np.float32)
-    h = _to_half_keep_peaks(a)
+    h = to_half_keep_peaks(a)
     assert h.dtype == np.float16 and (h == 1).tolist() == [True, False, False, False]

@@ -74,15 +74,15 @@ def _media_frames(args: argparse.Namespace) -> Iterator:
     from catpose.baselines.mediapipe import InputFrame
     from catpose.cli.predict import (
         IMAGE_SUFFIXES,
-        _pair,
-        _read_image,
         iter_frames,
         parse_intrinsics,
+        parse_pair,
+        read_image,
     )
     from catpose.geometry.camera import Camera
 
     fx, fy, cx, cy = parse_intrinsics(args.intrinsics)
-    intr_size = _pair(args.intrinsics_size, "--intrinsics-size")
+    intr_size = parse_pair(args.intrinsics_size, "--intrinsics-size")
     seq = args.sequence_id or args.input.stem
 
     def camera(w: int, h: int) -> Camera:
@@ -98,7 +98,7 @@ def _media_frames(args: argparse.Namespace) -> Iterator:
             if args.max_frames and i >= args.max_frames:
                 return
             # decoded as `catpose predict` and the runner do (cv2: EXIF orientation applied)
-            h, w = _read_image(f).shape[:2]
+            h, w = read_image(f).shape[:2]
             yield InputFrame(seq, i, camera(w, h), path=f)
         return
     for i, _name, image in iter_frames(src, args.max_frames):

@@ -63,7 +63,7 @@ def parse_intrinsics(text: str) -> tuple[float, float, float, float]:
     return vals  # type: ignore[return-value]
 
 
-def _pair(text: str | None, name: str) -> tuple[int, int] | None:
+def parse_pair(text: str | None, name: str) -> tuple[int, int] | None:
     if text is None:
         return None
     try:
@@ -207,7 +207,7 @@ def iter_frames(source: Path, max_frames: int = 0, *, skip_bad: bool = False,
 
 def _read_image_or_skip(path: Path, rel: str, skip_bad: bool, skips: SkipLog) -> np.ndarray | None:
     try:
-        return _read_image(path)
+        return read_image(path)
     except CatposeError as exc:
         if not skip_bad:
             raise CatposeError(f"{exc} (--skip-bad skips such files)") from None
@@ -216,7 +216,7 @@ def _read_image_or_skip(path: Path, rel: str, skip_bad: bool, skips: SkipLog) ->
         return None
 
 
-def _read_image(path: Path) -> np.ndarray:
+def read_image(path: Path) -> np.ndarray:
     import cv2
 
     img = cv2.imread(str(path), cv2.IMREAD_COLOR)
@@ -302,7 +302,7 @@ def run(args: argparse.Namespace) -> int:
     from catpose.viz.draw_pose import draw_poses
 
     cameras = _Cameras(parse_intrinsics(args.intrinsics),
-                       _pair(args.intrinsics_size, "--intrinsics-size"))
+                       parse_pair(args.intrinsics_size, "--intrinsics-size"))
     if args.object_height is not None and not (args.object_height > 0 and np.isfinite(args.object_height)):
         raise CatposeError(f"--object-height: expected a positive number of metres, got {args.object_height}")
     check_count(args.max_frames, "--max-frames")

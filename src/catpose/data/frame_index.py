@@ -24,8 +24,8 @@ from catpose.data.example_proto import read_varint
 from catpose.data.index import category_from_path
 from catpose.data.objectron_raw import (
     VideoFrames,
-    _objects_by_id,
     decode_frame_annotation,
+    objects_by_id,
     raw_paths_for_annotation,
     read_sequence_proto,
     sequence_id_for,
@@ -190,7 +190,7 @@ class ObjectronFrameIndex:
             cached = (
                 paths,
                 seq,
-                _objects_by_id(seq, str(paths.annotation)),
+                objects_by_id(seq, str(paths.annotation)),
                 VideoFrames(paths.video),
             )
             self._raw_cache[ref.file] = cached

@@ -212,7 +212,7 @@ class VideoFrames:
             pass
 
 
-def _objects_by_id(seq: ann_pb2.Sequence, where: str) -> dict[int, object_pb2.Object]:
+def objects_by_id(seq: ann_pb2.Sequence, where: str) -> dict[int, object_pb2.Object]:
     out = {}
     for o in seq.objects:
         if len(o.rotation) != 9 or len(o.translation) != 3 or len(o.scale) != 3:
@@ -365,7 +365,7 @@ def iter_raw_sequence(
     category = category_from_path(paths.annotation) or (
         seq.objects[0].category if seq.objects else "unknown"
     )
-    objects = _objects_by_id(seq, str(paths.annotation))
+    objects = objects_by_id(seq, str(paths.annotation))
     geometry: list[ar_pb2.ARFrame] | None = None
     video = VideoFrames(paths.video)
     try:

@@ -117,7 +117,7 @@ def _corners_px(obj: ObjectAnnotation, sample: Sample, angle: float, stride: int
     return np.asarray(kp, dtype=np.float64) / stride
 
 
-def _to_half_keep_peaks(a: np.ndarray) -> np.ndarray:
+def to_half_keep_peaks(a: np.ndarray) -> np.ndarray:
     """float32 → float16 where only the exact peaks are 1 (the focal loss's positives)."""
     h = a.astype(np.float16)
     h[(a < 1) & (h == 1)] = np.float16(1 - 2**-11)
@@ -208,5 +208,5 @@ def build_targets(sample: Sample, cfg: ExperimentConfig) -> dict[str, np.ndarray
         t[key[:-2]] = arr[0]
     if V > 1:
         t.update(vt)
-        t["hm_hp_v"] = _to_half_keep_peaks(vt["hm_hp_v"])
+        t["hm_hp_v"] = to_half_keep_peaks(vt["hm_hp_v"])
     return t
