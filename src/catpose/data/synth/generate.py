@@ -25,6 +25,7 @@ import logging
 import math
 import multiprocessing as mp
 import os
+import sys
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -368,6 +369,17 @@ def generate_dataset(config: SynthConfig, out: str | os.PathLike, workers: int =
     return {"shards": len(jobs), "skipped": skipped, "written": len(todo), "frames": frames}
 
 
+def _start_method() -> str:
+    """``"fork"`` on Linux while this process holds no GL context (the workers then inherit the
+    imported modules and the loaded photographs instead of re-importing them: ≈ 0.7 s of CPU per
+    worker), else ``"spawn"`` (Mesa's state does not survive a fork)."""
+    from catpose.data.synth import render
+
+    if sys.platform.startswith("linux") and render._CONTEXT is None and "fork" in mp.get_all_start_methods():
+        return "fork"
+    return "spawn"
+
+
 def _run_jobs(config: SynthConfig, todo: list[ShardJob], out: Path, workers: int) -> Iterator[tuple[str, int]]:
     if not todo:
         return
@@ -376,7 +388,12 @@ def _run_jobs(config: SynthConfig, todo: list[ShardJob], out: Path, workers: int
         for job in todo:
             yield job.name, render_shard(config, job, out)
         return
-    ctx = mp.get_context("spawn")
+    method = _start_method()
+    if method == "fork":
+        from catpose.data.synth.materials import photos
+
+        photos()  # loaded once here, shared copy-on-write by the workers
+    ctx = mp.get_context(method)
     args = [(config.to_json(), j, str(out)) for j in todo]
     with ctx.Pool(min(workers, len(todo)), initializer=_worker_init, initargs=(1,)) as pool:
         yield from pool.imap_unordered(_worker_run, args)
