@@ -92,7 +92,9 @@ def run_synth(args) -> int:
             categories=cats, videos=args.videos, frames=args.frames, size=tuple(args.size), seed=args.seed,
             split_fractions=tuple(args.split), videos_per_shard=args.videos_per_shard, image_format=args.format,
             max_objects=args.max_objects, max_distractors=args.distractors, occluder_prob=args.occluder_prob,
-            sequences=args.sequences, postprocess=not args.no_postprocess, meshes=meshes)
+            sequences=args.sequences, postprocess=not args.no_postprocess, meshes=meshes,
+            annotate_distractors=args.annotate_distractors, max_clutter=args.clutter, shading=args.shading,
+            shadows=args.shadows, camera_effects=not args.no_camera_effects)
     except ValueError as exc:
         raise CatposeError(str(exc)) from exc
     log.info("synth: %s x %d videos x %d frames at %dx%d, seed %d, %d workers, %s -> %s",
@@ -155,7 +157,19 @@ def register(subparsers) -> None:
     p.add_argument("--distractors", type=int, default=2, help="up to N unannotated distractor objects [2]")
     p.add_argument("--occluder-prob", type=float, default=0.3, help="probability of an occluder [0.3]")
     p.add_argument("--sequences", action="store_true", help="also write SequenceExample shards (sequences/)")
-    p.add_argument("--no-postprocess", action="store_true", help="no blur / sensor noise")
+    p.add_argument("--no-postprocess", action="store_true", help="no camera post-processing at all")
+    p.add_argument("--no-camera-effects", action="store_true",
+                   help="only mild blur and noise (no motion blur, defocus, exposure, white balance, "
+                        "vignetting, tone curve, JPEG re-compression)")
+    p.add_argument("--annotate-distractors", action="store_true",
+                   help="annotate distractors of the nine categories as instances of their own category "
+                        "(hard negatives become positives for a multi-category model)")
+    p.add_argument("--clutter", type=int, default=3, help="up to N unannotated clutter objects of none of "
+                   "the nine categories [3]")
+    p.add_argument("--shading", choices=("pbr", "phong"), default="pbr",
+                   help="GGX + Fresnel + environment light, or the older Blinn-Phong [pbr]")
+    p.add_argument("--shadows", choices=("map", "footprint"), default="map",
+                   help="shadow-mapped soft shadows, or analytic ground footprints [map]")
     p.add_argument("--overwrite", action="store_true", help="replace a dataset made with another config")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--mesh", action="append", help="your own mesh (.obj/.glb/.ply), repeatable")

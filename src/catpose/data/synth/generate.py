@@ -80,8 +80,17 @@ class SynthConfig:
         max_distractors: up to this many unannotated objects of other categories.
         occluder_prob: probability of an occluder per video.
         sequences: also write SequenceExample shards (one video per record).
-        postprocess: mild blur and sensor noise.
+        postprocess: camera post-processing (blur, noise; with ``camera_effects`` the phone
+            pipeline).
         meshes: user meshes that replace the procedural family of their category.
+        annotate_distractors: distractors (and occluders) of the nine categories are annotated
+            instances of their own category (for multi-category training); off by default so
+            that a category's shards hold only that category.
+        max_clutter: up to this many unannotated clutter objects of none of the nine categories.
+        shading: ``"pbr"`` or ``"phong"`` (:class:`~catpose.data.synth.scene.SceneOptions`).
+        shadows: ``"map"`` or ``"footprint"``.
+        camera_effects: motion blur, defocus, exposure, white balance, vignetting, tone, noise
+            and JPEG re-compression (with ``postprocess``).
     """
 
     categories: tuple[str, ...] = CATEGORIES
@@ -98,8 +107,19 @@ class SynthConfig:
     sequences: bool = False
     postprocess: bool = True
     meshes: tuple[UserMesh, ...] = field(default_factory=tuple)
+    annotate_distractors: bool = False
+    max_clutter: int = 3
+    shading: str = "pbr"
+    shadows: str = "map"
+    camera_effects: bool = True
 
     def __post_init__(self) -> None:
+        if self.shading not in ("pbr", "phong"):
+            raise ValueError(f"shading: expected 'pbr' or 'phong', got {self.shading!r}")
+        if self.shadows not in ("map", "footprint"):
+            raise ValueError(f"shadows: expected 'map' or 'footprint', got {self.shadows!r}")
+        if not 0 <= self.max_clutter <= 16:
+            raise ValueError(f"max_clutter: expected 0..16, got {self.max_clutter}")
         bad = [c for c in self.categories if c not in CATEGORIES]
         if bad or not self.categories:
             raise ValueError(f"categories: unknown {bad or '(none given)'}; expected some of {', '.join(CATEGORIES)} or 'all'")
@@ -230,7 +250,9 @@ def plan(config: SynthConfig) -> list[ShardJob]:
 
 
 def _scene_options(config: SynthConfig) -> SceneOptions:
-    return SceneOptions(max_distractors=config.max_distractors, occluder_prob=config.occluder_prob)
+    return SceneOptions(max_distractors=config.max_distractors, occluder_prob=config.occluder_prob,
+                        shading=config.shading, shadows=config.shadows, max_clutter=config.max_clutter,
+                        annotate_distractors=config.annotate_distractors, camera_effects=config.camera_effects)
 
 
 def render_video_job(config: SynthConfig, job: VideoJob) -> list[Sample]:

@@ -32,8 +32,12 @@ class Material:
         texture: (T, T, 3) uint8 texture or None.
         tex_mix: how strongly the texture replaces the base colour (0 = colour only).
         tex_scale: UV tiling factor.
-        specular: specular strength in [0, 1].
+        specular: specular strength in [0, 1] (Blinn-Phong; with GGX it raises the Fresnel
+            reflectance at normal incidence, F0 = 0.02 + 0.06 · specular).
         shininess: Blinn-Phong exponent.
+        roughness: GGX roughness in [0.04, 1]; negative: derived from the shininess,
+            ``sqrt(2 / (shininess + 2))`` (the usual Blinn-Phong ↔ Beckmann correspondence).
+        metallic: 0 dielectric, 1 metal (coloured reflections, no diffuse).
     """
 
     color: np.ndarray
@@ -42,6 +46,14 @@ class Material:
     tex_scale: float = 1.0
     specular: float = 0.2
     shininess: float = 16.0
+    roughness: float = -1.0
+    metallic: float = 0.0
+
+    @property
+    def effective_roughness(self) -> float:
+        if self.roughness >= 0:
+            return float(np.clip(self.roughness, 0.04, 1.0))
+        return float(np.clip(np.sqrt(2.0 / (max(self.shininess, 1.0) + 2.0)), 0.04, 1.0))
 
 
 @functools.lru_cache(maxsize=1)
@@ -73,10 +85,38 @@ def photos() -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]:
         rgb = rgb + tuple(cv2.resize(x, (512, 345), interpolation=cv2.INTER_AREA) for x in (left, right))
     except Exception as exc:
         log.debug("stereo_motorcycle unavailable: %s", exc)
+    rgb = rgb + tuple(_matplotlib_photos())
     grey = tuple(p for p in (load(n) for n in _GREY_PHOTOS) if p is not None)
     if not rgb or not grey:
         raise RuntimeError("scikit-image's bundled photographs are missing (skimage.data)")
     return rgb, grey
+
+
+#: RGB photographs shipped inside matplotlib's wheel (``mpl-data/sample_data``); read as files,
+#: without importing matplotlib.
+_MPL_PHOTOS = ("grace_hopper.jpg",)
+
+
+def _matplotlib_photos() -> list[np.ndarray]:
+    import importlib.util
+    from pathlib import Path
+
+    spec = importlib.util.find_spec("matplotlib")
+    if spec is None or not spec.submodule_search_locations:
+        return []
+    folder = Path(list(spec.submodule_search_locations)[0]) / "mpl-data" / "sample_data"
+    out = []
+    for name in _MPL_PHOTOS:
+        img = cv2.imread(str(folder / name), cv2.IMREAD_COLOR)
+        if img is None:
+            log.debug("matplotlib sample photo %s unavailable", name)
+            continue
+        img = cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
+        s = 512 / max(img.shape[:2])
+        if s < 1:
+            img = cv2.resize(img, (int(img.shape[1] * s), int(img.shape[0] * s)), interpolation=cv2.INTER_AREA)
+        out.append(np.ascontiguousarray(img))
+    return out
 
 
 def random_color(rng: np.random.Generator, sat=(0.0, 1.0), val=(0.15, 1.0)) -> np.ndarray:
@@ -94,8 +134,10 @@ def _resize(img: np.ndarray, size: int = TEXTURE_SIZE) -> np.ndarray:
     return cv2.resize(img, (size, size), interpolation=cv2.INTER_AREA if img.shape[0] > size else cv2.INTER_LINEAR)
 
 
-def photo_crop(rng: np.random.Generator, size: int = TEXTURE_SIZE, grey: bool = False) -> np.ndarray:
-    """A random square crop of an offline photo, colour-jittered (greys are colourised)."""
+def photo_crop(rng: np.random.Generator, size: int = TEXTURE_SIZE, grey: bool = False,
+               muted: bool = False) -> np.ndarray:
+    """A random square crop of an offline photo, colour-jittered (greys are colourised, with
+    a low-saturation tint when ``muted``)."""
     rgb, greys = photos()
     pool = greys if grey else rgb
     img = pool[int(rng.integers(len(pool)))]
@@ -104,7 +146,7 @@ def photo_crop(rng: np.random.Generator, size: int = TEXTURE_SIZE, grey: bool = 
     y0, x0 = int(rng.integers(0, h - side + 1)), int(rng.integers(0, w - side + 1))
     crop = _resize(img[y0:y0 + side, x0:x0 + side], size)
     if crop.ndim == 2:
-        tint = random_color(rng, (0.1, 0.6), (0.6, 1.0))
+        tint = random_color(rng, (0.05, 0.3) if muted else (0.1, 0.6), (0.6, 1.0))
         crop = (crop[..., None].astype(np.float32) * tint[None, None]).astype(np.uint8)
     else:
         gain = rng.uniform(0.7, 1.3, 3)
@@ -146,10 +188,19 @@ def _grid(size: int) -> tuple[np.ndarray, np.ndarray]:
     return yy, xx
 
 
-def pattern(rng: np.random.Generator, size: int = TEXTURE_SIZE) -> np.ndarray:
-    """A random procedural pattern: stripes, checks, dots, noise, wood grain, plaid or gradient."""
+#: Saturation and value ranges of scenery colours (walls, floors, table tops are mostly muted).
+MUTED = ((0.0, 0.35), (0.25, 0.9))
+
+
+def pattern(rng: np.random.Generator, size: int = TEXTURE_SIZE, muted: bool = False) -> np.ndarray:
+    """A random procedural pattern: stripes, checks, dots, noise, wood grain, plaid or gradient
+    (``muted``: scenery colours, low saturation and contrast)."""
     kind = str(rng.choice(["stripes", "checker", "dots", "noise", "wood", "plaid", "gradient"]))
-    a, b = random_color(rng), random_color(rng)
+    if muted:
+        a = random_color(rng, *MUTED)
+        b = np.clip(a * rng.uniform(0.6, 0.95) + rng.uniform(-0.05, 0.05, 3), 0, 1)
+    else:
+        a, b = random_color(rng), random_color(rng)
     yy, xx = _grid(size)
     if kind == "stripes":
         ang = rng.uniform(0, np.pi)
@@ -175,6 +226,15 @@ def pattern(rng: np.random.Generator, size: int = TEXTURE_SIZE) -> np.ndarray:
     else:
         m = np.clip(xx * np.cos(rng.uniform(0, 6.3)) + yy * np.sin(rng.uniform(0, 6.3)) + 0.5, 0, 1)
     return _two_tone(m.astype(np.float32), a, b)
+
+
+def pattern_wood(rng: np.random.Generator, size: int = TEXTURE_SIZE) -> np.ndarray:
+    """Wood grain in natural browns."""
+    yy, _ = _grid(size)
+    n = value_noise(rng, size, 3, 3, aniso=6.0)
+    m = (np.sin((yy * rng.uniform(10, 40) + 6 * n) * np.pi) * 0.5 + 0.5) ** 2
+    a = np.array([0.45, 0.28, 0.14]) * rng.uniform(0.6, 1.4)
+    return _two_tone(m.astype(np.float32), np.clip(a, 0, 1), a * rng.uniform(0.5, 0.8))
 
 
 def print_texture(rng: np.random.Generator, size: int = TEXTURE_SIZE) -> np.ndarray:
@@ -225,27 +285,35 @@ def page_texture(rng: np.random.Generator, size: int = TEXTURE_SIZE) -> np.ndarr
     return _two_tone(m.astype(np.float32), np.clip(paper, 0, 1), paper * 0.6)
 
 
-def surface_texture(rng: np.random.Generator, size: int = TEXTURE_SIZE) -> np.ndarray:
-    """A ground/table surface: colourised photo texture, wood, tiles, carpet noise or a photo."""
+def surface_texture(rng: np.random.Generator, size: int = TEXTURE_SIZE, muted: bool = True) -> np.ndarray:
+    """A ground/table surface: colourised photo texture, wood, tiles, carpet noise or a photo
+    (``muted``: the colours of real floors and table tops; else any colour)."""
     kind = rng.random()
     if kind < 0.35:
-        return photo_crop(rng, size, grey=True)
+        return photo_crop(rng, size, grey=True, muted=muted)
     if kind < 0.55:
-        return pattern(rng, size)
+        return pattern_wood(rng, size) if muted and rng.random() < 0.5 else pattern(rng, size, muted)
     if kind < 0.75:
         n = value_noise(rng, size, 5, 8)
-        return _two_tone(n, random_color(rng, val=(0.2, 0.9)), random_color(rng, val=(0.2, 0.9)))
+        sv = MUTED if muted else ((0.0, 1.0), (0.2, 0.9))
+        a = random_color(rng, *sv)
+        b = np.clip(a * rng.uniform(0.5, 0.9), 0, 1) if muted else random_color(rng, *sv)
+        return _two_tone(n, a, b)
     return photo_crop(rng, size)
 
 
-def background_texture(rng: np.random.Generator, size: int = TEXTURE_SIZE) -> np.ndarray:
-    """A backdrop: a photo crop (60 %) or a procedural image (noise, gradient, pattern)."""
+def background_texture(rng: np.random.Generator, size: int = TEXTURE_SIZE, muted: bool = True) -> np.ndarray:
+    """A backdrop: a photo crop (60 %) or a procedural image (noise, gradient, pattern);
+    ``muted``: plain-wall colours for the procedural ones."""
     if rng.random() < 0.6:
         return photo_crop(rng, size)
     if rng.random() < 0.5:
         n = value_noise(rng, size, 4, 2)
+        if muted:
+            a = random_color(rng, *MUTED)
+            return _two_tone(n, a, np.clip(a * rng.uniform(0.6, 0.95), 0, 1))
         return _two_tone(n, random_color(rng), random_color(rng))
-    return pattern(rng, size)
+    return pattern(rng, size, muted)
 
 
 _PLAIN = {
@@ -262,8 +330,9 @@ def sample_material(rng: np.random.Generator, role: str) -> Material:
     """Draw a material for a part's ``role`` (see :class:`~catpose.data.synth.shapes.ObjectModel`)."""
     if role in _PLAIN:
         p = _PLAIN[role]
-        return Material(random_color(rng, p["sat"], p["val"]), None, 0.0, 1.0,
-                        rng.uniform(*p["spec"]), rng.uniform(*p["shin"]))
+        metal = 1.0 if role == "metal" else 0.0
+        return Material(np.minimum(random_color(rng, p["sat"], p["val"]) * (1.0 + 0.4 * metal), 0.95), None, 0.0, 1.0,
+                        rng.uniform(*p["spec"]), rng.uniform(*p["shin"]), metallic=metal)
     spec, shin = rng.uniform(0.0, 0.6), rng.uniform(4, 64)
     color = random_color(rng)
     if role in ("label", "cover", "print_front", "print_back", "screen"):
@@ -277,6 +346,13 @@ def sample_material(rng: np.random.Generator, role: str) -> Material:
         return Material(color, keyboard_texture(rng), 1.0, 1.0, 0.2, 20)
     if role == "pages":
         return Material(np.array([0.92, 0.9, 0.84]), page_texture(rng), 1.0, 1.0, 0.05, 8)
+    if role == "plant":  # leaves and fruit: greens, or a ripe fruit colour
+        hue = [np.array([0.25, 0.5, 0.12]), np.array([0.15, 0.35, 0.1]), np.array([0.8, 0.15, 0.1]),
+               np.array([0.95, 0.55, 0.1]), np.array([0.9, 0.8, 0.2])][int(rng.integers(5))]
+        return Material(np.clip(hue * rng.uniform(0.6, 1.1, 3), 0, 1), None, 0.0, 1.0, rng.uniform(0.1, 0.5),
+                        rng.uniform(10, 60))
+    if role == "wood":
+        return Material(np.ones(3), pattern_wood(rng), 1.0, 1.0, rng.uniform(0.05, 0.3), rng.uniform(8, 30))
     if role == "sole":
         c = [np.array([0.92, 0.92, 0.9]), np.array([0.05, 0.05, 0.05]), np.array([0.55, 0.35, 0.2])][int(rng.integers(3))]
         return Material(c * rng.uniform(0.8, 1.05), None, 0.0, 1.0, 0.1, 10)

@@ -314,3 +314,13 @@ def loft(rings: np.ndarray, material: int = 0, close_ends: bool = True) -> Mesh:
             faces = np.stack([np.zeros(s, int), 1 + i, 1 + (i + 1) % s], -1)
             parts.append(make_mesh(verts, faces, np.full((s + 1, 2), 0.5), material))
     return merge(parts)
+
+
+def sphere(radius: float, material: int = 0, segments: int = 24, rings: int = 12,
+           squash: float = 1.0) -> Mesh:
+    """A sphere (an ellipsoid with ``squash`` ≠ 1: height / width) resting on y = 0."""
+    phi = np.linspace(0.0, np.pi, rings + 1)
+    r = radius * np.sin(phi)
+    y = radius * squash * (1.0 - np.cos(phi))
+    r[0] = r[-1] = 0.0
+    return lathe(r, y, material, segments)

@@ -27,6 +27,8 @@ log = logging.getLogger(__name__)
 
 MAX_MATERIALS = 8
 MAX_CASTERS = 8
+#: Side of the key light's shadow map (texels), rendered once per scene.
+SHADOW_MAP_SIZE = 1024
 #: GL eye frame (x right, y up, z backward) from the OpenCV camera frame.
 GL_FROM_CV = np.diag([1.0, -1.0, -1.0, 1.0])
 
@@ -105,17 +107,27 @@ _FRAGMENT = """
 uniform vec3 u_color[8];
 uniform float u_spec[8];
 uniform float u_shin[8];
+uniform float u_rough[8];
+uniform float u_metal[8];
 uniform float u_texmix[8];
 uniform float u_layer[8];
 uniform float u_texscale[8];
 uniform sampler2DArray u_tex;
+uniform sampler2DShadow u_shadow;
+uniform mat4 u_light_vp;     // world -> light clip space (orthographic), z in [-1, 1]
+uniform float u_pcf;         // PCF tap offset in shadow-map uv (soft shadow penumbra)
+uniform float u_nbias;       // normal-offset bias (world metres)
 uniform vec3 u_light_dir;
 uniform vec3 u_light_color;
 uniform vec3 u_fill_dir;
 uniform vec3 u_fill_color;
 uniform vec3 u_ambient;
+uniform vec3 u_env_sky;      // environment tint above the horizon (from the backdrop photo)
+uniform vec3 u_env_ground;   // ... and below it (from the ground texture)
 uniform vec3 u_eye;
 const int u_mode = MODE;     // 0 lit, 1 unlit (backdrop), 2 ground (lit + soft shadows)
+const int u_pbr = PBR;       // 1: GGX + Schlick Fresnel + environment light; 0: Blinn-Phong
+const int u_smap = SMAP;     // 1: shadow map (objects cast on everything); 0: ground footprints
 uniform float u_objid;
 uniform int u_ncast;
 uniform vec4 u_cast[8];      // centre x, centre z, half x, half z (world)
@@ -131,6 +143,23 @@ float footprint(vec2 p, int i) {
     vec2 q = vec2(u_cast2[i].x * d.x - u_cast2[i].y * d.y, u_cast2[i].y * d.x + u_cast2[i].x * d.y);
     vec2 e = abs(q) - u_cast[i].zw;
     return length(max(e, 0.0)) + min(max(e.x, e.y), 0.0);
+}
+
+float shadow_pcf(vec3 p, vec3 n) {
+    vec4 c = u_light_vp * vec4(p + n * u_nbias, 1.0);
+    vec3 q = c.xyz * 0.5 + 0.5;
+    if (q.x <= 0.0 || q.x >= 1.0 || q.y <= 0.0 || q.y >= 1.0 || q.z >= 1.0) return 1.0;
+    float z = q.z - 0.002;
+    // 8 bilinear (2x2) compare taps on two rings, rotated per pixel (interleaved gradient
+    // noise): a smooth penumbra without the ghost copies of a fixed pattern.
+    float a = 6.2831853 * fract(52.9829189 * fract(dot(gl_FragCoord.xy, vec2(0.06711056, 0.00583715))));
+    vec2 d1 = u_pcf * vec2(cos(a), sin(a));
+    vec2 d2 = 0.45 * vec2(-d1.y, d1.x) + 0.45 * d1;
+    float s = texture(u_shadow, vec3(q.xy + d1, z)) + texture(u_shadow, vec3(q.xy - d1, z));
+    s += texture(u_shadow, vec3(q.xy + vec2(-d1.y, d1.x), z)) + texture(u_shadow, vec3(q.xy - vec2(-d1.y, d1.x), z));
+    s += texture(u_shadow, vec3(q.xy + d2, z)) + texture(u_shadow, vec3(q.xy - d2, z));
+    s += texture(u_shadow, vec3(q.xy + vec2(-d2.y, d2.x), z)) + texture(u_shadow, vec3(q.xy - vec2(-d2.y, d2.x), z));
+    return 0.125 * s;
 }
 
 void main() {
@@ -151,31 +180,61 @@ void main() {
     vec3 L = normalize(u_light_dir);
     float lit = 1.0;
     float ao = 1.0;
+    if (u_smap == 1) lit = shadow_pcf(v_world, n);
     if (u_mode == 2) {
         vec2 shift = L.xz / max(L.y, 0.2);
         for (int i = 0; i < u_ncast; ++i) {
             float h = u_cast2[i].z;
             float reach = length(u_cast[i].zw) + h * (length(shift) + 0.25) + 0.05;
             if (length(v_world.xz - u_cast[i].xy) > reach) continue;  // far from this caster
-            float occ = 0.0;
-            for (int k = 0; k < 3; ++k) {
-                float y = h * (0.15 + 0.35 * float(k));
-                vec2 p = v_world.xz + shift * y;
-                float d = footprint(p, i);
-                float soft = 0.01 + 0.08 * y;
-                occ = max(occ, 1.0 - smoothstep(-soft, soft, d));
+            if (u_smap == 0) {
+                float occ = 0.0;
+                for (int k = 0; k < 3; ++k) {
+                    float y = h * (0.15 + 0.35 * float(k));
+                    vec2 p = v_world.xz + shift * y;
+                    float d = footprint(p, i);
+                    float soft = 0.01 + 0.08 * y;
+                    occ = max(occ, 1.0 - smoothstep(-soft, soft, d));
+                }
+                lit *= 1.0 - u_cast2[i].w * occ;
             }
-            lit *= 1.0 - u_cast2[i].w * occ;
+            // Contact shadow: ambient occlusion darkening the ground around the footprint.
             float d0 = footprint(v_world.xz, i);
             ao *= 1.0 - 0.45 * u_cast2[i].w * (1.0 - smoothstep(0.0, 0.03 + 0.2 * h, d0));
         }
     }
     float ndl = max(dot(n, L), 0.0);
-    vec3 H = normalize(L + V);
-    float sp = u_spec[m] * pow(max(dot(n, H), 0.0), u_shin[m]);
-    vec3 amb = u_ambient * (0.8 + 0.2 * n.y) * ao;
     vec3 fill = u_fill_color * max(dot(n, normalize(u_fill_dir)), 0.0);
-    vec3 col = base * (amb + fill + u_light_color * ndl * lit) + u_light_color * sp * lit;
+    vec3 col;
+    if (u_pbr == 1) {
+        float r = clamp(u_rough[m], 0.04, 1.0);
+        float a2 = r * r * r * r;
+        vec3 H = normalize(L + V);
+        float ndh = max(dot(n, H), 0.0);
+        float ndv = max(dot(n, V), 1e-3);
+        float vdh = max(dot(V, H), 0.0);
+        float dd = ndh * ndh * (a2 - 1.0) + 1.0;
+        float D = a2 / (3.14159265 * dd * dd);
+        float k = (r + 1.0) * (r + 1.0) / 8.0;
+        float G = ndv / (ndv * (1.0 - k) + k) * ndl / (ndl * (1.0 - k) + k);
+        vec3 F0 = mix(vec3(0.02 + 0.06 * u_spec[m]), base, u_metal[m]);
+        vec3 F = F0 + (1.0 - F0) * pow(1.0 - vdh, 5.0);
+        vec3 spec = D * G * F / (4.0 * ndv * max(ndl, 1e-3) + 1e-4);
+        vec3 kd = (1.0 - F) * (1.0 - u_metal[m]);
+        vec3 env = mix(u_env_ground, u_env_sky, 0.5 + 0.5 * n.y);
+        vec3 R = reflect(-V, n);
+        vec3 env_r = mix(u_env_ground, u_env_sky, smoothstep(-0.3, 0.3, R.y));
+        vec3 Fv = F0 + (max(vec3(1.0 - r), F0) - F0) * pow(1.0 - ndv, 5.0);
+        vec3 amb = u_ambient * env * ao;
+        col = kd * base * (amb + fill + u_light_color * ndl * lit)
+            + u_light_color * spec * ndl * lit
+            + u_ambient * env_r * Fv * (1.0 - 0.7 * r) * ao;
+    } else {
+        vec3 H = normalize(L + V);
+        float sp = u_spec[m] * pow(max(dot(n, H), 0.0), u_shin[m]);
+        vec3 amb = u_ambient * (0.8 + 0.2 * n.y) * ao;
+        col = base * (amb + fill + u_light_color * ndl * lit) + u_light_color * sp * lit;
+    }
     f_color = vec4(col, fid);
 }
 """
@@ -216,8 +275,22 @@ class Drawable:
 
 @dataclass(frozen=True)
 class Lighting:
-    """A directional key light (casting the soft ground shadows), an optional unshadowed fill
-    light and hemispheric ambient; directions point towards the lights (world)."""
+    """A directional key light (casting the shadows), an optional unshadowed fill light and
+    hemispheric ambient; directions point towards the lights (world).
+
+    Attributes:
+        pbr: GGX microfacet specular with Schlick Fresnel, per-material roughness / metalness,
+            and an environment light (hemispheric ambient and a blurred reflection) tinted by
+            the mean colours of the backdrop (above the horizon) and the ground (below);
+            ``False``: the older Blinn-Phong model with a neutral ambient.
+        env_mix: how strongly the environment colours tint the ambient (0 = neutral, 1 = the
+            photos' own hue).
+        shadow_map: every object casts a shadow-mapped (PCF-filtered) shadow on every lit
+            surface, itself and the other objects included; ``False``: analytic soft footprints
+            on the ground only. Contact shadows (ground darkening round each footprint) are
+            drawn either way.
+        shadow_softness: penumbra half-width of the shadow-map filter, metres.
+    """
 
     direction: np.ndarray
     color: np.ndarray
@@ -225,6 +298,10 @@ class Lighting:
     backdrop_gain: float = 1.0
     fill_direction: np.ndarray = field(default_factory=lambda: np.array([0.0, 1.0, 0.0]))
     fill_color: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    pbr: bool = False
+    env_mix: float = 0.0
+    shadow_map: bool = False
+    shadow_softness: float = 0.01
 
 
 @dataclass(frozen=True)
@@ -254,6 +331,34 @@ def projection_from_intrinsics(camera: Camera, near: float, far: float) -> np.nd
     P[2, 3] = -2 * far * near / (far - near)
     P[3, 2] = -1.0
     return P
+
+
+def _environment_tints(drawables: Sequence[Drawable], mix: float) -> tuple[np.ndarray, np.ndarray]:
+    """(sky, ground) (3,) tints of the environment light: the mean colour of the unlit
+    backdrop's texture and of the ground's, normalised to mean 1 (the lighting's ambient sets
+    the intensity; a dim photo still tints, never blacks out) and blended with white by ``mix``;
+    the ground bounce is 0.6x as bright."""
+    def mean_color(mode: str) -> np.ndarray:
+        cols = []
+        for d in drawables:
+            if d.mode != mode:
+                continue
+            for mt in d.materials:
+                c = np.asarray(mt.color, float)
+                if mt.texture is not None:
+                    t = mt.texture.reshape(-1, 3)[::7].mean(0) / 255.0
+                    c = (1 - mt.tex_mix) * c + mt.tex_mix * t
+                cols.append(c)
+        if not cols:
+            return np.ones(3)
+        c = np.mean(cols, axis=0)
+        return np.clip(c / max(float(c.mean()), 0.08), 0.0, 2.0)
+
+    sky = (1 - mix) + mix * mean_color("unlit")
+    ground = 0.6 * ((1 - mix) + mix * mean_color("ground"))
+    if mix == 0.0:
+        ground = np.ones(3)
+    return sky, ground
 
 
 def _set(prog, name: str, value) -> None:
@@ -300,10 +405,13 @@ class GLRenderer:
     def __init__(self, threads: int | None = None) -> None:
         self.ctx = get_context(threads)
         self.pid = os.getpid()
-        # One program per mode, so that llvmpipe compiles the mode's code path alone.
-        self.progs = {mode: self.ctx.program(vertex_shader=_VERTEX,
-                                             fragment_shader=_FRAGMENT.replace("MODE", str(mode)))
-                      for mode in (0, 1, 2)}
+        # One program per (mode, shading model, shadow technique), compiled on first use, so that
+        # llvmpipe compiles each code path alone.
+        self._progs: dict[tuple[int, int, int], object] = {}
+        self._smap_tex = None
+        self._smap_fbo = None
+        self._light_vp = np.eye(4)
+        self._env = (np.ones(3), np.ones(3))
         self.id_prog = self.ctx.program(vertex_shader=_ID_VERTEX, fragment_shader=_ID_FRAGMENT)
         self._fbos: dict = {}
         self._scene: list = []
@@ -312,6 +420,67 @@ class GLRenderer:
         self._casters: tuple[ShadowCaster, ...] = ()
 
     # ------------------------------------------------------------ resources
+    def _program(self, mode: int, pbr: bool, smap: bool):
+        key = (mode, int(pbr), int(smap))
+        if key not in self._progs:
+            frag = _FRAGMENT.replace("MODE", str(mode)).replace("PBR", str(key[1])).replace("SMAP", str(key[2]))
+            self._progs[key] = self.ctx.program(vertex_shader=_VERTEX, fragment_shader=frag)
+        return self._progs[key]
+
+    def _shadow_target(self):
+        if self._smap_tex is None:
+            import moderngl
+
+            self._smap_tex = self.ctx.depth_texture((SHADOW_MAP_SIZE, SHADOW_MAP_SIZE))
+            self._smap_tex.compare_func = "<="
+            self._smap_tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
+            self._smap_tex.repeat_x = self._smap_tex.repeat_y = False
+            self._smap_fbo = self.ctx.framebuffer(depth_attachment=self._smap_tex)
+        return self._smap_fbo
+
+    def _render_shadow_map(self, lighting: Lighting) -> None:
+        """Depth of every object (id ≥ 1) seen from the key light (orthographic), once per scene:
+        the scene is static, so the map serves every frame of the video."""
+        import moderngl
+
+        objs = [it for it in self._scene if it["id"] > 0]
+        pts = []
+        for it in objs:
+            lo, hi = it["bounds"]
+            corners = np.array([[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+            pts.append((corners @ it["T"].T)[:, :3])
+        if not pts:
+            self._light_vp = np.eye(4)
+            return
+        P = np.concatenate(pts)
+        center = (P.min(0) + P.max(0)) / 2
+        radius = float(np.linalg.norm(P - center, axis=1).max()) * 1.05 + 0.05
+        Ld = np.asarray(lighting.direction, float)
+        Ld = Ld / np.linalg.norm(Ld)
+        eye = center + Ld * (radius + 0.5)
+        fwd = -Ld
+        up = np.array([0.0, 0.0, 1.0]) if abs(fwd[1]) > 0.99 else np.array([0.0, 1.0, 0.0])
+        right = np.cross(fwd, up)
+        right /= np.linalg.norm(right)
+        up = np.cross(right, fwd)
+        view = np.eye(4)
+        view[0, :3], view[1, :3], view[2, :3] = right, up, -fwd
+        view[:3, 3] = -view[:3, :3] @ eye
+        near, far = 0.01, 2 * radius + 1.0
+        proj = np.diag([1 / radius, 1 / radius, -2 / (far - near), 1.0])
+        proj[2, 3] = -(far + near) / (far - near)
+        self._light_vp = proj @ view
+        fbo = self._shadow_target()
+        fbo.use()
+        self.ctx.enable(moderngl.DEPTH_TEST)
+        fbo.clear(depth=1.0)
+        for it in objs:
+            self.id_prog["u_mvp"].write(_f4(self._light_vp @ it["T"]))
+            self.id_prog["u_objid"].value = float(it["id"])
+            it["id_vao"].render(moderngl.TRIANGLES)
+        self._pcf = float(lighting.shadow_softness / radius / 2)
+        self._nbias = float(2.5 * 2 * radius / SHADOW_MAP_SIZE)
+
     def _fbo(self, size: tuple[int, int], with_color: bool):
         key = (size, with_color)
         if key not in self._fbos:
@@ -360,7 +529,8 @@ class GLRenderer:
             vbo = self.ctx.buffer(np.ascontiguousarray(verts, dtype=np.float32).tobytes())
             ibo = self.ctx.buffer(np.ascontiguousarray(m.faces, dtype=np.int32).tobytes())
             mode = {"lit": 0, "unlit": 1, "ground": 2}[d.mode]
-            vao = _vertex_array(self.ctx, self.progs[mode], vbo, ibo)
+            prog = self._program(mode, lighting.pbr, lighting.shadow_map and mode != 1)
+            vao = _vertex_array(self.ctx, prog, vbo, ibo)
             id_vao = self.ctx.vertex_array(self.id_prog, [(vbo, "3f 24x", "in_pos")], index_buffer=ibo,
                                            index_element_size=4)
             mats = list(d.materials) + [Material(np.ones(3))] * (MAX_MATERIALS - len(d.materials))
@@ -368,15 +538,21 @@ class GLRenderer:
                 "u_color": np.array([mt.color for mt in mats], np.float32).tobytes(),
                 "u_spec": np.array([mt.specular for mt in mats], np.float32).tobytes(),
                 "u_shin": np.array([max(mt.shininess, 1.0) for mt in mats], np.float32).tobytes(),
+                "u_rough": np.array([mt.effective_roughness for mt in mats], np.float32).tobytes(),
+                "u_metal": np.array([mt.metallic for mt in mats], np.float32).tobytes(),
                 "u_texmix": np.array([mt.tex_mix for mt in mats], np.float32).tobytes(),
                 "u_layer": np.array([layers[id(mt.texture)] if mt.texture is not None else -1.0 for mt in mats],
                                     np.float32).tobytes(),
                 "u_texscale": np.array([mt.tex_scale for mt in mats], np.float32).tobytes(),
             }
-            self._scene.append(dict(vao=vao, id_vao=id_vao, vbo=vbo, ibo=ibo, uniforms=uniforms, mode=mode,
+            self._scene.append(dict(vao=vao, id_vao=id_vao, vbo=vbo, ibo=ibo, uniforms=uniforms, mode=mode, prog=prog,
+                                    bounds=(m.positions.min(0), m.positions.max(0)),
                                     T=np.asarray(d.T_world_from_obj, np.float64), id=int(d.object_id)))
         self._lighting = lighting
         self._casters = tuple(casters)[:MAX_CASTERS]
+        self._env = _environment_tints(drawables, lighting.env_mix if lighting.pbr else 0.0)
+        if lighting.shadow_map:
+            self._render_shadow_map(lighting)
 
     # ------------------------------------------------------------ drawing
     def _set_frame_uniforms(self, T_cv_from_world: np.ndarray) -> None:
@@ -394,14 +570,20 @@ class GLRenderer:
             "u_fill_color": tuple(np.asarray(lt.fill_color, float)),
             "u_eye": tuple(eye),
             "u_tex": 0,
+            "u_shadow": 1,
             "u_ncast": len(self._casters),
+            "u_env_sky": tuple(self._env[0]),
+            "u_env_ground": tuple(self._env[1]),
         }
-        for mode, p in self.progs.items():
+        if lt.shadow_map:
+            values.update(u_pcf=getattr(self, "_pcf", 0.0), u_nbias=getattr(self, "_nbias", 0.0))
+        for (mode, _, _), p in self._progs.items():
             for name, v in values.items():
                 _set(p, name, v)
             _set(p, "u_ambient", (lt.backdrop_gain,) * 3 if mode == 1 else tuple(np.asarray(lt.ambient, float)))
             _write(p, "u_cast", cast.tobytes())
             _write(p, "u_cast2", cast2.tobytes())
+            _write(p, "u_light_vp", _f4(self._light_vp))
 
     def render(self, camera: Camera, T_cv_from_world: np.ndarray, near: float = 0.02,
                far: float = 60.0) -> tuple[np.ndarray, np.ndarray]:
@@ -425,8 +607,10 @@ class GLRenderer:
         VP = projection_from_intrinsics(camera, near, far) @ GL_FROM_CV @ T_cv_from_world
         self._set_frame_uniforms(T_cv_from_world)
         self._tex.use(0)
+        if self._lighting.shadow_map and self._smap_tex is not None:
+            self._smap_tex.use(1)
         for item in self._scene:
-            p = self.progs[item["mode"]]
+            p = item["prog"]
             for k, v in item["uniforms"].items():
                 _write(p, k, v)
             _write(p, "u_mvp", _f4(VP @ item["T"]))

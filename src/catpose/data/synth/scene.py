@@ -127,29 +127,66 @@ class SceneOptions:
         table_prob: probability that the objects stand on a table (its top is the ground plane,
             y = 0) above a floor, instead of on an unbounded ground.
         fill: range of the image fraction the target group spans.
-        elevation_deg: range of the mean camera elevation.
+        elevation_deg: range of the mean camera elevation (Objectron: 0–70°).
+        shading: ``"pbr"`` (GGX + Fresnel, per-material roughness, environment light tinted by
+            the backdrop and ground photos) or ``"phong"`` (the older Blinn-Phong).
+        shadows: ``"map"`` (a PCF-filtered shadow map of the key light: objects shadow the
+            ground, each other and themselves, with a per-video penumbra) or ``"footprint"``
+            (analytic soft shadows on the ground only). Contact shadows are drawn either way.
+        max_clutter: up to this many unannotated household-like clutter objects that belong
+            to none of the nine categories (plates, bowls, fruit, cans, vases, lamps, plant
+            pots, remote controls, boxes, …).
+        annotate_distractors: annotate the distractors of the nine categories as instances of
+            their own category (hard negatives for one category are then positives for a
+            multi-category model); clutter and occluders stay unannotated.
+        object_occluders: an occluder is a clutter object or an object of another category
+            half of the time (otherwise a plain box or cylinder).
+        camera_effects: with post-processing on, the phone-camera pipeline (motion blur along
+            the camera path, defocus, exposure and white balance, vignetting, tone curve,
+            noise, JPEG re-compression; see ``video._PhoneCamera``); ``False``: mild blur and
+            noise only.
+        muted_scenery: floors, table tops and procedural walls in the low-saturation colours
+            of real rooms (wood, tiles, carpet, plaster); ``False``: any colour.
     """
 
     max_distractors: int = 2
     occluder_prob: float = 0.3
     table_prob: float = 0.4
-    fill: tuple[float, float] = (0.45, 0.85)
-    elevation_deg: tuple[float, float] = (8.0, 60.0)
+    fill: tuple[float, float] = (0.4, 0.85)
+    elevation_deg: tuple[float, float] = (3.0, 70.0)
+    shading: str = "pbr"
+    shadows: str = "map"
+    max_clutter: int = 3
+    annotate_distractors: bool = False
+    object_occluders: bool = True
+    muted_scenery: bool = True
+    camera_effects: bool = True
+
+    def __post_init__(self) -> None:
+        if self.shading not in ("pbr", "phong"):
+            raise ValueError(f"SceneOptions.shading: expected 'pbr' or 'phong', got {self.shading!r}")
+        if self.shadows not in ("map", "footprint"):
+            raise ValueError(f"SceneOptions.shadows: expected 'map' or 'footprint', got {self.shadows!r}")
+        if self.max_clutter < 0 or self.max_distractors < 0:
+            raise ValueError(f"SceneOptions: max_clutter and max_distractors must be >= 0, got "
+                             f"{self.max_clutter}, {self.max_distractors}")
 
 
-def _ground(rng: np.random.Generator, center: np.ndarray, half: float = 20.0, floor_y: float = 0.0) -> Drawable:
+def _ground(rng: np.random.Generator, center: np.ndarray, half: float = 20.0, floor_y: float = 0.0,
+            muted: bool = True) -> Drawable:
     tile = rng.uniform(0.25, 1.5)
     pos = np.array([[-half, 0, -half], [half, 0, -half], [-half, 0, half], [half, 0, half]], np.float64)
     uv = (pos[:, [0, 2]] + half) / (2 * half)
     mesh = make_mesh(pos, grid_faces(2, 2), uv, 0, normals=np.tile([0.0, 1.0, 0.0], (4, 1)))
-    mat = Material(np.ones(3), surface_texture(rng), 1.0, 2 * half / tile, rng.uniform(0.0, 0.4), rng.uniform(4, 40))
+    mat = Material(np.ones(3), surface_texture(rng, muted=muted), 1.0, 2 * half / tile, rng.uniform(0.0, 0.4), rng.uniform(4, 40))
     T = np.eye(4)
     T[[0, 2], 3] = center[[0, 2]]
     T[1, 3] = floor_y
     return Drawable(mesh, (mat,), T, 0, "ground" if floor_y == 0.0 else "lit")
 
 
-def _table(rng: np.random.Generator, placed: list[PlacedObject], target: np.ndarray) -> tuple[Drawable, ...]:
+def _table(rng: np.random.Generator, placed: list[PlacedObject], target: np.ndarray,
+           muted: bool = True) -> tuple[Drawable, ...]:
     """A table whose top (y = 0, receiving the shadows) holds every placed object, its legs, and
     a floor below it."""
     xz = np.array([[p.box_center_world[0], p.box_center_world[2]] for p in placed])
@@ -159,7 +196,7 @@ def _table(rng: np.random.Generator, placed: list[PlacedObject], target: np.ndar
     size = np.maximum(hi - lo, 0.3)
     center = (lo + hi) / 2
     height, thick = rng.uniform(0.45, 0.8), rng.uniform(0.02, 0.05)
-    top_mat = Material(np.ones(3), surface_texture(rng), 1.0, float(rng.choice([1.0, 2.0])), rng.uniform(0.0, 0.5),
+    top_mat = Material(np.ones(3), surface_texture(rng, muted=muted), 1.0, float(rng.choice([1.0, 2.0])), rng.uniform(0.0, 0.5),
                        rng.uniform(8, 60))
     top = rounded_box([size[0], thick, size[1]], min(0.01, thick / 3), 0, center=[0, -thick / 2, 0])
     legs = [cylinder(rng.uniform(0.015, 0.035), height - thick, 0, 12, y0=-height)
@@ -167,11 +204,12 @@ def _table(rng: np.random.Generator, placed: list[PlacedObject], target: np.ndar
     T = np.eye(4)
     T[[0, 2], 3] = center
     leg_mat = sample_material(rng, "legs")
-    floor = _ground(rng, target, floor_y=-height)
+    floor = _ground(rng, target, floor_y=-height, muted=muted)
     return (Drawable(top, (top_mat,), T, 0, "ground"), Drawable(merge(legs), (leg_mat,), T, 0, "lit"), floor)
 
 
-def _backdrop(rng: np.random.Generator, center: np.ndarray, radius: float, floor_y: float = 0.0) -> Drawable:
+def _backdrop(rng: np.random.Generator, center: np.ndarray, radius: float, floor_y: float = 0.0,
+              muted: bool = True) -> Drawable:
     segments, height = 48, radius * 2.0
     theta = np.linspace(0, 2 * np.pi, segments + 1)
     ys = np.array([floor_y - 0.01, height])
@@ -187,13 +225,16 @@ def _backdrop(rng: np.random.Generator, center: np.ndarray, radius: float, floor
     ceiling = Mesh(ceiling.positions, ceiling.normals, ceiling.uvs * np.float32(repeats / 2), ceiling.faces,
                    ceiling.material)
     mesh = merge([wall, ceiling])
-    mat = Material(np.ones(3), background_texture(rng), 1.0, 1.0, 0.0, 1.0)
+    mat = Material(np.ones(3), background_texture(rng, muted=muted), 1.0, 1.0, 0.0, 1.0)
     T = np.eye(4)
     T[[0, 2], 3] = center[[0, 2]]
     return Drawable(mesh, (mat,), T, 0, "unlit")
 
 
-def random_lighting(rng: np.random.Generator) -> Lighting:
+def random_lighting(rng: np.random.Generator, options: SceneOptions | None = None, scale: float = 0.1) -> Lighting:
+    """A random key light, fill and ambient; ``scale`` (metres, the target group's radius) sets
+    the range of the shadow penumbra (sharp sun to overcast)."""
+    options = options or SceneOptions()
     elev, az = np.deg2rad(rng.uniform(25, 80)), rng.uniform(0, 2 * np.pi)
     direction = np.array([np.cos(elev) * np.sin(az), np.sin(elev), np.cos(elev) * np.cos(az)])
     warm = rng.uniform(-0.15, 0.15)
@@ -203,7 +244,11 @@ def random_lighting(rng: np.random.Generator) -> Lighting:
     f_elev, f_az = np.deg2rad(rng.uniform(10, 50)), az + np.pi + rng.uniform(-1.0, 1.0)
     fill_dir = np.array([np.cos(f_elev) * np.sin(f_az), np.sin(f_elev), np.cos(f_elev) * np.cos(f_az)])
     fill = np.array([1 - warm, 1.0, 1 + warm]) * rng.uniform(0.0, 0.3)
-    return Lighting(direction, color, ambient, float(rng.uniform(0.6, 1.1)), fill_dir, fill)
+    gain = float(rng.uniform(0.6, 1.1))
+    softness = float(scale * np.exp(rng.uniform(np.log(0.02), np.log(0.35))))
+    env_mix = float(rng.uniform(0.3, 0.9))
+    return Lighting(direction, color, ambient, gain, fill_dir, fill, pbr=options.shading == "pbr",
+                    env_mix=env_mix, shadow_map=options.shadows == "map", shadow_softness=softness)
 
 
 def occluder_model(rng: np.random.Generator, target_height: float, target_width: float) -> ObjectModel:
@@ -229,14 +274,24 @@ def _blocks_fraction(xz: np.ndarray, r: float, eyes_xz: np.ndarray, target_xz: n
     return float(np.mean(np.linalg.norm(closest - xz, axis=1) < r))
 
 
+def _instance_id(model: ObjectModel) -> str:
+    return f"synth:{model.category}:{int(model.instance_seed)}"
+
+
 def compose_scene(rng: np.random.Generator, targets: list[tuple[ObjectModel, tuple[Material, ...], str]],
                   distractors: list[ObjectModel], n_frames: int, width: int, height: int,
-                  options: SceneOptions | None = None) -> Scene:
-    """Place targets, build the camera path around them, then add distractors and occluders.
+                  options: SceneOptions | None = None, clutter: list[ObjectModel] | tuple = (),
+                  occluders: list[ObjectModel] | tuple = ()) -> Scene:
+    """Place targets, build the camera path around them, then add distractors, clutter and
+    occluders.
 
     Args:
         targets: (model, materials, instance_id) of each annotated object (same category).
-        distractors: candidate distractor models (other categories); each is placed if room.
+        distractors: candidate distractor models (other categories); each is placed if room,
+            annotated when ``options.annotate_distractors``.
+        clutter: candidate clutter models (none of the nine categories; never annotated).
+        occluders: candidate occluder models (clutter or other categories), used instead of a
+            plain box/cylinder half of the time when ``options.object_occluders``.
     """
     options = options or SceneOptions()
     placed: list[PlacedObject] = []
@@ -264,10 +319,12 @@ def compose_scene(rng: np.random.Generator, targets: list[tuple[ObjectModel, tup
     eyes = np.array([path.eye(i) for i in range(len(path))])
     eyes_xz = eyes[:, [0, 2]]
     tgt_h = max(float(p.model.box_scale[1]) for p in placed)
-    # Distractors: not on the camera path, rarely in the line of sight.
-    for model in distractors[: int(rng.integers(0, options.max_distractors + 1))]:
+    # Distractors and clutter: not on the camera path, rarely in the line of sight.
+    extra = [(m, options.annotate_distractors) for m in distractors[: int(rng.integers(0, options.max_distractors + 1))]]
+    extra += [(m, False) for m in list(clutter)[: int(rng.integers(0, options.max_clutter + 1))]]
+    for model, annotate in extra:
         r = float(np.hypot(*model.box_scale[[0, 2]]) / 2)
-        if model.radius > 2.5 * radius:  # a bike next to a cup would fill the frame
+        if model.radius > max(2.5 * radius, 0.35):  # a bike next to a cup would fill the frame
             continue
         for _ in range(30):
             ang = rng.uniform(0, 2 * np.pi)
@@ -277,11 +334,18 @@ def compose_scene(rng: np.random.Generator, targets: list[tuple[ObjectModel, tup
                     and _blocks_fraction(xz, r, eyes_xz, target[[0, 2]]) < 0.25):
                 yaw = rng.uniform(0, 2 * np.pi)
                 mats = tuple(sample_material(rng, role) for role in model.roles)
-                placed.append(PlacedObject(model, mats, yaw, np.array([xz[0], 0.0, xz[1]]), len(placed) + 1, False))
+                c = rot_y(yaw) @ model.box_center
+                placed.append(PlacedObject(model, mats, yaw, np.array([xz[0] - c[0], 0.0, xz[1] - c[2]]),
+                                           len(placed) + 1, annotate, _instance_id(model) if annotate else ""))
                 used.append((xz, r))
                 break
     if rng.random() < options.occluder_prob:
         occ = occluder_model(rng, tgt_h, 2 * radius)
+        annotate_occ = False
+        fitting = [m for m in occluders if m.box_scale[1] <= max(1.1 * tgt_h, 0.04) and m.radius <= 1.5 * radius]
+        if options.object_occluders and fitting and rng.random() < 0.5:
+            occ = fitting[int(rng.integers(len(fitting)))]
+            annotate_occ = options.annotate_distractors and occ.category in CATEGORIES
         r = float(np.hypot(*occ.box_scale[[0, 2]]) / 2)
         i = int(rng.integers(len(eyes)))
         for _ in range(20):
@@ -289,18 +353,22 @@ def compose_scene(rng: np.random.Generator, targets: list[tuple[ObjectModel, tup
             xz = target[[0, 2]] + f * (eyes_xz[i] - target[[0, 2]])
             xz = xz + rng.normal(0, 0.3 * radius, 2)
             if _far_enough(xz, r, used, 0.02) and np.min(np.linalg.norm(eyes_xz - xz, axis=1)) > r + 0.1:
-                mats = (sample_material(rng, "body"),)
-                placed.append(PlacedObject(occ, mats, rng.uniform(0, 2 * np.pi), np.array([xz[0], 0.0, xz[1]]),
-                                           len(placed) + 1, False))
+                mats = tuple(sample_material(rng, role) for role in occ.roles)
+                yaw = rng.uniform(0, 2 * np.pi)
+                c = rot_y(yaw) @ occ.box_center
+                placed.append(PlacedObject(occ, mats, yaw, np.array([xz[0] - c[0], 0.0, xz[1] - c[2]]),
+                                           len(placed) + 1, annotate_occ, _instance_id(occ) if annotate_occ else ""))
                 used.append((xz, r))
                 break
     max_eye = float(np.max(np.linalg.norm(eyes_xz - target[[0, 2]], axis=1)))
     backdrop_r = max(rng.uniform(3.0, 8.0), 1.5 * max_eye + 0.5)
     if rng.random() < options.table_prob and radius < 0.35:  # chairs and bikes stand on the floor
-        scenery = _table(rng, placed, target) + (_backdrop(rng, target, backdrop_r, floor_y=-0.9),)
+        mu = options.muted_scenery
+        scenery = _table(rng, placed, target, mu) + (_backdrop(rng, target, backdrop_r, floor_y=-0.9, muted=mu),)
     else:
-        scenery = (_ground(rng, target), _backdrop(rng, target, backdrop_r))
-    return Scene(tuple(placed), scenery, random_lighting(rng), path)
+        scenery = (_ground(rng, target, muted=options.muted_scenery),
+                   _backdrop(rng, target, backdrop_r, muted=options.muted_scenery))
+    return Scene(tuple(placed), scenery, random_lighting(rng, options, radius), path)
 
 
 #: Rough largest bounding-sphere radius of each family (metres), to pick fitting distractors.

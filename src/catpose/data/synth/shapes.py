@@ -29,6 +29,7 @@ from catpose.data.synth.primitives import (
     merge,
     rounded_box,
     segment,
+    sphere,
     torus,
     tube,
 )
@@ -670,3 +671,82 @@ def make_object(category: str, instance_seed: int) -> ObjectModel:
         raise ValueError(f"unknown category {category!r}; expected one of {', '.join(CATEGORIES)}")
     rng = np.random.default_rng([int(instance_seed), CATEGORIES.index(category), 0x5EED])
     return FAMILIES[category](rng, int(instance_seed))
+
+
+# ---------------------------------------------------------------- clutter (none of the nine)
+
+#: Household-like clutter that belongs to none of the nine categories (unannotated distractors
+#: and occluders): kinds chosen not to be mistaken for a category (no bowls, cans or vases,
+#: which a cup or bottle could be).
+CLUTTER_KINDS = ("plate", "fruit", "ball", "lamp", "plant", "remote", "tissue_box", "cone", "ring",
+                 "blocks", "phone", "pen")
+
+
+def make_clutter(seed: int, kind: str | None = None) -> ObjectModel:
+    """A clutter object (category ``"clutter"``) of real size, drawn from ``seed``."""
+    rng = np.random.default_rng([int(seed), 0xC1A77E])
+    kind = kind or str(rng.choice(CLUTTER_KINDS))
+    b = _Builder()
+    body = b.slot("body")
+    if kind == "plate":
+        R = _u(rng, 0.08, 0.14)
+        t = _u(rng, 0.012, 0.025)
+        b.add(lathe([0.0, R * 0.6, R * 0.62, R, R * 0.97, R * 0.6, 0.0],
+                    [0.0, 0.0, t * 0.3, t, t, t * 0.35, t * 0.35], body, 40))
+    elif kind == "fruit":
+        R = _u(rng, 0.03, 0.05)
+        b.add(sphere(R, b.slot("plant"), 20, 12, squash=_u(rng, 0.8, 1.1)))
+        b.add(segment([0, 2 * R * 0.95, 0], [0.003, 2 * R * 0.95 + 0.012, 0], 0.002, b.slot("wood"), 5))
+    elif kind == "ball":
+        b.add(sphere(_u(rng, 0.03, 0.11), body, 24, 14))
+    elif kind == "lamp":
+        Rb, H, Rs = _u(rng, 0.05, 0.09), _u(rng, 0.25, 0.5), _u(rng, 0.08, 0.15)
+        b.add(cylinder(Rb, 0.015, b.slot("metal"), 24))
+        b.add(segment([0, 0.015, 0], [0, H, 0], 0.006, b.slot("metal"), 8))
+        hs = Rs * _u(rng, 0.9, 1.4)
+        b.add(lathe([Rs, Rs * _u(rng, 0.5, 0.8)], [H - hs * 0.3, H + hs * 0.7], body, 32))
+    elif kind == "plant":
+        Rp, Hp = _u(rng, 0.04, 0.09), _u(rng, 0.06, 0.14)
+        b.add(lathe([0.0, Rp * 0.75, Rp, Rp * 1.05, 0.0], [0.0, 0.0, Hp, Hp, Hp * 0.9], body, 28))
+        leaf = b.slot("plant")
+        for _ in range(int(rng.integers(4, 9))):
+            a, e = rng.uniform(0, 2 * np.pi), rng.uniform(0.3, 1.2)
+            L = _u(rng, 0.5, 1.5) * Hp
+            tip = np.array([np.cos(e) * np.sin(a) * L, Hp + np.sin(e) * L, np.cos(e) * np.cos(a) * L])
+            b.add(tube([[0, Hp * 0.95, 0], tip * 0.5 + [0, Hp * 0.5 * 0.95, 0], tip],
+                       [0.004, 0.012 * L / Hp, 0.002], leaf, 6))
+    elif kind == "remote":
+        W, L = _u(rng, 0.035, 0.06), _u(rng, 0.12, 0.22)
+        b.add(rounded_box([W, 0.018, L], 0.006, body, center=[0, 0.009, 0]))
+        keys = b.slot("tyre")
+        for j in range(int(rng.integers(3, 7))):
+            b.add(rounded_box([W * 0.6, 0.003, 0.012], 0.001, keys, center=[0, 0.019, L * (0.3 - 0.09 * j)]))
+    elif kind == "tissue_box":
+        W, H, D = _u(rng, 0.11, 0.25), _u(rng, 0.07, 0.13), _u(rng, 0.11, 0.13)
+        b.add(rounded_box([W, H, D], 0.003, b.slot("print_side"), center=[0, H / 2, 0]))
+        b.add(sphere(0.03, b.slot("pages"), 12, 6, squash=0.8).scaled([1.5, 1.0, 0.8]).translated([0, H - 0.01, 0]))
+    elif kind == "cone":
+        R, H = _u(rng, 0.04, 0.12), _u(rng, 0.1, 0.35)
+        b.add(lathe([0.0, R, R * 0.12, 0.0], [0.0, 0.0, H, H], body, 28))
+        b.add(rounded_box([2.3 * R, 0.01, 2.3 * R], 0.002, body, center=[0, 0.005, 0]))
+    elif kind == "ring":
+        R = _u(rng, 0.04, 0.1)
+        r = R * _u(rng, 0.25, 0.5)
+        b.add(torus(R, r, body, 32, 12).transformed(rot_z(np.pi / 2), [0, r, 0]))
+    elif kind == "blocks":
+        y = 0.0
+        for _ in range(int(rng.integers(2, 5))):
+            s = _u(rng, 0.03, 0.07)
+            b.add(rounded_box([s, s, s], 0.002, b.slot(str(rng.choice(["body", "print_side", "wood"]))),
+                              center=[rng.uniform(-0.01, 0.01), y + s / 2, rng.uniform(-0.01, 0.01)]))
+            y += s
+    elif kind == "phone":
+        W, L = _u(rng, 0.065, 0.08), _u(rng, 0.13, 0.165)
+        b.add(rounded_box([W, 0.008, L], 0.003, body, center=[0, 0.004, 0]))
+        b.add(rounded_box([W * 0.92, 0.0006, L * 0.9], 0.0002, b.slot("screen"), center=[0, 0.0083, 0]))
+    elif kind == "pen":
+        L = _u(rng, 0.12, 0.17)
+        b.add(segment([0, 0.005, -L / 2], [0, 0.005, L / 2], 0.005, body, 8))
+    else:
+        raise ValueError(f"clutter kind: expected one of {', '.join(CLUTTER_KINDS)}, got {kind!r}")
+    return b.build("clutter", kind, int(seed))

@@ -28,12 +28,13 @@ from catpose.data.synth.camera_path import CameraPath
 from catpose.data.synth.materials import sample_materials
 from catpose.data.synth.render import GLRenderer, get_renderer
 from catpose.data.synth.scene import (
+    TYPICAL_RADIUS,
     Scene,
     SceneOptions,
     compose_scene,
     random_distractor_categories,
 )
-from catpose.data.synth.shapes import ObjectModel, make_object
+from catpose.data.synth.shapes import ObjectModel, make_clutter, make_object
 from catpose.geometry.box import Box
 from catpose.geometry.camera import M_CV_TO_GL, Camera
 from catpose.structures import CATEGORIES, ObjectAnnotation, Plane, Sample
@@ -58,6 +59,27 @@ def instance_seed(split: str, index: int, seed: int = 0) -> int:
     if seed < 0:
         raise ValueError(f"seed: expected >= 0, got {seed}")
     return 4 * (int(seed) * 1_000_000 + int(index)) + SPLIT_RESIDUE[split]
+
+
+#: Distractor instance seeds ``4 · (p · N + k) + 3`` with ``p`` = 0, 1, 2 for videos of the
+#: train, val and test splits: distractors (annotated with ``annotate_distractors``) are disjoint
+#: between splits too, and from every target instance.
+DISTRACTOR_SEEDS_PER_SPLIT = 333_333_333
+
+
+def distractor_seed(split: str, k: int) -> int:
+    """The ``k``-th distractor instance seed of videos of ``split`` (0 <= k < 333,333,333)."""
+    p = {"train": 0, "val": 1, "test": 2}[split]
+    if not 0 <= k < DISTRACTOR_SEEDS_PER_SPLIT:
+        raise ValueError(f"distractor index: expected 0 <= k < {DISTRACTOR_SEEDS_PER_SPLIT}, got {k}")
+    return 4 * (p * DISTRACTOR_SEEDS_PER_SPLIT + int(k)) + SPLIT_RESIDUE["distractor"]
+
+
+def split_of_distractor_seed(s: int) -> str:
+    """The split whose videos hold the distractor of seed ``s`` (see :func:`distractor_seed`)."""
+    if int(s) % 4 != SPLIT_RESIDUE["distractor"]:
+        raise ValueError(f"{s} is not a distractor seed (residue 3 modulo 4)")
+    return ("train", "val", "test")[(int(s) // 4) // DISTRACTOR_SEEDS_PER_SPLIT]
 
 
 def split_of_instance_seed(s: int) -> str:
@@ -110,13 +132,23 @@ def build_scene(spec: VideoSpec, models: list[ObjectModel] | None = None) -> Sce
     rng = np.random.default_rng([int(spec.video_seed), 0x5CE4E])
     targets = [(m, instance_materials(m), instance_id(spec.category, m.instance_seed)
                 if m.instance_seed >= 0 else f"mesh:{-1 - m.instance_seed}:{m.variant}") for m in models]
-    n_d = spec.options.max_distractors
+    opts = spec.options
+    n_d = opts.max_distractors
     radius = max(m.radius for m in models)
-    cats = random_distractor_categories(rng, spec.category, n_d, max_radius=2.5 * radius)
-    d_seeds = rng.integers(0, 10**9, size=n_d)
-    distractors = [make_object(c, 4 * int(s) + SPLIT_RESIDUE["distractor"]) for c, s in zip(cats, d_seeds, strict=True)]
+    cats = random_distractor_categories(rng, spec.category, n_d, max_radius=max(2.5 * radius, 0.35))
+    split = split_of_instance_seed(spec.instance_seeds[0]) if spec.instance_seeds else "train"
+    d_seeds = rng.integers(0, DISTRACTOR_SEEDS_PER_SPLIT, size=n_d + 1)
+    distractors = [make_object(c, distractor_seed(split, int(s))) for c, s in zip(cats, d_seeds, strict=False)]
+    # Clutter (none of the nine) and occluder candidates: an object of another category small
+    # enough to stand in front of the target, and a clutter object.
+    c_seeds = rng.integers(0, 2**62, size=opts.max_clutter + 1)
+    clutter = [make_clutter(int(s)) for s in c_seeds[:-1]]
+    occluders = [make_clutter(int(c_seeds[-1]))]
+    small = [c for c in CATEGORIES if c != spec.category and TYPICAL_RADIUS[c] <= 1.2 * radius]
+    if small:
+        occluders.append(make_object(str(rng.choice(small)), distractor_seed(split, int(d_seeds[-1]))))
     w, h = spec.size
-    return compose_scene(rng, targets, distractors, spec.n_frames, w, h, spec.options)
+    return compose_scene(rng, targets, distractors, spec.n_frames, w, h, opts, clutter, occluders)
 
 
 def _annotation(obj, T_cv_from_world: np.ndarray, camera: Camera, visibility: float, object_id: int):
@@ -191,7 +223,7 @@ class _Sensor:
             self.noise = (rng.standard_normal((height + self.PAD, width + self.PAD, 3), dtype=np.float32)
                           * std).astype(np.int16)
 
-    def __call__(self, img: np.ndarray) -> np.ndarray:
+    def __call__(self, img: np.ndarray, motion_px: np.ndarray | None = None) -> np.ndarray:
         if self.sigma > 0.3:
             img = cv2.GaussianBlur(img, (0, 0), self.sigma)
         if self.noise is not None:
@@ -199,6 +231,109 @@ class _Sensor:
             dy, dx = (int(v) for v in self.rng.integers(0, self.PAD, 2))
             img = cv2.add(img, self.noise[dy:dy + h, dx:dx + w], dtype=cv2.CV_8U)
         return img
+
+
+class _PhoneCamera(_Sensor):
+    """A phone camera's image pipeline, parameters drawn once per video (deterministic from the
+    video seed), applied in this order:
+
+    - **motion blur** along the image motion of the camera path: a line kernel of the image
+      displacement of the target during the exposure (a shutter of 20–100 % of the 1/30 s frame
+      interval) plus a random hand shake (per video up to 1.2 % of the width), applied when
+      longer than 1.5 px;
+    - **defocus**: a disc (out of focus, 25 % of the videos, radius 0.8–2 px) or the mild
+      Gaussian lens blur of :class:`_Sensor` (σ ≤ 0.9 px);
+    - **exposure** (−0.6 to +0.4 stops, drifting ±6 % over the video like auto exposure),
+      **white balance** (per-channel gains, ±8 % and a warm/cool shift) and **vignetting**
+      (radial fall-off to 55–100 % in the corners), as one gain map;
+    - a **tone curve** (contrast / gamma), as a lookup table;
+    - **sensor noise**: Gaussian, σ 0.5–5 grey levels, stronger when the exposure gain is high,
+      with some chroma noise (a shifted field per frame, as :class:`_Sensor`);
+    - **JPEG** re-compression at quality 45–95 (80 % of the videos; the record itself is then
+      encoded at the writer's quality).
+    """
+
+    def __init__(self, rng: np.random.Generator, width: int, height: int) -> None:
+        self.rng = rng
+        self.shutter = float(rng.uniform(0.2, 1.0))
+        self.defocus = 0
+        self.sigma = 0.0
+        if rng.random() < 0.25:
+            r = float(rng.uniform(0.8, 2.0))
+            k = 2 * int(np.ceil(r)) + 1
+            yy, xx = np.mgrid[:k, :k] - k // 2
+            disc = np.clip(r + 0.5 - np.hypot(xx, yy), 0.0, 1.0).astype(np.float32)
+            self.defocus_kernel = disc / disc.sum()
+            self.defocus = 1
+        else:
+            self.sigma = float(rng.uniform(0.0, 0.9))
+        stops = float(rng.uniform(-0.6, 0.4))
+        self.exposure = 2.0 ** stops
+        self.drift = float(rng.uniform(0.0, 0.06))
+        self.drift_f, self.drift_ph = float(rng.uniform(0.05, 0.4)), float(rng.uniform(0, 2 * np.pi))
+        warm = float(rng.uniform(-0.08, 0.08))
+        wb = rng.normal(1.0, 0.04, 3) * np.array([1 + warm, 1.0, 1 - warm])
+        corner = float(rng.uniform(0.55, 1.0))
+        yy, xx = np.mgrid[:height, :width].astype(np.float32)
+        r2 = ((xx + 0.5 - width / 2) ** 2 + (yy + 0.5 - height / 2) ** 2) / ((width / 2) ** 2 + (height / 2) ** 2)
+        vig = 1.0 - (1.0 - corner) * r2 ** rng.uniform(0.8, 1.5)
+        self.gain = (vig[..., None] * wb[None, None].astype(np.float32)).astype(np.float32)
+        contrast, gamma = float(rng.uniform(0.85, 1.2)), float(rng.uniform(0.85, 1.15))
+        x = np.arange(256, dtype=np.float64) / 255.0
+        y = np.clip(0.5 + contrast * (x ** gamma - 0.5), 0.0, 1.0)
+        self.lut = np.round(255 * y).astype(np.uint8)
+        std = float(rng.uniform(0.5, 5.0)) * max(1.0, self.exposure) ** 0.5
+        chroma = float(rng.uniform(0.0, 0.5))
+        n = rng.standard_normal((height + self.PAD, width + self.PAD, 1), dtype=np.float32)
+        c = rng.standard_normal((height + self.PAD, width + self.PAD, 3), dtype=np.float32)
+        self.noise = ((n * (1 - chroma) + c * chroma) * std).astype(np.int16)
+        self.jpeg = int(rng.integers(45, 96)) if rng.random() < 0.8 else 0
+        # Hand shake during the exposure (uniform image motion), on top of the path's motion.
+        self.shake = float(width * 0.012 * rng.uniform(0.0, 1.0) ** 2)
+        self.frame = 0
+
+    def __call__(self, img: np.ndarray, motion_px: np.ndarray | None = None) -> np.ndarray:
+        if motion_px is not None:
+            d = np.asarray(motion_px, float) * self.shutter + self.rng.normal(0.0, self.shake + 1e-9, 2)
+            length = float(np.hypot(*d))
+            if length > 1.5:
+                k = int(min(np.ceil(length), 31)) | 1
+                kern = np.zeros((k, k), np.float32)
+                c = k // 2
+                u = d / length * (k - 1) / 2
+                cv2.line(kern, (int(round(c - u[0])), int(round(c - u[1]))),
+                         (int(round(c + u[0])), int(round(c + u[1]))), 1.0, 1, cv2.LINE_AA)
+                img = cv2.filter2D(img, -1, kern / kern.sum(), borderType=cv2.BORDER_REFLECT)
+        if self.defocus:
+            img = cv2.filter2D(img, -1, self.defocus_kernel, borderType=cv2.BORDER_REFLECT)
+        elif self.sigma > 0.3:
+            img = cv2.GaussianBlur(img, (0, 0), self.sigma)
+        e = self.exposure * (1.0 + self.drift * np.sin(2 * np.pi * self.drift_f * self.frame / 30.0 + self.drift_ph))
+        self.frame += 1
+        img = cv2.multiply(img, self.gain, scale=float(e), dtype=cv2.CV_8U)
+        img = cv2.LUT(img, self.lut)
+        h, w = img.shape[:2]
+        dy, dx = (int(v) for v in self.rng.integers(0, self.PAD, 2))
+        img = cv2.add(img, self.noise[dy:dy + h, dx:dx + w], dtype=cv2.CV_8U)
+        if self.jpeg:
+            ok, buf = cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, self.jpeg])
+            img = cv2.imdecode(buf, cv2.IMREAD_UNCHANGED)
+        return img
+
+
+def _image_motion(path: CameraPath, i: int, point: np.ndarray) -> np.ndarray:
+    """(2,) pixels the world ``point`` moves in the image over one frame interval around frame
+    ``i`` (central difference of the camera path)."""
+    n = len(path)
+    if n < 2:
+        return np.zeros(2)
+    a, b = max(i - 1, 0), min(i + 1, n - 1)
+    uv = []
+    for k in (a, b):
+        T = path.T_cv_from_world[k]
+        p = T[:3, :3] @ point + T[:3, 3]
+        uv.append(path.camera.project(p[None])[0] if p[2] > 1e-3 else np.zeros(2))
+    return (uv[1] - uv[0]) / (b - a)
 
 
 def _world_from_cam_objectron(T_cv_from_world: np.ndarray) -> np.ndarray:
@@ -224,18 +359,27 @@ def render_scene(scene: Scene, spec: VideoSpec, renderer: GLRenderer | None = No
     renderer.load_scene(scene.drawables(), scene.lighting, scene.casters())
     path: CameraPath = scene.path
     cam = path.camera
-    sensor = _Sensor(np.random.default_rng([int(spec.video_seed), 0xB1]), cam.width, cam.height) \
-        if spec.postprocess else None
+    sensor = None
+    if spec.postprocess:
+        kind = _PhoneCamera if spec.options.camera_effects else _Sensor
+        sensor = kind(np.random.default_rng([int(spec.video_seed), 0xB1]), cam.width, cam.height)
+    targets_centre = np.mean([o.box_center_world for o in scene.targets], axis=0)
     samples, id_images = [], []
     targets = scene.targets
+    n_primary = sum(o.model.category == spec.category for o in targets)  # distractors are of other categories
     try:
         for i in range(len(path)):
             T = path.T_cv_from_world[i]
             rgb, ids = renderer.render(cam, T)
-            objs = tuple(_annotation(o, T, cam, visibility(renderer, ids, o, T, cam), k)
-                         for k, o in enumerate(targets))
+            objs = []
+            for k, o in enumerate(targets):
+                vis = visibility(renderer, ids, o, T, cam)
+                if k >= n_primary and vis <= 0.0:  # an annotated distractor out of view
+                    continue
+                objs.append(_annotation(o, T, cam, vis, k))
+            objs = tuple(objs)
             if sensor is not None:
-                rgb = sensor(rgb)
+                rgb = sensor(rgb, _image_motion(path, i, targets_centre))
             samples.append(Sample(
                 image=rgb, camera=cam, objects=objs, plane=ground_plane(T, targets[0].position),
                 sequence_id=spec.sequence_id, frame_id=i, timestamp_us=float(path.timestamps_us[i]),
