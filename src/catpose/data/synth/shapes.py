@@ -682,11 +682,8 @@ CLUTTER_KINDS = ("plate", "fruit", "ball", "lamp", "plant", "remote", "tissue_bo
                  "blocks", "phone", "pen")
 
 
-def make_clutter(seed: int, kind: str | None = None) -> ObjectModel:
-    """A clutter object (category ``"clutter"``) of real size, drawn from ``seed``."""
-    rng = np.random.default_rng([int(seed), 0xC1A77E])
-    kind = kind or str(rng.choice(CLUTTER_KINDS))
-    b = _Builder()
+def _clutter_round(b: _Builder, rng: np.random.Generator, kind: str) -> None:
+    """Round clutter: plate, fruit, ball, lamp, plant pot, cone, ring."""
     body = b.slot("body")
     if kind == "plate":
         R = _u(rng, 0.08, 0.14)
@@ -715,7 +712,20 @@ def make_clutter(seed: int, kind: str | None = None) -> ObjectModel:
             tip = np.array([np.cos(e) * np.sin(a) * L, Hp + np.sin(e) * L, np.cos(e) * np.cos(a) * L])
             b.add(tube([[0, Hp * 0.95, 0], tip * 0.5 + [0, Hp * 0.5 * 0.95, 0], tip],
                        [0.004, 0.012 * L / Hp, 0.002], leaf, 6))
-    elif kind == "remote":
+    elif kind == "cone":
+        R, H = _u(rng, 0.04, 0.12), _u(rng, 0.1, 0.35)
+        b.add(lathe([0.0, R, R * 0.12, 0.0], [0.0, 0.0, H, H], body, 28))
+        b.add(rounded_box([2.3 * R, 0.01, 2.3 * R], 0.002, body, center=[0, 0.005, 0]))
+    else:  # ring
+        R = _u(rng, 0.04, 0.1)
+        r = R * _u(rng, 0.25, 0.5)
+        b.add(torus(R, r, body, 32, 12).transformed(rot_z(np.pi / 2), [0, r, 0]))
+
+
+def _clutter_boxy(b: _Builder, rng: np.random.Generator, kind: str) -> None:
+    """Boxy or thin clutter: remote, tissue box, blocks, phone, pen."""
+    body = b.slot("body")
+    if kind == "remote":
         W, L = _u(rng, 0.035, 0.06), _u(rng, 0.12, 0.22)
         b.add(rounded_box([W, 0.018, L], 0.006, body, center=[0, 0.009, 0]))
         keys = b.slot("tyre")
@@ -725,14 +735,6 @@ def make_clutter(seed: int, kind: str | None = None) -> ObjectModel:
         W, H, D = _u(rng, 0.11, 0.25), _u(rng, 0.07, 0.13), _u(rng, 0.11, 0.13)
         b.add(rounded_box([W, H, D], 0.003, b.slot("print_side"), center=[0, H / 2, 0]))
         b.add(sphere(0.03, b.slot("pages"), 12, 6, squash=0.8).scaled([1.5, 1.0, 0.8]).translated([0, H - 0.01, 0]))
-    elif kind == "cone":
-        R, H = _u(rng, 0.04, 0.12), _u(rng, 0.1, 0.35)
-        b.add(lathe([0.0, R, R * 0.12, 0.0], [0.0, 0.0, H, H], body, 28))
-        b.add(rounded_box([2.3 * R, 0.01, 2.3 * R], 0.002, body, center=[0, 0.005, 0]))
-    elif kind == "ring":
-        R = _u(rng, 0.04, 0.1)
-        r = R * _u(rng, 0.25, 0.5)
-        b.add(torus(R, r, body, 32, 12).transformed(rot_z(np.pi / 2), [0, r, 0]))
     elif kind == "blocks":
         y = 0.0
         for _ in range(int(rng.integers(2, 5))):
@@ -744,9 +746,20 @@ def make_clutter(seed: int, kind: str | None = None) -> ObjectModel:
         W, L = _u(rng, 0.065, 0.08), _u(rng, 0.13, 0.165)
         b.add(rounded_box([W, 0.008, L], 0.003, body, center=[0, 0.004, 0]))
         b.add(rounded_box([W * 0.92, 0.0006, L * 0.9], 0.0002, b.slot("screen"), center=[0, 0.0083, 0]))
-    elif kind == "pen":
+    else:  # pen
         L = _u(rng, 0.12, 0.17)
         b.add(segment([0, 0.005, -L / 2], [0, 0.005, L / 2], 0.005, body, 8))
-    else:
+
+
+def make_clutter(seed: int, kind: str | None = None) -> ObjectModel:
+    """A clutter object (category ``"clutter"``) of real size, drawn from ``seed``."""
+    rng = np.random.default_rng([int(seed), 0xC1A77E])
+    kind = kind or str(rng.choice(CLUTTER_KINDS))
+    if kind not in CLUTTER_KINDS:
         raise ValueError(f"clutter kind: expected one of {', '.join(CLUTTER_KINDS)}, got {kind!r}")
+    b = _Builder()
+    if kind in ("plate", "fruit", "ball", "lamp", "plant", "cone", "ring"):
+        _clutter_round(b, rng, kind)
+    else:
+        _clutter_boxy(b, rng, kind)
     return b.build("clutter", kind, int(seed))
