@@ -29,6 +29,8 @@ MAX_MATERIALS = 8
 MAX_CASTERS = 8
 #: Side of the key light's shadow map (texels), rendered once per scene.
 SHADOW_MAP_SIZE = 1024
+#: Side of the baked (blurred) ground shadow texture, rendered once per scene.
+GROUND_SHADOW_SIZE = 512
 #: GL eye frame (x right, y up, z backward) from the OpenCV camera frame.
 GL_FROM_CV = np.diag([1.0, -1.0, -1.0, 1.0])
 
@@ -114,6 +116,8 @@ uniform float u_layer[8];
 uniform float u_texscale[8];
 uniform sampler2DArray u_tex;
 uniform sampler2DShadow u_shadow;
+uniform sampler2D u_gshadow;  // baked ground plane y = 0: r = soft cast shadow, g = contact shadow
+uniform vec4 u_gshadow_xf;    // its region: x0, z0, 1 / width, 1 / depth (world metres)
 uniform mat4 u_light_vp;     // world -> light clip space (orthographic), z in [-1, 1]
 uniform float u_pcf;         // PCF tap offset in shadow-map uv (soft shadow penumbra)
 uniform float u_nbias;       // normal-offset bias (world metres)
@@ -150,16 +154,14 @@ float shadow_pcf(vec3 p, vec3 n) {
     vec3 q = c.xyz * 0.5 + 0.5;
     if (q.x <= 0.0 || q.x >= 1.0 || q.y <= 0.0 || q.y >= 1.0 || q.z >= 1.0) return 1.0;
     float z = q.z - 0.002;
-    // 8 bilinear (2x2) compare taps on two rings, rotated per pixel (interleaved gradient
-    // noise): a smooth penumbra without the ghost copies of a fixed pattern.
+    // 4 bilinear (2x2) compare taps, rotated per pixel (interleaved gradient noise): a soft
+    // edge without the ghost copies of a fixed pattern.
     float a = 6.2831853 * fract(52.9829189 * fract(dot(gl_FragCoord.xy, vec2(0.06711056, 0.00583715))));
     vec2 d1 = u_pcf * vec2(cos(a), sin(a));
-    vec2 d2 = 0.45 * vec2(-d1.y, d1.x) + 0.45 * d1;
+    vec2 d2 = 0.5 * vec2(-d1.y, d1.x);
     float s = texture(u_shadow, vec3(q.xy + d1, z)) + texture(u_shadow, vec3(q.xy - d1, z));
-    s += texture(u_shadow, vec3(q.xy + vec2(-d1.y, d1.x), z)) + texture(u_shadow, vec3(q.xy - vec2(-d1.y, d1.x), z));
     s += texture(u_shadow, vec3(q.xy + d2, z)) + texture(u_shadow, vec3(q.xy - d2, z));
-    s += texture(u_shadow, vec3(q.xy + vec2(-d2.y, d2.x), z)) + texture(u_shadow, vec3(q.xy - vec2(-d2.y, d2.x), z));
-    return 0.125 * s;
+    return 0.25 * s;
 }
 
 void main() {
@@ -180,24 +182,33 @@ void main() {
     vec3 L = normalize(u_light_dir);
     float lit = 1.0;
     float ao = 1.0;
-    if (u_smap == 1) lit = shadow_pcf(v_world, n);
-    if (u_mode == 2) {
+    if (u_smap == 1) {
+        if (u_mode == 2) {
+            vec2 g = (v_world.xz - u_gshadow_xf.xy) * u_gshadow_xf.zw;
+            if (g.x > 0.0 && g.x < 1.0 && g.y > 0.0 && g.y < 1.0) {
+                vec2 sh = texture(u_gshadow, g).rg;
+                lit = 1.0 - sh.r;
+                ao = 1.0 - 0.6 * sh.g;
+            }
+        } else if (dot(n, L) > 0.0) {  // facing away from the light: unlit anyway
+            lit = shadow_pcf(v_world, n);
+        }
+    }
+    if (u_mode == 2 && u_smap == 0) {
         vec2 shift = L.xz / max(L.y, 0.2);
         for (int i = 0; i < u_ncast; ++i) {
             float h = u_cast2[i].z;
             float reach = length(u_cast[i].zw) + h * (length(shift) + 0.25) + 0.05;
             if (length(v_world.xz - u_cast[i].xy) > reach) continue;  // far from this caster
-            if (u_smap == 0) {
-                float occ = 0.0;
-                for (int k = 0; k < 3; ++k) {
-                    float y = h * (0.15 + 0.35 * float(k));
-                    vec2 p = v_world.xz + shift * y;
-                    float d = footprint(p, i);
-                    float soft = 0.01 + 0.08 * y;
-                    occ = max(occ, 1.0 - smoothstep(-soft, soft, d));
-                }
-                lit *= 1.0 - u_cast2[i].w * occ;
+            float occ = 0.0;
+            for (int k = 0; k < 3; ++k) {
+                float y = h * (0.15 + 0.35 * float(k));
+                vec2 p = v_world.xz + shift * y;
+                float d = footprint(p, i);
+                float soft = 0.01 + 0.08 * y;
+                occ = max(occ, 1.0 - smoothstep(-soft, soft, d));
             }
+            lit *= 1.0 - u_cast2[i].w * occ;
             // Contact shadow: ambient occlusion darkening the ground around the footprint.
             float d0 = footprint(v_world.xz, i);
             ao *= 1.0 - 0.45 * u_cast2[i].w * (1.0 - smoothstep(0.0, 0.03 + 0.2 * h, d0));
@@ -361,6 +372,21 @@ def _environment_tints(drawables: Sequence[Drawable], mix: float) -> tuple[np.nd
     return sky, ground
 
 
+def _blur_large(img: np.ndarray, sigma: float) -> np.ndarray:
+    """Gaussian blur of a (n, n) uint8 image by ``sigma`` pixels; a wide blur runs on a
+    downsampled copy (by up to 8x, keeping σ ≥ 1.5 px there) and is upsampled back (bilinear)."""
+    import cv2
+
+    sigma = max(float(sigma), 0.6)
+    f = int(2 ** int(np.clip(np.floor(np.log2(sigma / 1.5)), 0, 3)))
+    if f == 1:
+        return cv2.GaussianBlur(img, (0, 0), sigma)
+    n = img.shape[0]
+    small = cv2.resize(img, (n // f, n // f), interpolation=cv2.INTER_AREA)
+    small = cv2.GaussianBlur(small, (0, 0), sigma / f)
+    return cv2.resize(small, (n, n), interpolation=cv2.INTER_LINEAR)
+
+
 def _set(prog, name: str, value) -> None:
     """Set a uniform if the program uses it (the compiler drops unused ones)."""
     u = prog.get(name, None)
@@ -410,6 +436,9 @@ class GLRenderer:
         self._progs: dict[tuple[int, int, int], object] = {}
         self._smap_tex = None
         self._smap_fbo = None
+        self._gs_fbo = None
+        self._gs_tex = None
+        self._gs_xf = (0.0, 0.0, 0.0, 0.0)
         self._light_vp = np.eye(4)
         self._env = (np.ones(3), np.ones(3))
         self.id_prog = self.ctx.program(vertex_shader=_ID_VERTEX, fragment_shader=_ID_FRAGMENT)
@@ -451,6 +480,7 @@ class GLRenderer:
             pts.append((corners @ it["T"].T)[:, :3])
         if not pts:
             self._light_vp = np.eye(4)
+            self._gs_xf = (0.0, 0.0, 0.0, 0.0)
             return
         P = np.concatenate(pts)
         center = (P.min(0) + P.max(0)) / 2
@@ -480,6 +510,57 @@ class GLRenderer:
             it["id_vao"].render(moderngl.TRIANGLES)
         self._pcf = float(lighting.shadow_softness / radius / 2)
         self._nbias = float(2.5 * 2 * radius / SHADOW_MAP_SIZE)
+        self._bake_ground_shadow(objs, P, Ld, lighting.shadow_softness)
+
+    def _bake_ground_shadow(self, objs: list, P: np.ndarray, Ld: np.ndarray, softness: float) -> None:
+        """The objects' shadows on the ground plane y = 0 as one texture, once per scene, so that
+        the ground pays one texture look-up per pixel:
+
+        - r: the cast shadow, the meshes projected onto the plane along the light and blurred
+          by the penumbra (Gaussian, σ = ``softness``);
+        - g: the contact shadow, the meshes projected straight down (their footprint from
+          above) and blurred by 1.5 cm + 8 % of the mean object height (ambient occlusion
+          of the ground near and under each object).
+        """
+        import cv2
+        import moderngl
+
+        ly = max(float(Ld[1]), 0.2)
+        shear = np.array([Ld[0] / ly, Ld[2] / ly])
+        ground = P[:, [0, 2]] - P[:, 1:2] * shear[None]
+        pts = np.concatenate([P[:, [0, 2]], ground])
+        heights = np.array([float((it["T"][:3, :3] @ (it["bounds"][1] - it["bounds"][0]))[1]) for it in objs])
+        contact = 0.015 + 0.08 * float(np.mean(np.abs(heights)))
+        pad = 3 * max(softness, contact) + 0.02
+        lo, hi = pts.min(0) - pad, pts.max(0) + pad
+        ext = hi - lo
+        n = GROUND_SHADOW_SIZE
+        if self._gs_fbo is None:
+            self._gs_fbo = self.ctx.framebuffer(color_attachments=[self.ctx.renderbuffer((n, n), 1)])
+        self._gs_fbo.use()
+        self.ctx.disable(moderngl.DEPTH_TEST)
+        maps = []
+        for sh, strength in ((shear, False), (np.zeros(2), True)):
+            # clip = ((x − sx·y) − lo) / ext · 2 − 1 (x → u, z → v); depth unused.
+            M = np.zeros((4, 4))
+            M[0, 0], M[0, 1], M[0, 3] = 2 / ext[0], -2 * sh[0] / ext[0], -2 * lo[0] / ext[0] - 1
+            M[1, 2], M[1, 1], M[1, 3] = 2 / ext[1], -2 * sh[1] / ext[1], -2 * lo[1] / ext[1] - 1
+            M[3, 3] = 1.0
+            self._gs_fbo.clear(0.0, 0.0, 0.0, 0.0)
+            for it in objs:
+                self.id_prog["u_mvp"].write(_f4(M @ it["T"]))
+                self.id_prog["u_objid"].value = 255.0 * (it["shadow"] if strength else 1.0)
+                it["id_vao"].render(moderngl.TRIANGLES)
+            maps.append(np.frombuffer(self._gs_fbo.read(components=1), np.uint8).reshape(n, n))
+        px = n / float(ext.max())
+        cast = _blur_large(maps[0], softness * px)
+        touch = _blur_large(maps[1], contact * px)
+        if self._gs_tex is None:
+            self._gs_tex = self.ctx.texture((n, n), 2)
+            self._gs_tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
+            self._gs_tex.repeat_x = self._gs_tex.repeat_y = False
+        self._gs_tex.write(np.ascontiguousarray(np.stack([cast, touch], -1)).tobytes())
+        self._gs_xf = (float(lo[0]), float(lo[1]), float(1 / ext[0]), float(1 / ext[1]))
 
     def _fbo(self, size: tuple[int, int], with_color: bool):
         key = (size, with_color)
@@ -550,6 +631,9 @@ class GLRenderer:
                                     T=np.asarray(d.T_world_from_obj, np.float64), id=int(d.object_id)))
         self._lighting = lighting
         self._casters = tuple(casters)[:MAX_CASTERS]
+        objects = [it for it in self._scene if it["id"] > 0]
+        for k, it in enumerate(objects):  # casters are given in the objects' order
+            it["shadow"] = float(casters[k].strength) if len(casters) == len(objects) else 0.7
         self._env = _environment_tints(drawables, lighting.env_mix if lighting.pbr else 0.0)
         if lighting.shadow_map:
             self._render_shadow_map(lighting)
@@ -571,13 +655,18 @@ class GLRenderer:
             "u_eye": tuple(eye),
             "u_tex": 0,
             "u_shadow": 1,
+            "u_gshadow": 2,
+            "u_gshadow_xf": self._gs_xf,
             "u_ncast": len(self._casters),
             "u_env_sky": tuple(self._env[0]),
             "u_env_ground": tuple(self._env[1]),
         }
         if lt.shadow_map:
             values.update(u_pcf=getattr(self, "_pcf", 0.0), u_nbias=getattr(self, "_nbias", 0.0))
+        used = {id(it["prog"]) for it in self._scene}
         for (mode, _, _), p in self._progs.items():
+            if id(p) not in used:
+                continue
             for name, v in values.items():
                 _set(p, name, v)
             _set(p, "u_ambient", (lt.backdrop_gain,) * 3 if mode == 1 else tuple(np.asarray(lt.ambient, float)))
@@ -609,6 +698,7 @@ class GLRenderer:
         self._tex.use(0)
         if self._lighting.shadow_map and self._smap_tex is not None:
             self._smap_tex.use(1)
+            self._gs_tex.use(2)
         for item in self._scene:
             p = item["prog"]
             for k, v in item["uniforms"].items():

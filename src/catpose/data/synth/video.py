@@ -249,7 +249,7 @@ class _PhoneCamera(_Sensor):
     - a **tone curve** (contrast / gamma), as a lookup table;
     - **sensor noise**: Gaussian, σ 0.5–5 grey levels, stronger when the exposure gain is high,
       with some chroma noise (a shifted field per frame, as :class:`_Sensor`);
-    - **JPEG** re-compression at quality 45–95 (80 % of the videos; the record itself is then
+    - **JPEG** re-compression at quality 45–95 (half of the videos; the record itself is then
       encoded at the writer's quality).
     """
 
@@ -277,7 +277,8 @@ class _PhoneCamera(_Sensor):
         yy, xx = np.mgrid[:height, :width].astype(np.float32)
         r2 = ((xx + 0.5 - width / 2) ** 2 + (yy + 0.5 - height / 2) ** 2) / ((width / 2) ** 2 + (height / 2) ** 2)
         vig = 1.0 - (1.0 - corner) * r2 ** rng.uniform(0.8, 1.5)
-        self.gain = (vig[..., None] * wb[None, None].astype(np.float32)).astype(np.float32)
+        # Fixed point (x 128) so that the per-frame multiply stays in integers.
+        self.gain = np.clip(np.round(128 * vig[..., None] * wb[None, None]), 0, 255).astype(np.uint8)
         contrast, gamma = float(rng.uniform(0.85, 1.2)), float(rng.uniform(0.85, 1.15))
         x = np.arange(256, dtype=np.float64) / 255.0
         y = np.clip(0.5 + contrast * (x ** gamma - 0.5), 0.0, 1.0)
@@ -287,7 +288,7 @@ class _PhoneCamera(_Sensor):
         n = rng.standard_normal((height + self.PAD, width + self.PAD, 1), dtype=np.float32)
         c = rng.standard_normal((height + self.PAD, width + self.PAD, 3), dtype=np.float32)
         self.noise = ((n * (1 - chroma) + c * chroma) * std).astype(np.int16)
-        self.jpeg = int(rng.integers(45, 96)) if rng.random() < 0.8 else 0
+        self.jpeg = int(rng.integers(45, 96)) if rng.random() < 0.5 else 0
         # Hand shake during the exposure (uniform image motion), on top of the path's motion.
         self.shake = float(width * 0.012 * rng.uniform(0.0, 1.0) ** 2)
         self.frame = 0
@@ -310,7 +311,7 @@ class _PhoneCamera(_Sensor):
             img = cv2.GaussianBlur(img, (0, 0), self.sigma)
         e = self.exposure * (1.0 + self.drift * np.sin(2 * np.pi * self.drift_f * self.frame / 30.0 + self.drift_ph))
         self.frame += 1
-        img = cv2.multiply(img, self.gain, scale=float(e), dtype=cv2.CV_8U)
+        img = cv2.multiply(img, self.gain, scale=float(e) / 128.0)
         img = cv2.LUT(img, self.lut)
         h, w = img.shape[:2]
         dy, dx = (int(v) for v in self.rng.integers(0, self.PAD, 2))
