@@ -45,11 +45,13 @@ def annotate(sample: Sample, label: str = "") -> np.ndarray:
 
 
 def contact_sheet(categories: Sequence[str], per_category: int = 4, size: tuple[int, int] = (192, 256),
-                  seed: int = 0, split: str = "train") -> np.ndarray:
+                  seed: int = 0, split: str = "train", postprocess: bool = True) -> np.ndarray:
     """(rows·H, cols·W, 3) uint8: one row per category, ``per_category`` instances per row.
 
-    Each cell is one frame of a fresh scene of that instance with its GT cuboid (front face marked);
-    no occluders and no sensor noise, so that the objects are easy to see.
+    Each cell is one frame of a fresh scene of that instance with its GT cuboid (front face marked),
+    as training sees it (shading, shadows, clutter, the phone-camera pipeline with
+    ``postprocess``), but no occluders and at most one distractor, so that the objects are easy
+    to see.
     """
     rows = []
     for cat in categories:
@@ -57,7 +59,7 @@ def contact_sheet(categories: Sequence[str], per_category: int = 4, size: tuple[
         for k in range(per_category):
             s = instance_seed(split, k, seed)
             frame = generate_video(cat, s, seed * 7919 + 31 * k + CATEGORIES.index(cat), 1, size,
-                                   options=SceneOptions(max_distractors=1, occluder_prob=0.0), postprocess=False)[0]
+                                   options=SceneOptions(max_distractors=1, occluder_prob=0.0), postprocess=postprocess)[0]
             from catpose.data.synth.shapes import make_object
 
             variant = make_object(cat, s).variant

@@ -522,7 +522,6 @@ class GLRenderer:
           above) and blurred by 1.5 cm + 8 % of the mean object height (ambient occlusion
           of the ground near and under each object).
         """
-        import cv2
         import moderngl
 
         ly = max(float(Ld[1]), 0.2)

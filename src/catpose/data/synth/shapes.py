@@ -70,6 +70,9 @@ class ObjectModel:
         mug: a cup with a handle.
         variant: the family's sub-type (e.g. ``"wine"``, ``"office"``), for reports.
         instance_seed: the seed the instance was drawn from (-1 for a user mesh).
+        features: the optional parts and part styles the instance has (e.g.
+            ``"handle:d"``, ``"rim"``, ``"tread"``, ``"heel"``, ``"spine:round"``,
+            ``"spiral"``, ``"hinge:barrels"``), for tests and reports.
     """
 
     category: str
@@ -79,6 +82,7 @@ class ObjectModel:
     mug: bool = False
     variant: str = ""
     instance_seed: int = -1
+    features: tuple[str, ...] = ()
 
     @property
     def box_center(self) -> np.ndarray:
@@ -104,6 +108,7 @@ class _Builder:
     def __init__(self) -> None:
         self.parts: list[Mesh] = []
         self.roles: list[str] = []
+        self.features: list[str] = []
 
     def slot(self, role: str) -> int:
         if role not in self.roles:
@@ -118,7 +123,7 @@ class _Builder:
         mesh = merge(self.parts)
         if rest_on_ground:
             mesh = mesh.translated([0.0, -float(mesh.positions[:, 1].min()), 0.0])
-        return ObjectModel(category, mesh, tuple(self.roles), symmetric, mug, variant, seed)
+        return ObjectModel(category, mesh, tuple(self.roles), symmetric, mug, variant, seed, tuple(self.features))
 
 
 def _u(rng: np.random.Generator, lo: float, hi: float) -> float:
@@ -202,18 +207,28 @@ def make_cup(rng: np.random.Generator, seed: int = -1) -> ObjectModel:
         lid = b.slot("lid")
         b.add(lathe([0.0, Rt + 0.003, Rt + 0.003, Rt * 0.8, 0.0],
                     [H, H, H + 0.008, H + 0.012, H + 0.014], lid, 40))
+    if variant in ("mug", "tumbler", "bowl_cup", "espresso") and rng.random() < 0.35:
+        # A rolled rim: a bead round the lip.
+        rim_r = max(wall * _u(rng, 0.6, 1.0), 0.0015)
+        lip = float(r_out[-1] - wall / 2)
+        b.add(torus(lip, rim_r, body, 40, 8).transformed(rot_z(np.pi / 2), [0.0, H, 0.0]))
+        b.features.append("rim")
     if has_handle:
         slot = b.slot("ceramic" if variant != "paper" else "paper")
+        style = str(rng.choice(["round", "square", "d", "ear"]))
+        b.features.append(f"handle:{style}")
         y_top = H * _u(rng, 0.7, 0.85)
-        y_bot = H * _u(rng, 0.15, 0.35)
-        reach = _u(rng, 0.018, 0.035) * (H / 0.1) ** 0.5
+        y_bot = H * (_u(rng, 0.15, 0.35) if style != "ear" else _u(rng, 0.4, 0.55))
+        reach = _u(rng, 0.018, 0.035) * (H / 0.1) ** 0.5 * (0.7 if style == "ear" else 1.0)
         thick = _u(rng, 0.004, 0.008)
-        squareness = _u(rng, 0.0, 1.0)
+        squareness = {"round": _u(rng, 0.0, 0.3), "square": _u(rng, 0.7, 1.0), "d": 0.5, "ear": _u(rng, 0.0, 0.5)}[style]
         s = np.linspace(0.0, 1.0, 20)
         ang = np.pi * s
         ys = (y_top + y_bot) / 2 + (y_top - y_bot) / 2 * np.cos(ang)
         bulge_x = np.sin(ang)
         bulge_x = bulge_x ** (1.0 - 0.7 * squareness)
+        if style == "d":  # a straight outer side: the handle of a D
+            bulge_x = np.clip(1.6 * bulge_x, 0.0, 1.0)
         r_wall = Rb + (Rt - Rb) * ys / H + bulge * np.sin(np.pi * ys / H)
         xs = r_wall - thick + (reach + thick) * bulge_x
         b.add(tube(np.stack([xs, ys, np.zeros_like(xs)], -1), thick, slot, 10))
@@ -240,12 +255,26 @@ def make_book(rng: np.random.Generator, seed: int = -1) -> ObjectModel:
     pw, pl = W - c * 1.5 - inset, L - 2 * inset
     b.add(rounded_box([pw, T - 2 * c + 1e-4, pl], 0.0005, pages,
                       center=[-W / 2 + c * 1.5 + pw / 2, T / 2, 0]))
+    if variant == "hardcover" and rng.random() < 0.6:
+        # A rounded spine: a half-elliptic bulge along the spine edge.
+        bulge = _u(rng, 0.2, 0.45)
+        spine = segment([0.0, T / 2, -L / 2 + c * 0.2], [0.0, T / 2, L / 2 - c * 0.2], T / 2, back, 16)
+        b.add(spine.scaled([bulge, 1.0, 1.0]).translated([-W / 2 + c * 1.5, 0.0, 0.0]))
+        b.features.append("spine:round")
+    elif variant == "notebook" and rng.random() < 0.5:
+        # Spiral binding: wire loops round the spine edge.
+        wire = b.slot("metal")
+        n_loops = int(L / _u(rng, 0.007, 0.012))
+        for j in range(n_loops):
+            z = -L / 2 + (j + 0.5) * L / n_loops
+            b.add(torus(T * 0.65, 0.0007, wire, 12, 4).transformed(rot_y(np.pi / 2), [-W / 2 + T * 0.3, T / 2, z]))
+        b.features.append("spiral")
     standing = rng.random() < 0.3
     model = b.build("book", variant + ("_standing" if standing else ""), seed)
     if standing:
         mesh = model.mesh.transformed(rot_x(np.pi / 2))
         mesh = mesh.translated([0, -float(mesh.positions[:, 1].min()), 0])
-        model = ObjectModel("book", mesh, model.roles, False, False, model.variant, seed)
+        model = ObjectModel("book", mesh, model.roles, False, False, model.variant, seed, model.features)
     return model
 
 
@@ -301,7 +330,16 @@ def make_laptop(rng: np.random.Generator, seed: int = -1) -> ObjectModel:
     tilt = opening - np.pi / 2
     lid = lid.transformed(rot_x(-tilt), [0.0, tb, -D / 2 + ts])
     b.add(lid)
-    b.add(segment([-W * 0.4, tb, -D / 2 + ts * 0.5], [W * 0.4, tb, -D / 2 + ts * 0.5], tb * 0.35, shell))
+    hinge = str(rng.choice(["bar", "barrels", "flush"]))
+    b.features.append(f"hinge:{hinge}")
+    hz = -D / 2 + ts * 0.5
+    if hinge == "bar":
+        b.add(segment([-W * 0.4, tb, hz], [W * 0.4, tb, hz], tb * 0.35, shell))
+    elif hinge == "barrels":  # two hinge barrels near the sides
+        hw, hr = W * _u(rng, 0.06, 0.12), tb * _u(rng, 0.4, 0.55)
+        slot = b.slot("metal") if rng.random() < 0.4 else shell
+        for x in (-W * 0.36, W * 0.36):
+            b.add(segment([x - hw / 2, tb, hz], [x + hw / 2, tb, hz], hr, slot, 12))
     return b.build("laptop", f"open{int(np.rad2deg(opening))}", seed)
 
 
@@ -535,6 +573,22 @@ def make_shoe(rng: np.random.Generator, seed: int = -1) -> ObjectModel:
     top_y = float(rings_up[k, :, 1].max())
     open_disc = disc(1.0, 0.0, True, lining, 24).scaled([half_w[k] * 0.72, 1.0, L * collar_end * 0.4])
     b.add(open_disc.translated([0.0, top_y + 0.001, zc]))
+    if variant in ("sneaker", "runner", "boot") and rng.random() < 0.5:
+        # Tread: ridges across the outsole.
+        pitch = _u(rng, 0.012, 0.025)
+        depth = _u(rng, 0.002, 0.005)
+        for zz in np.arange(-L / 2 + pitch, L / 2 - pitch / 2, pitch):
+            kk = int(np.argmin(np.abs(z - zz)))
+            b.add(rounded_box([2 * half_w[kk] * 0.9, depth, pitch * 0.45], depth * 0.3, sole,
+                              center=[0.0, lift[kk] - depth / 2, zz]))
+        b.features.append("tread")
+    if variant in ("boot", "loafer") and rng.random() < 0.6:
+        # A heel block under the back of the sole.
+        hh, hl = L * _u(rng, 0.03, 0.09), L * _u(rng, 0.18, 0.28)
+        kk = int(np.argmin(np.abs(z - (-L / 2 + hl / 2))))
+        b.add(rounded_box([2 * half_w[kk] * 0.95, hh, hl], min(0.003, hh / 3), sole,
+                          center=[0.0, -hh / 2, -L / 2 + hl / 2 + 0.003]))
+        b.features.append("heel")
     if variant in ("sneaker", "runner", "boot"):
         lace = b.slot("laces")
         n_l = int(rng.integers(3, 7))

@@ -40,8 +40,8 @@ from catpose.geometry.camera import M_CV_TO_GL, Camera
 from catpose.structures import CATEGORIES, ObjectAnnotation, Plane, Sample
 
 DEFAULT_OPTIONS = SceneOptions()
-#: No distractors, no occluders (e.g. for views of one instance).
-CLEAN_OPTIONS = SceneOptions(max_distractors=0, occluder_prob=0.0)
+#: No distractors, clutter or occluders (e.g. for views of one instance).
+CLEAN_OPTIONS = SceneOptions(max_distractors=0, occluder_prob=0.0, max_clutter=0)
 
 #: Residue of instance seeds modulo 4 per use: splits (and distractors) never share an instance.
 SPLIT_RESIDUE = {"train": 0, "val": 1, "test": 2, "distractor": 3}
@@ -137,6 +137,7 @@ def build_scene(spec: VideoSpec, models: list[ObjectModel] | None = None) -> Sce
     radius = max(m.radius for m in models)
     cats = random_distractor_categories(rng, spec.category, n_d, max_radius=max(2.5 * radius, 0.35))
     split = split_of_instance_seed(spec.instance_seeds[0]) if spec.instance_seeds else "train"
+    split = split if split in ("val", "test") else "train"  # (a distractor instance as the target)
     d_seeds = rng.integers(0, DISTRACTOR_SEEDS_PER_SPLIT, size=n_d + 1)
     distractors = [make_object(c, distractor_seed(split, int(s))) for c, s in zip(cats, d_seeds, strict=False)]
     # Clutter (none of the nine) and occluder candidates: an object of another category small
