@@ -25,6 +25,23 @@ def test_synth_cli_writes_objectron_shards(tmp_path, renderer, capsys):
     assert rc == 0 and "0 shards written, 6 already complete" in capsys.readouterr().out
 
 
+def test_synth_cli_realism_options_reach_the_manifest(tmp_path, renderer, capsys):
+    import json
+
+    out = tmp_path / "ds"
+    rc = main(["synth", "--categories", "cup", "--videos", "1", "--frames", "1", "--size", "32,32", "--out", str(out),
+               "--workers", "1", "--no-progress", "--annotate-distractors", "--clutter", "1", "--shading", "phong",
+               "--shadows", "footprint", "--no-camera-effects"])
+    assert rc == 0
+    cfg = json.loads((out / "manifest.json").read_text())["config"]
+    assert (cfg["annotate_distractors"], cfg["max_clutter"], cfg["shading"], cfg["shadows"], cfg["camera_effects"]) == (
+        True, 1, "phong", "footprint", False)
+    assert main(["synth", "--categories", "cup", "--out", str(out), "--clutter", "99"]) == 2
+    assert "max_clutter" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["synth", "--shading", "toon", "--out", str(out)])
+
+
 def test_synth_cli_bad_input(tmp_path, capsys):
     assert main(["synth", "--categories", "cupp", "--out", str(tmp_path)]) == 2
     assert "did you mean 'cup'" in capsys.readouterr().err
