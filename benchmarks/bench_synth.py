@@ -2,12 +2,19 @@
 
 Runs ``generate_dataset`` (the code behind ``catpose synth``) for all 9 categories into a
 temporary folder, writing tf.train.Example TFRecord shards, and reports frames per second of
-wall-clock time, process start-up included. Then a single-process breakdown per stage.
+wall-clock time, worker start-up included. Then the **whole process**: the command
+``catpose synth --categories cup,shoe --videos 10 --frames 30 --size 256,256`` (600 frames) as a
+fresh Python process, interpreter start, imports, GL contexts and workers included (issue 11's
+figure), optionally side by side with another source tree (``--compare-src``, e.g. the main
+checkout's ``src``), alternating runs so that both see the same load. Then a single-process
+breakdown per stage.
 
     .venv/bin/python benchmarks/bench_synth.py            # full: 256x256, 512x512, 480x640
     .venv/bin/python benchmarks/bench_synth.py --quick    # a few seconds
+    .venv/bin/python benchmarks/bench_synth.py --whole-only --compare-src ../main/src --repeats 3
 
-Targets on the 2-core machine (issue 4): >= 100 frames/s at 256x256, >= 40 frames/s at 512x512.
+Targets on the 2-core machine (issue 4): >= 100 frames/s at 256x256, >= 40 frames/s at 512x512;
+(issue 11) >= 100 frames/s for the whole 600-frame process at 256x256.
 """
 
 from __future__ import annotations
@@ -16,8 +23,11 @@ import argparse
 import os
 import resource
 import shutil
+import subprocess
+import sys
 import tempfile
 import time
+from pathlib import Path
 
 STAGES = ("scene (per frame)", "render", "visibility", "full frame incl. GT", "encode+proto")
 TARGETS = {(256, 256): 100.0, (512, 512): 40.0}
@@ -43,6 +53,31 @@ def end_to_end(size, videos, frames, workers, image_format) -> tuple[float, int]
     finally:
         shutil.rmtree(out, ignore_errors=True)
     return res["frames"] / dt, res["frames"], cpu / res["frames"]
+
+
+WHOLE_JOB = ["synth", "--categories", "cup,shoe", "--videos", "10", "--frames", "30", "--size", "256,256",
+             "--no-progress"]
+WHOLE_FRAMES = 600
+
+
+def whole_process(src: str | None, workers: int) -> tuple[float, float]:
+    """(frames/s of wall-clock time, CPU ms per frame) of ``catpose synth`` for :data:`WHOLE_JOB`
+    as a fresh process (``src``: the source tree on ``PYTHONPATH``, default this checkout's)."""
+    src = src or str(Path(__file__).resolve().parents[1] / "src")
+    out = tempfile.mkdtemp(prefix="bench_synth_whole_")
+    env = dict(os.environ, PYTHONPATH=src, OMP_NUM_THREADS=os.environ.get("OMP_NUM_THREADS", "1"))
+    code = "import sys; from catpose.cli import main; sys.exit(main(sys.argv[1:]))"
+    try:
+        c0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-c", code, *WHOLE_JOB, "--out", os.path.join(out, "ds"), "--workers",
+                        str(workers)], env=env, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        dt = time.perf_counter() - t0
+        c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    finally:
+        shutil.rmtree(out, ignore_errors=True)
+    cpu = (c1.ru_utime - c0.ru_utime) + (c1.ru_stime - c0.ru_stime)
+    return WHOLE_FRAMES / dt, 1000 * cpu / WHOLE_FRAMES
 
 
 def _cpu_seconds() -> float:
@@ -92,7 +127,24 @@ def main() -> None:
     ap.add_argument("--sizes", type=str, default=None, help="semicolon list of W,H (default 256,256;512,512;480,640)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--format", default="jpeg", choices=("jpeg", "png"))
+    ap.add_argument("--whole-only", action="store_true", help="only the whole-process figure")
+    ap.add_argument("--compare-src", default=None, help="also time the whole process with this src folder")
+    ap.add_argument("--repeats", type=int, default=1, help="whole-process runs per source tree")
     args = ap.parse_args()
+    n_cpu = os.cpu_count() or 1
+    print(f"whole process: catpose {' '.join(WHOLE_JOB)} ({WHOLE_FRAMES} frames), {args.workers} workers, "
+          f"load average {os.getloadavg()[0]:.2f}")
+    print("| source | run | frames/s (wall, whole process) | target | CPU ms/frame | frames/s if the cores were free |")
+    print("|---|---|---|---|---|---|")
+    trees = [("this checkout", None)] + ([(args.compare_src, args.compare_src)] if args.compare_src else [])
+    for r in range(args.repeats):
+        for name, src in trees[::-1] if r % 2 else trees:
+            fps, cpu = whole_process(src, args.workers)
+            free = min(args.workers, n_cpu) * 1000 / cpu
+            print(f"| {name} | {r + 1} | {fps:.1f} | 100 {'ok' if fps >= 100 else 'missed'} | {cpu:.1f} | {free:.0f} |",
+                  flush=True)
+    if args.whole_only:
+        return
     sizes = [_size(s) for s in args.sizes.split(";")] if args.sizes else [(256, 256), (512, 512), (480, 640)]
     videos, frames = (1, 10) if args.quick else (4, 30)
     if args.quick and not args.sizes:

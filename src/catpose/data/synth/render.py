@@ -348,7 +348,7 @@ def _environment_tints(drawables: Sequence[Drawable], mix: float) -> tuple[np.nd
     """(sky, ground) (3,) tints of the environment light: the mean colour of the unlit
     backdrop's texture and of the ground's, normalised to mean 1 (the lighting's ambient sets
     the intensity; a dim photo still tints, never blacks out) and blended with white by ``mix``;
-    the ground bounce is 0.6x as bright."""
+    the ground bounce is 0.75x as bright."""
     def mean_color(mode: str) -> np.ndarray:
         cols = []
         for d in drawables:
@@ -366,7 +366,7 @@ def _environment_tints(drawables: Sequence[Drawable], mix: float) -> tuple[np.nd
         return np.clip(c / max(float(c.mean()), 0.08), 0.0, 2.0)
 
     sky = (1 - mix) + mix * mean_color("unlit")
-    ground = 0.6 * ((1 - mix) + mix * mean_color("ground"))
+    ground = 0.75 * ((1 - mix) + mix * mean_color("ground"))
     if mix == 0.0:
         ground = np.ones(3)
     return sky, ground

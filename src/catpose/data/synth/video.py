@@ -244,9 +244,10 @@ class _PhoneCamera(_Sensor):
       longer than 1.5 px;
     - **defocus**: a disc (out of focus, 25 % of the videos, radius 0.8–2 px) or the mild
       Gaussian lens blur of :class:`_Sensor` (σ ≤ 0.9 px);
-    - **exposure** (−0.6 to +0.4 stops, drifting ±6 % over the video like auto exposure),
+    - **exposure**: auto exposure towards a mean of 105 grey levels (gain 0.5–2.5, adapting
+      over a few frames) with a per-video bias of −0.5 to +0.4 stops and a slow ±6 % drift,
       **white balance** (per-channel gains, ±8 % and a warm/cool shift) and **vignetting**
-      (radial fall-off to 55–100 % in the corners), as one gain map;
+      (radial fall-off to 60–100 % in the corners), as one gain map;
     - a **tone curve** (contrast / gamma), as a lookup table;
     - **sensor noise**: Gaussian, σ 0.5–5 grey levels, stronger when the exposure gain is high,
       with some chroma noise (a shifted field per frame, as :class:`_Sensor`);
@@ -268,13 +269,14 @@ class _PhoneCamera(_Sensor):
             self.defocus = 1
         else:
             self.sigma = float(rng.uniform(0.0, 0.9))
-        stops = float(rng.uniform(-0.6, 0.4))
-        self.exposure = 2.0 ** stops
+        stops = float(rng.uniform(-0.5, 0.4))
+        self.exposure = 2.0 ** stops  # bias of the auto exposure's target
+        self.ae: float | None = None
         self.drift = float(rng.uniform(0.0, 0.06))
         self.drift_f, self.drift_ph = float(rng.uniform(0.05, 0.4)), float(rng.uniform(0, 2 * np.pi))
         warm = float(rng.uniform(-0.08, 0.08))
         wb = rng.normal(1.0, 0.04, 3) * np.array([1 + warm, 1.0, 1 - warm])
-        corner = float(rng.uniform(0.55, 1.0))
+        corner = float(rng.uniform(0.6, 1.0))
         yy, xx = np.mgrid[:height, :width].astype(np.float32)
         r2 = ((xx + 0.5 - width / 2) ** 2 + (yy + 0.5 - height / 2) ** 2) / ((width / 2) ** 2 + (height / 2) ** 2)
         vig = 1.0 - (1.0 - corner) * r2 ** rng.uniform(0.8, 1.5)
@@ -310,7 +312,12 @@ class _PhoneCamera(_Sensor):
             img = cv2.filter2D(img, -1, self.defocus_kernel, borderType=cv2.BORDER_REFLECT)
         elif self.sigma > 0.3:
             img = cv2.GaussianBlur(img, (0, 0), self.sigma)
-        e = self.exposure * (1.0 + self.drift * np.sin(2 * np.pi * self.drift_f * self.frame / 30.0 + self.drift_ph))
+        # Auto exposure: towards a mean of 105 grey levels (times the video's bias), adapting
+        # over a few frames, plus a slow drift.
+        mean = float(np.mean(cv2.mean(img)[:3]))
+        want = float(np.clip(105.0 * self.exposure / max(mean, 1.0), 0.5, 2.5))
+        self.ae = want if self.ae is None else self.ae + 0.3 * (want - self.ae)
+        e = self.ae * (1.0 + self.drift * np.sin(2 * np.pi * self.drift_f * self.frame / 30.0 + self.drift_ph))
         self.frame += 1
         img = cv2.multiply(img, self.gain, scale=float(e) / 128.0)
         img = cv2.LUT(img, self.lut)
