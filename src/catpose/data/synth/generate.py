@@ -25,6 +25,7 @@ import logging
 import math
 import multiprocessing as mp
 import os
+import sys
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -79,8 +80,17 @@ class SynthConfig:
         max_distractors: up to this many unannotated objects of other categories.
         occluder_prob: probability of an occluder per video.
         sequences: also write SequenceExample shards (one video per record).
-        postprocess: mild blur and sensor noise.
+        postprocess: camera post-processing (blur, noise; with ``camera_effects`` the phone
+            pipeline).
         meshes: user meshes that replace the procedural family of their category.
+        annotate_distractors: distractors (and occluders) of the nine categories are annotated
+            instances of their own category (for multi-category training); off by default so
+            that a category's shards hold only that category.
+        max_clutter: up to this many unannotated clutter objects of none of the nine categories.
+        shading: ``"pbr"`` or ``"phong"`` (:class:`~catpose.data.synth.scene.SceneOptions`).
+        shadows: ``"map"`` or ``"footprint"``.
+        camera_effects: motion blur, defocus, exposure, white balance, vignetting, tone, noise
+            and JPEG re-compression (with ``postprocess``).
     """
 
     categories: tuple[str, ...] = CATEGORIES
@@ -97,8 +107,19 @@ class SynthConfig:
     sequences: bool = False
     postprocess: bool = True
     meshes: tuple[UserMesh, ...] = field(default_factory=tuple)
+    annotate_distractors: bool = False
+    max_clutter: int = 3
+    shading: str = "pbr"
+    shadows: str = "map"
+    camera_effects: bool = True
 
     def __post_init__(self) -> None:
+        if self.shading not in ("pbr", "phong"):
+            raise ValueError(f"shading: expected 'pbr' or 'phong', got {self.shading!r}")
+        if self.shadows not in ("map", "footprint"):
+            raise ValueError(f"shadows: expected 'map' or 'footprint', got {self.shadows!r}")
+        if not 0 <= self.max_clutter <= 16:
+            raise ValueError(f"max_clutter: expected 0..16, got {self.max_clutter}")
         bad = [c for c in self.categories if c not in CATEGORIES]
         if bad or not self.categories:
             raise ValueError(f"categories: unknown {bad or '(none given)'}; expected some of {', '.join(CATEGORIES)} or 'all'")
@@ -229,7 +250,9 @@ def plan(config: SynthConfig) -> list[ShardJob]:
 
 
 def _scene_options(config: SynthConfig) -> SceneOptions:
-    return SceneOptions(max_distractors=config.max_distractors, occluder_prob=config.occluder_prob)
+    return SceneOptions(max_distractors=config.max_distractors, occluder_prob=config.occluder_prob,
+                        shading=config.shading, shadows=config.shadows, max_clutter=config.max_clutter,
+                        annotate_distractors=config.annotate_distractors, camera_effects=config.camera_effects)
 
 
 def render_video_job(config: SynthConfig, job: VideoJob) -> list[Sample]:
@@ -368,6 +391,17 @@ def generate_dataset(config: SynthConfig, out: str | os.PathLike, workers: int =
     return {"shards": len(jobs), "skipped": skipped, "written": len(todo), "frames": frames}
 
 
+def _start_method() -> str:
+    """``"fork"`` on Linux while this process holds no GL context (the workers then inherit the
+    imported modules and the loaded photographs instead of re-importing them: ≈ 0.7 s of CPU per
+    worker), else ``"spawn"`` (Mesa's state does not survive a fork)."""
+    from catpose.data.synth import render
+
+    if sys.platform.startswith("linux") and render._CONTEXT is None and "fork" in mp.get_all_start_methods():
+        return "fork"
+    return "spawn"
+
+
 def _run_jobs(config: SynthConfig, todo: list[ShardJob], out: Path, workers: int) -> Iterator[tuple[str, int]]:
     if not todo:
         return
@@ -376,7 +410,12 @@ def _run_jobs(config: SynthConfig, todo: list[ShardJob], out: Path, workers: int
         for job in todo:
             yield job.name, render_shard(config, job, out)
         return
-    ctx = mp.get_context("spawn")
+    method = _start_method()
+    if method == "fork":
+        from catpose.data.synth.materials import photos
+
+        photos()  # loaded once here, shared copy-on-write by the workers
+    ctx = mp.get_context(method)
     args = [(config.to_json(), j, str(out)) for j in todo]
     with ctx.Pool(min(workers, len(todo)), initializer=_worker_init, initargs=(1,)) as pool:
         yield from pool.imap_unordered(_worker_run, args)
