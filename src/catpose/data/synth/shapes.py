@@ -29,10 +29,11 @@ from catpose.data.synth.primitives import (
     merge,
     rounded_box,
     segment,
+    sphere,
     torus,
     tube,
 )
-from catpose.geometry.se3 import rotation_x, rotation_z
+from catpose.geometry.se3 import rotation_x, rotation_y, rotation_z
 from catpose.structures import CATEGORIES
 
 #: Rotation taking +y to +z (lathe axis → front).
@@ -54,6 +55,9 @@ class ObjectModel:
         mug: a cup with a handle.
         variant: the family's sub-type (e.g. ``"wine"``, ``"office"``), for reports.
         instance_seed: the seed the instance was drawn from (-1 for a user mesh).
+        features: the optional parts and part styles the instance has (e.g.
+            ``"handle:d"``, ``"rim"``, ``"tread"``, ``"heel"``, ``"spine:round"``,
+            ``"spiral"``, ``"hinge:barrels"``), for tests and reports.
     """
 
     category: str
@@ -63,6 +67,7 @@ class ObjectModel:
     mug: bool = False
     variant: str = ""
     instance_seed: int = -1
+    features: tuple[str, ...] = ()
 
     @property
     def box_center(self) -> np.ndarray:
@@ -88,6 +93,7 @@ class _Builder:
     def __init__(self) -> None:
         self.parts: list[Mesh] = []
         self.roles: list[str] = []
+        self.features: list[str] = []
 
     def slot(self, role: str) -> int:
         if role not in self.roles:
@@ -102,7 +108,7 @@ class _Builder:
         mesh = merge(self.parts)
         if rest_on_ground:
             mesh = mesh.translated([0.0, -float(mesh.positions[:, 1].min()), 0.0])
-        return ObjectModel(category, mesh, tuple(self.roles), symmetric, mug, variant, seed)
+        return ObjectModel(category, mesh, tuple(self.roles), symmetric, mug, variant, seed, tuple(self.features))
 
 
 def _u(rng: np.random.Generator, lo: float, hi: float) -> float:
@@ -186,18 +192,28 @@ def make_cup(rng: np.random.Generator, seed: int = -1) -> ObjectModel:
         lid = b.slot("lid")
         b.add(lathe([0.0, Rt + 0.003, Rt + 0.003, Rt * 0.8, 0.0],
                     [H, H, H + 0.008, H + 0.012, H + 0.014], lid, 40))
+    if variant in ("mug", "tumbler", "bowl_cup", "espresso") and rng.random() < 0.35:
+        # A rolled rim: a bead round the lip.
+        rim_r = max(wall * _u(rng, 0.6, 1.0), 0.0015)
+        lip = float(r_out[-1] - wall / 2)
+        b.add(torus(lip, rim_r, body, 40, 8).transformed(rotation_z(np.pi / 2), [0.0, H, 0.0]))
+        b.features.append("rim")
     if has_handle:
         slot = b.slot("ceramic" if variant != "paper" else "paper")
+        style = str(rng.choice(["round", "square", "d", "ear"]))
+        b.features.append(f"handle:{style}")
         y_top = H * _u(rng, 0.7, 0.85)
-        y_bot = H * _u(rng, 0.15, 0.35)
-        reach = _u(rng, 0.018, 0.035) * (H / 0.1) ** 0.5
+        y_bot = H * (_u(rng, 0.15, 0.35) if style != "ear" else _u(rng, 0.4, 0.55))
+        reach = _u(rng, 0.018, 0.035) * (H / 0.1) ** 0.5 * (0.7 if style == "ear" else 1.0)
         thick = _u(rng, 0.004, 0.008)
-        squareness = _u(rng, 0.0, 1.0)
+        squareness = {"round": _u(rng, 0.0, 0.3), "square": _u(rng, 0.7, 1.0), "d": 0.5, "ear": _u(rng, 0.0, 0.5)}[style]
         s = np.linspace(0.0, 1.0, 20)
         ang = np.pi * s
         ys = (y_top + y_bot) / 2 + (y_top - y_bot) / 2 * np.cos(ang)
         bulge_x = np.sin(ang)
         bulge_x = bulge_x ** (1.0 - 0.7 * squareness)
+        if style == "d":  # a straight outer side: the handle of a D
+            bulge_x = np.clip(1.6 * bulge_x, 0.0, 1.0)
         r_wall = Rb + (Rt - Rb) * ys / H + bulge * np.sin(np.pi * ys / H)
         xs = r_wall - thick + (reach + thick) * bulge_x
         b.add(tube(np.stack([xs, ys, np.zeros_like(xs)], -1), thick, slot, 10))
@@ -224,12 +240,26 @@ def make_book(rng: np.random.Generator, seed: int = -1) -> ObjectModel:
     pw, pl = W - c * 1.5 - inset, L - 2 * inset
     b.add(rounded_box([pw, T - 2 * c + 1e-4, pl], 0.0005, pages,
                       center=[-W / 2 + c * 1.5 + pw / 2, T / 2, 0]))
+    if variant == "hardcover" and rng.random() < 0.6:
+        # A rounded spine: a half-elliptic bulge along the spine edge.
+        bulge = _u(rng, 0.2, 0.45)
+        spine = segment([0.0, T / 2, -L / 2 + c * 0.2], [0.0, T / 2, L / 2 - c * 0.2], T / 2, back, 16)
+        b.add(spine.scaled([bulge, 1.0, 1.0]).translated([-W / 2 + c * 1.5, 0.0, 0.0]))
+        b.features.append("spine:round")
+    elif variant == "notebook" and rng.random() < 0.5:
+        # Spiral binding: wire loops round the spine edge.
+        wire = b.slot("metal")
+        n_loops = int(L / _u(rng, 0.007, 0.012))
+        for j in range(n_loops):
+            z = -L / 2 + (j + 0.5) * L / n_loops
+            b.add(torus(T * 0.65, 0.0007, wire, 12, 4).transformed(rotation_y(np.pi / 2), [-W / 2 + T * 0.3, T / 2, z]))
+        b.features.append("spiral")
     standing = rng.random() < 0.3
     model = b.build("book", variant + ("_standing" if standing else ""), seed)
     if standing:
         mesh = model.mesh.transformed(rotation_x(np.pi / 2))
         mesh = mesh.translated([0, -float(mesh.positions[:, 1].min()), 0])
-        model = ObjectModel("book", mesh, model.roles, False, False, model.variant, seed)
+        model = ObjectModel("book", mesh, model.roles, False, False, model.variant, seed, model.features)
     return model
 
 
@@ -285,7 +315,16 @@ def make_laptop(rng: np.random.Generator, seed: int = -1) -> ObjectModel:
     tilt = opening - np.pi / 2
     lid = lid.transformed(rotation_x(-tilt), [0.0, tb, -D / 2 + ts])
     b.add(lid)
-    b.add(segment([-W * 0.4, tb, -D / 2 + ts * 0.5], [W * 0.4, tb, -D / 2 + ts * 0.5], tb * 0.35, shell))
+    hinge = str(rng.choice(["bar", "barrels", "flush"]))
+    b.features.append(f"hinge:{hinge}")
+    hz = -D / 2 + ts * 0.5
+    if hinge == "bar":
+        b.add(segment([-W * 0.4, tb, hz], [W * 0.4, tb, hz], tb * 0.35, shell))
+    elif hinge == "barrels":  # two hinge barrels near the sides
+        hw, hr = W * _u(rng, 0.06, 0.12), tb * _u(rng, 0.4, 0.55)
+        slot = b.slot("metal") if rng.random() < 0.4 else shell
+        for x in (-W * 0.36, W * 0.36):
+            b.add(segment([x - hw / 2, tb, hz], [x + hw / 2, tb, hz], hr, slot, 12))
     return b.build("laptop", f"open{int(np.rad2deg(opening))}", seed)
 
 
@@ -519,6 +558,22 @@ def make_shoe(rng: np.random.Generator, seed: int = -1) -> ObjectModel:
     top_y = float(rings_up[k, :, 1].max())
     open_disc = disc(1.0, 0.0, True, lining, 24).scaled([half_w[k] * 0.72, 1.0, L * collar_end * 0.4])
     b.add(open_disc.translated([0.0, top_y + 0.001, zc]))
+    if variant in ("sneaker", "runner", "boot") and rng.random() < 0.5:
+        # Tread: ridges across the outsole.
+        pitch = _u(rng, 0.012, 0.025)
+        depth = _u(rng, 0.002, 0.005)
+        for zz in np.arange(-L / 2 + pitch, L / 2 - pitch / 2, pitch):
+            kk = int(np.argmin(np.abs(z - zz)))
+            b.add(rounded_box([2 * half_w[kk] * 0.9, depth, pitch * 0.45], depth * 0.3, sole,
+                              center=[0.0, lift[kk] - depth / 2, zz]))
+        b.features.append("tread")
+    if variant in ("boot", "loafer") and rng.random() < 0.6:
+        # A heel block under the back of the sole.
+        hh, hl = L * _u(rng, 0.03, 0.09), L * _u(rng, 0.18, 0.28)
+        kk = int(np.argmin(np.abs(z - (-L / 2 + hl / 2))))
+        b.add(rounded_box([2 * half_w[kk] * 0.95, hh, hl], min(0.003, hh / 3), sole,
+                          center=[0.0, -hh / 2, -L / 2 + hl / 2 + 0.003]))
+        b.features.append("heel")
     if variant in ("sneaker", "runner", "boot"):
         lace = b.slot("laces")
         n_l = int(rng.integers(3, 7))
@@ -655,3 +710,95 @@ def make_object(category: str, instance_seed: int) -> ObjectModel:
         raise ValueError(f"unknown category {category!r}; expected one of {', '.join(CATEGORIES)}")
     rng = np.random.default_rng([int(instance_seed), CATEGORIES.index(category), 0x5EED])
     return FAMILIES[category](rng, int(instance_seed))
+
+
+# ---------------------------------------------------------------- clutter (none of the nine)
+
+#: Household-like clutter that belongs to none of the nine categories (unannotated distractors
+#: and occluders): kinds chosen not to be mistaken for a category (no bowls, cans or vases,
+#: which a cup or bottle could be).
+CLUTTER_KINDS = ("plate", "fruit", "ball", "lamp", "plant", "remote", "tissue_box", "cone", "ring",
+                 "blocks", "phone", "pen")
+
+
+def _clutter_round(b: _Builder, rng: np.random.Generator, kind: str) -> None:
+    """Round clutter: plate, fruit, ball, lamp, plant pot, cone, ring."""
+    body = b.slot("body")
+    if kind == "plate":
+        R = _u(rng, 0.08, 0.14)
+        t = _u(rng, 0.012, 0.025)
+        b.add(lathe([0.0, R * 0.6, R * 0.62, R, R * 0.97, R * 0.6, 0.0],
+                    [0.0, 0.0, t * 0.3, t, t, t * 0.35, t * 0.35], body, 40))
+    elif kind == "fruit":
+        R = _u(rng, 0.03, 0.05)
+        b.add(sphere(R, b.slot("plant"), 20, 12, squash=_u(rng, 0.8, 1.1)))
+        b.add(segment([0, 2 * R * 0.95, 0], [0.003, 2 * R * 0.95 + 0.012, 0], 0.002, b.slot("wood"), 5))
+    elif kind == "ball":
+        b.add(sphere(_u(rng, 0.03, 0.11), body, 24, 14))
+    elif kind == "lamp":
+        Rb, H, Rs = _u(rng, 0.05, 0.09), _u(rng, 0.25, 0.5), _u(rng, 0.08, 0.15)
+        b.add(cylinder(Rb, 0.015, b.slot("metal"), 24))
+        b.add(segment([0, 0.015, 0], [0, H, 0], 0.006, b.slot("metal"), 8))
+        hs = Rs * _u(rng, 0.9, 1.4)
+        b.add(lathe([Rs, Rs * _u(rng, 0.5, 0.8)], [H - hs * 0.3, H + hs * 0.7], body, 32))
+    elif kind == "plant":
+        Rp, Hp = _u(rng, 0.04, 0.09), _u(rng, 0.06, 0.14)
+        b.add(lathe([0.0, Rp * 0.75, Rp, Rp * 1.05, 0.0], [0.0, 0.0, Hp, Hp, Hp * 0.9], body, 28))
+        leaf = b.slot("plant")
+        for _ in range(int(rng.integers(4, 9))):
+            a, e = rng.uniform(0, 2 * np.pi), rng.uniform(0.3, 1.2)
+            L = _u(rng, 0.5, 1.5) * Hp
+            tip = np.array([np.cos(e) * np.sin(a) * L, Hp + np.sin(e) * L, np.cos(e) * np.cos(a) * L])
+            b.add(tube([[0, Hp * 0.95, 0], tip * 0.5 + [0, Hp * 0.5 * 0.95, 0], tip],
+                       [0.004, 0.012 * L / Hp, 0.002], leaf, 6))
+    elif kind == "cone":
+        R, H = _u(rng, 0.04, 0.12), _u(rng, 0.1, 0.35)
+        b.add(lathe([0.0, R, R * 0.12, 0.0], [0.0, 0.0, H, H], body, 28))
+        b.add(rounded_box([2.3 * R, 0.01, 2.3 * R], 0.002, body, center=[0, 0.005, 0]))
+    else:  # ring
+        R = _u(rng, 0.04, 0.1)
+        r = R * _u(rng, 0.25, 0.5)
+        b.add(torus(R, r, body, 32, 12).transformed(rotation_z(np.pi / 2), [0, r, 0]))
+
+
+def _clutter_boxy(b: _Builder, rng: np.random.Generator, kind: str) -> None:
+    """Boxy or thin clutter: remote, tissue box, blocks, phone, pen."""
+    body = b.slot("body")
+    if kind == "remote":
+        W, L = _u(rng, 0.035, 0.06), _u(rng, 0.12, 0.22)
+        b.add(rounded_box([W, 0.018, L], 0.006, body, center=[0, 0.009, 0]))
+        keys = b.slot("tyre")
+        for j in range(int(rng.integers(3, 7))):
+            b.add(rounded_box([W * 0.6, 0.003, 0.012], 0.001, keys, center=[0, 0.019, L * (0.3 - 0.09 * j)]))
+    elif kind == "tissue_box":
+        W, H, D = _u(rng, 0.11, 0.25), _u(rng, 0.07, 0.13), _u(rng, 0.11, 0.13)
+        b.add(rounded_box([W, H, D], 0.003, b.slot("print_side"), center=[0, H / 2, 0]))
+        b.add(sphere(0.03, b.slot("pages"), 12, 6, squash=0.8).scaled([1.5, 1.0, 0.8]).translated([0, H - 0.01, 0]))
+    elif kind == "blocks":
+        y = 0.0
+        for _ in range(int(rng.integers(2, 5))):
+            s = _u(rng, 0.03, 0.07)
+            b.add(rounded_box([s, s, s], 0.002, b.slot(str(rng.choice(["body", "print_side", "wood"]))),
+                              center=[rng.uniform(-0.01, 0.01), y + s / 2, rng.uniform(-0.01, 0.01)]))
+            y += s
+    elif kind == "phone":
+        W, L = _u(rng, 0.065, 0.08), _u(rng, 0.13, 0.165)
+        b.add(rounded_box([W, 0.008, L], 0.003, body, center=[0, 0.004, 0]))
+        b.add(rounded_box([W * 0.92, 0.0006, L * 0.9], 0.0002, b.slot("screen"), center=[0, 0.0083, 0]))
+    else:  # pen
+        L = _u(rng, 0.12, 0.17)
+        b.add(segment([0, 0.005, -L / 2], [0, 0.005, L / 2], 0.005, body, 8))
+
+
+def make_clutter(seed: int, kind: str | None = None) -> ObjectModel:
+    """A clutter object (category ``"clutter"``) of real size, drawn from ``seed``."""
+    rng = np.random.default_rng([int(seed), 0xC1A77E])
+    kind = kind or str(rng.choice(CLUTTER_KINDS))
+    if kind not in CLUTTER_KINDS:
+        raise ValueError(f"clutter kind: expected one of {', '.join(CLUTTER_KINDS)}, got {kind!r}")
+    b = _Builder()
+    if kind in ("plate", "fruit", "ball", "lamp", "plant", "cone", "ring"):
+        _clutter_round(b, rng, kind)
+    else:
+        _clutter_boxy(b, rng, kind)
+    return b.build("clutter", kind, int(seed))
