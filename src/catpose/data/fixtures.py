@@ -28,7 +28,7 @@ import cv2
 import numpy as np
 
 from catpose.geometry.camera import M_CV_TO_GL, Camera
-from catpose.geometry.se3 import rotation_y
+from catpose.geometry.se3 import rigid_transform, rotation_y
 from catpose.structures import MUG_CATEGORY, ObjectAnnotation, Plane, Sample, is_symmetric
 
 #: Default categories cycled through by the fixtures: two symmetric ones first.
@@ -158,8 +158,7 @@ def make_fixture_sequence(
         c = np.array([radius * np.sin(theta), height, radius * np.cos(theta)])
         R_w_cv = _look_at_world_from_cam_cv(c, target)
         R_w_gl = R_w_cv @ M_CV_TO_GL  # p_world = R_w_cv · p_cv = R_w_cv · M · p_gl
-        T_wc = np.eye(4)
-        T_wc[:3, :3], T_wc[:3, 3] = R_w_gl, c
+        T_wc = rigid_transform(R_w_gl, c)
         R_cv_w, t_cv_w = R_w_cv.T, -R_w_cv.T @ c  # world → OpenCV camera
         objs = []
         for k, (cat, R_o, p_o, s, mug, inst) in enumerate(objects_world):

@@ -177,9 +177,7 @@ def _ground(rng: np.random.Generator, center: np.ndarray, half: float = 20.0, fl
     uv = (pos[:, [0, 2]] + half) / (2 * half)
     mesh = make_mesh(pos, grid_faces(2, 2), uv, 0, normals=np.tile([0.0, 1.0, 0.0], (4, 1)))
     mat = Material(np.ones(3), surface_texture(rng, muted=muted), 1.0, 2 * half / tile, rng.uniform(0.0, 0.4), rng.uniform(4, 40))
-    T = np.eye(4)
-    T[[0, 2], 3] = center[[0, 2]]
-    T[1, 3] = floor_y
+    T = rigid_transform(translation=[center[0], floor_y, center[2]])
     return Drawable(mesh, (mat,), T, 0, "ground" if floor_y == 0.0 else "lit")
 
 
@@ -199,8 +197,7 @@ def _table(rng: np.random.Generator, placed: list[PlacedObject], target: np.ndar
     top = rounded_box([size[0], thick, size[1]], min(0.01, thick / 3), 0, center=[0, -thick / 2, 0])
     legs = [cylinder(rng.uniform(0.015, 0.035), height - thick, 0, 12, y0=-height)
             .translated([sx * (size[0] / 2 - 0.05), 0, sz * (size[1] / 2 - 0.05)]) for sx in (-1, 1) for sz in (-1, 1)]
-    T = np.eye(4)
-    T[[0, 2], 3] = center
+    T = rigid_transform(translation=[center[0], 0.0, center[1]])
     leg_mat = sample_material(rng, "legs")
     floor = _ground(rng, target, floor_y=-height, muted=muted)
     return (Drawable(top, (top_mat,), T, 0, "ground"), Drawable(merge(legs), (leg_mat,), T, 0, "lit"), floor)
@@ -224,8 +221,7 @@ def _backdrop(rng: np.random.Generator, center: np.ndarray, radius: float, floor
                    ceiling.material)
     mesh = merge([wall, ceiling])
     mat = Material(np.ones(3), background_texture(rng, muted=muted), 1.0, 1.0, 0.0, 1.0)
-    T = np.eye(4)
-    T[[0, 2], 3] = center[[0, 2]]
+    T = rigid_transform(translation=[center[0], 0.0, center[2]])
     return Drawable(mesh, (mat,), T, 0, "unlit")
 
 
