@@ -4,7 +4,7 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
-__all__ = ["Predictor", "__version__"]
+__all__ = ["Predictor", "Tracker", "__version__"]
 
 
 def __getattr__(name: str):
@@ -13,4 +13,8 @@ def __getattr__(name: str):
         from catpose.inference.predictor import Predictor
 
         return Predictor
+    if name == "Tracker":
+        from catpose.tracking.tracker import Tracker
+
+        return Tracker
     raise AttributeError(f"module 'catpose' has no attribute {name!r}")

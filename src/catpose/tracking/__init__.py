@@ -8,5 +8,36 @@
 - :mod:`~catpose.tracking.model`: the :class:`CueModel` interface of a cue-conditioned network.
 - :mod:`~catpose.tracking.tracker`: :class:`Tracker` (frames in, tracked poses out).
 
-Nothing here imports torch at package import time except :mod:`cues` and :mod:`tracker`.
+Importing the package imports torch (the cues); the runtime is loaded lazily.
 """
+
+from catpose.tracking.associate import AssociationConfig, TrackBook, associate
+from catpose.tracking.cues import CueConfig, affinity_fields, keypoint_heatmaps, render_cues
+from catpose.tracking.kalman import CornerKalman, KalmanConfig, ScaleFusion, fuse_inverse_variance
+from catpose.tracking.model import CueModel
+
+__all__ = [
+    "AssociationConfig",
+    "CornerKalman",
+    "CueConfig",
+    "CueModel",
+    "KalmanConfig",
+    "ScaleFusion",
+    "TrackBook",
+    "Tracker",
+    "TrackerConfig",
+    "TrackedPose",
+    "affinity_fields",
+    "associate",
+    "fuse_inverse_variance",
+    "keypoint_heatmaps",
+    "render_cues",
+]
+
+
+def __getattr__(name: str):
+    if name in ("Tracker", "TrackerConfig", "TrackedPose"):
+        from catpose.tracking import tracker
+
+        return getattr(tracker, name)
+    raise AttributeError(f"module 'catpose.tracking' has no attribute {name!r}")

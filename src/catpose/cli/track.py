@@ -1,0 +1,303 @@
+"""``catpose track``: 6-DoF pose tracking with integer track ids on videos, frame folders,
+Objectron data and ROS bags.
+
+Writes ``OUT/predictions.jsonl`` (the evaluator's prediction format, one line per frame, every
+object with an integer ``track_id``), ``OUT/tracks.mp4`` (cuboids and track ids drawn), with
+``--rerun`` ``OUT/tracks.rrd`` (a rerun recording of the cuboids and the camera), and for
+annotated Objectron input ``OUT/ground_truth.jsonl`` (with each object's ``object_id``), so
+``catpose eval`` and the temporal metrics run on the output directly.
+
+Example::
+
+    catpose track clip.mp4 --weights best.pt --intrinsics 520,520,240,320 --out runs/track/a
+    catpose track data/trk/sequences/test/cup --weights best.pt --out runs/track/cup
+    catpose track run.bag --weights best.pt --image-topic /cam/image_raw --out runs/track/bag
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+from catpose.cli import CatposeError
+
+log = logging.getLogger(__name__)
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "track",
+        help="track objects and their 6-DoF poses through a video, Objectron sequence or ROS bag",
+        description=__doc__.splitlines()[0],
+    )
+    p.add_argument("source", type=Path,
+                   help="a video file, a folder of frames, Objectron data (shard, sequence or folder), "
+                        "or a ROS 1 .bag / ROS 2 bag folder / .mcap file")
+    p.add_argument("--weights", type=Path, required=True, help="single-frame estimator (.pt or .onnx)")
+    p.add_argument("--out", type=Path, required=True, help="output folder")
+    p.add_argument("--intrinsics", help="fx,fy,cx,cy in pixels (videos and frame folders; overrides a bag's CameraInfo)")
+    p.add_argument("--intrinsics-size", metavar="W,H", help="image size the intrinsics refer to (default: each frame's)")
+    p.add_argument("--image-topic", help="bag: sensor_msgs/Image or CompressedImage topic (default: the only one)")
+    p.add_argument("--camera-info-topic", help="bag: sensor_msgs/CameraInfo topic (default: the only one)")
+    p.add_argument("--object-height", type=float, metavar="H", help="known object height in metres (metric poses)")
+    p.add_argument("--smoothing", choices=("kalman", "none"), default="kalman",
+                   help="kalman (default): filtered corners + fused scale; none: single-frame poses with ids")
+    p.add_argument("--association", choices=("greedy", "hungarian"), default="greedy", help="matching (default greedy)")
+    p.add_argument("--max-missed", type=int, default=5, help="frames a track survives unmatched (default 5)")
+    p.add_argument("--coasting", action="store_true", help="also output unmatched tracks at their predicted pose")
+    p.add_argument("--threshold", type=float, default=0.3, help="centre score threshold (default 0.3)")
+    p.add_argument("--backend", choices=("torch", "onnx"), default=None, help="network runtime")
+    p.add_argument("--device", default="cpu", help="cpu or cuda (default cpu)")
+    p.add_argument("--max-frames", type=int, default=0, help="per sequence: stop after this many frames (0 = all)")
+    p.add_argument("--no-video", action="store_true", help="do not write tracks.mp4")
+    p.add_argument("--fps", type=float, default=30.0, help="frame rate of tracks.mp4 (default 30)")
+    p.add_argument("--rerun", action="store_true", help="also write tracks.rrd (needs the rerun-sdk package)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+# ---------------------------------------------------------------------------- output writers
+def _color(track_id: int) -> tuple[int, int, int]:
+    """A distinct, deterministic RGB colour per track id (golden-ratio hues)."""
+    import colorsys
+
+    h = (track_id * 0.618033988749895) % 1.0
+    r, g, b = colorsys.hsv_to_rgb(h, 0.85, 1.0)
+    return int(r * 255), int(g * 255), int(b * 255)
+
+
+def draw_tracks(image_rgb: np.ndarray, tracked) -> np.ndarray:
+    """A copy of ``image_rgb`` with every tracked cuboid in its track's colour and ``#id``."""
+    from catpose.viz.overlay import draw_cuboid, draw_label
+
+    out = np.ascontiguousarray(image_rgb).copy()
+    for t in tracked:
+        kp = np.asarray(t.pose.keypoints_2d, dtype=np.float64)
+        out = draw_cuboid(out, kp, _color(t.track_id), None, draw_indices=False)
+        top = kp[np.argmin(kp[:, 1])] if np.isfinite(kp).all() else None
+        if top is not None:
+            out = draw_label(out, f"#{t.track_id} {t.pose.category}", (top[0], max(10.0, top[1] - 3)),
+                             _color(t.track_id))
+    return out
+
+
+class VideoWriter:
+    """H.264 MP4 (PyAV) of RGB frames, written to ``path.tmp`` and renamed when closed."""
+
+    def __init__(self, path: Path, fps: float) -> None:
+        self.path, self.fps = path, fps
+        self.tmp = path.with_name(path.name + ".tmp")
+        self._container = None
+        self._stream = None
+
+    def write(self, image_rgb: np.ndarray) -> None:
+        import av
+
+        h, w = image_rgb.shape[:2]
+        if self._container is None:
+            self._container = av.open(str(self.tmp), mode="w", format="mp4")
+            from fractions import Fraction
+
+            self._stream = self._container.add_stream("libx264", rate=Fraction(self.fps).limit_denominator(1000))
+            self._stream.width, self._stream.height = w + (w % 2), h + (h % 2)
+            self._stream.pix_fmt = "yuv420p"
+        sw, sh = self._stream.width, self._stream.height
+        if (w, h) != (sw, sh):
+            import cv2
+
+            image_rgb = cv2.resize(image_rgb, (sw, sh), interpolation=cv2.INTER_LINEAR)
+        frame = av.VideoFrame.from_ndarray(np.ascontiguousarray(image_rgb), format="rgb24")
+        for packet in self._stream.encode(frame):
+            self._container.mux(packet)
+
+    def close(self) -> bool:
+        if self._container is None:
+            return False
+        for packet in self._stream.encode():
+            self._container.mux(packet)
+        self._container.close()
+        os.replace(self.tmp, self.path)
+        return True
+
+
+class RerunWriter:
+    """A rerun ``.rrd`` recording: the image, the pinhole camera and the tracked cuboids.
+
+    Entities (OpenCV camera frame, ``ViewCoordinates.RDF``): ``camera`` (pinhole + image),
+    ``camera/objects`` (one box per track, labelled ``#id category``), timeline ``frame``
+    (and ``sequence`` as a text log when the sequence changes).
+    """
+
+    def __init__(self, path: Path) -> None:
+        try:
+            import rerun as rr
+        except ImportError:
+            raise CatposeError(
+                "--rerun needs the rerun-sdk package (pip install rerun-sdk); it is an optional dependency"
+            ) from None
+        self.rr = rr
+        self.path = path
+        self.tmp = path.with_name(path.name + ".tmp")
+        self.rec = rr.RecordingStream("catpose_track")
+        self.rec.save(str(self.tmp))
+        self.rec.log("camera", rr.ViewCoordinates.RDF, static=True)
+        self._t = 0
+
+    def log(self, frame, tracked) -> None:
+        rr = self.rr
+        from scipy.spatial.transform import Rotation
+
+        cam = frame.camera
+        self.rec.set_time("frame", sequence=self._t)
+        self._t += 1
+        self.rec.log("camera", rr.Pinhole(focal_length=[cam.fx, cam.fy], principal_point=[cam.cx, cam.cy],
+                                          width=cam.width, height=cam.height))
+        self.rec.log("camera/image", rr.Image(frame.image))
+        if not tracked:
+            self.rec.log("camera/objects", rr.Clear(recursive=False))
+            return
+        centers = [t.pose.translation_cv for t in tracked]
+        half = [0.5 * np.asarray(t.pose.scale) for t in tracked]
+        quats = [Rotation.from_matrix(t.pose.rotation_cv).as_quat() for t in tracked]  # x, y, z, w
+        self.rec.log("camera/objects", rr.Boxes3D(
+            centers=centers, half_sizes=half, quaternions=[rr.Quaternion(xyzw=q) for q in quats],
+            labels=[f"#{t.track_id} {t.pose.category}" for t in tracked],
+            colors=[_color(t.track_id) for t in tracked], class_ids=[t.track_id for t in tracked]))
+
+    def close(self) -> None:
+        self.rec.flush()
+        self.rec.disconnect()
+        os.replace(self.tmp, self.path)
+
+
+def _write_jsonl_atomic(path: Path, lines: list[dict]) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    with tmp.open("w", encoding="utf-8") as f:
+        for d in lines:
+            f.write(json.dumps(d, separators=(",", ":")) + "\n")
+    os.replace(tmp, path)
+
+
+def prediction_line(frame, tracked) -> dict:
+    """The evaluator's prediction line for one frame, each object with its ``track_id``."""
+    from catpose.evaluation.formats import FrameRecord, frame_record_from_poses
+
+    meta = FrameRecord(frame.sequence_id, int(frame.frame_id), (), frame.camera)
+    rec = frame_record_from_poses(meta, [t.pose for t in tracked])
+    d = rec.to_json()
+    for obj, t in zip(d["objects"], tracked, strict=True):
+        obj["track_id"] = int(t.track_id)
+    return d
+
+
+def ground_truth_line(sample) -> dict:
+    """The evaluator's ground-truth line of an annotated sample, each object with ``object_id``."""
+    from catpose.evaluation.formats import frame_record_from_sample
+
+    d = frame_record_from_sample(sample).to_json()
+    for obj, a in zip(d["objects"], sample.objects, strict=True):
+        obj["object_id"] = int(a.object_id)
+    return d
+
+
+# ---------------------------------------------------------------------------- command
+def _intrinsics(args):
+    from catpose.cli.predict import _pair, parse_intrinsics
+    from catpose.tracking.sources import Intrinsics
+
+    if args.intrinsics is None:
+        return None
+    fx, fy, cx, cy = parse_intrinsics(args.intrinsics)
+    return Intrinsics(fx, fy, cx, cy, _pair(args.intrinsics_size, "--intrinsics-size"))
+
+
+def run(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from catpose.inference.config import DecodeConfig
+    from catpose.inference.predictor import Predictor
+    from catpose.tracking.associate import AssociationConfig
+    from catpose.tracking.sources import SourceError, iter_source, source_kind
+    from catpose.tracking.tracker import Tracker, TrackerConfig
+
+    intr = _check_args(args, source_kind(args.source))
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    rr_writer = RerunWriter(out / "tracks.rrd") if args.rerun else None
+    backend = args.backend or ("onnx" if args.weights.suffix == ".onnx" else "torch")
+    decode_cfg = DecodeConfig(hm_threshold=args.threshold)
+    predictor = Predictor.from_checkpoint(args.weights, backend=backend, device=args.device, decode_cfg=decode_cfg)
+    cfg = TrackerConfig(
+        smoothing=args.smoothing, output_coasting=args.coasting,
+        association=AssociationConfig(method=args.association, max_missed=args.max_missed),
+    )
+    tracker = Tracker(predictor, cfg, device=args.device)
+    video = None if args.no_video else VideoWriter(out / "tracks.mp4", args.fps)
+    preds, gts, seq, n_obj, ids = [], [], None, 0, set()
+    t0 = time.perf_counter()
+    frames = iter_source(args.source, intr, image_topic=args.image_topic, info_topic=args.camera_info_topic,
+                         max_frames=args.max_frames)
+    try:
+        for frame in tqdm(frames, desc="track", unit="frame", disable=args.no_progress):
+            if frame.sequence_id != seq:
+                tracker.reset()
+                seq = frame.sequence_id
+            tracked = tracker.update(frame.image, frame.camera, object_height=args.object_height)
+            n_obj += len(tracked)
+            ids.update((seq, t.track_id) for t in tracked)
+            preds.append(prediction_line(frame, tracked))
+            if frame.sample is not None:
+                gts.append(ground_truth_line(frame.sample))
+            if video is not None:
+                video.write(draw_tracks(frame.image, tracked))
+            if rr_writer is not None:
+                rr_writer.log(frame, tracked)
+    except SourceError as exc:
+        raise CatposeError(str(exc)) from None
+    finally:
+        wrote_video = video.close() if video is not None else False
+        if rr_writer is not None:
+            rr_writer.close()
+    if not preds:
+        raise CatposeError(f"{args.source}: no frames")
+    _write_jsonl_atomic(out / "predictions.jsonl", preds)
+    if gts:
+        _write_jsonl_atomic(out / "ground_truth.jsonl", gts)
+    _summary(out, len(preds), n_obj, len(ids), time.perf_counter() - t0, bool(gts), wrote_video,
+             rr_writer is not None)
+    return 0
+
+
+def _check_args(args, kind: str):
+    """Validate the options before any work; returns the user's intrinsics or None."""
+    if not args.weights.is_file():
+        raise FileNotFoundError(f"--weights {args.weights}: no such file")
+    if args.object_height is not None and not (args.object_height > 0 and np.isfinite(args.object_height)):
+        raise CatposeError(f"--object-height: expected a positive number of metres, got {args.object_height}")
+    if args.max_missed < 0:
+        raise CatposeError(f"--max-missed: expected an integer >= 0, got {args.max_missed}")
+    if not args.fps > 0:
+        raise CatposeError(f"--fps: expected a positive number, got {args.fps}")
+    intr = _intrinsics(args)
+    if kind in ("video", "folder") and intr is None:
+        from catpose.cli.predict import parse_intrinsics
+
+        parse_intrinsics(None)  # raises the project's explanation of --intrinsics
+    return intr
+
+
+def _summary(out: Path, n: int, n_obj: int, n_tracks: int, dt: float, gts: bool, video: bool, rrd: bool) -> None:
+    print(f"{n} frames, {n_obj} tracked objects, {n_tracks} tracks "
+          f"({n / max(dt, 1e-9):.1f} frames/s) → {out / 'predictions.jsonl'}")
+    if gts:
+        print(f"ground truth → {out / 'ground_truth.jsonl'}")
+    if video:
+        print(f"video → {out / 'tracks.mp4'}")
+    if rrd:
+        print(f"rerun recording → {out / 'tracks.rrd'}")

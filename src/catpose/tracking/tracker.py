@@ -1,0 +1,462 @@
+"""The tracking runtime: frames in, poses with integer track ids out.
+
+Per frame (:meth:`Tracker.update`):
+
+1. **Estimate.** The first frame, every frame without live tracks and every re-detection frame
+   run the single-frame estimator (:class:`catpose.inference.Predictor`). With a cue-conditioned
+   model (:class:`~catpose.tracking.model.CueModel`) the other frames run it on the image and the
+   cues rendered from the previous frame's estimates (:mod:`~catpose.tracking.cues`); on a
+   re-detection frame (``redetect_every``) the single-frame detections that no cue-model detection
+   explains are added, so new objects are found. Without a cue model every frame is single-frame:
+   the runtime is then "single-frame + Kalman", CenterPoseTrack's baseline.
+2. **Measure.** Per detection, each corner's displacement keypoint and (when one matches) its
+   heatmap keypoint are fused by inverse variance (:func:`~catpose.tracking.kalman.fuse_inverse_variance`),
+   with variances from the model's log-variance heads when it has them, else from the object's
+   size (``disp_sigma_rel``, ``heatmap_sigma_rel``).
+3. **Associate** (:class:`~catpose.tracking.associate.TrackBook`): detection centres (plus the
+   model's ``tracking`` offsets when given) against the tracks' Kalman-predicted centres (or their
+   previous centres with offsets); birth, loss after ``max_missed`` frames, re-detection.
+4. **Filter** (``smoothing="kalman"``): each track's 8 corners go through its
+   :class:`~catpose.tracking.kalman.CornerKalman`, its relative dims through
+   :class:`~catpose.tracking.kalman.ScaleFusion`; the pose is PnP on the filtered corners with the
+   fused dims, then metric scale as the predictor does. ``smoothing="none"`` outputs the
+   single-frame estimator's own poses with the same track ids (the comparison baseline).
+
+Example:
+    >>> tracker = Tracker("best.pt")                                  # doctest: +SKIP
+    >>> for image in frames:                                          # doctest: +SKIP
+    ...     for t in tracker.update(image, camera):
+    ...         print(t.track_id, t.pose.translation_cv)
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+import torch
+
+from catpose.geometry.camera import Camera
+from catpose.inference.config import DecodeConfig
+from catpose.inference.decode import Detections, decode
+from catpose.inference.keypoints import CORNER_IDS, match_heatmap_keypoints, select_keypoints
+from catpose.inference.pose import metric_scale, solve_pnp
+from catpose.inference.predictor import Predictor, check_image, output_to_image, sanitize_dims
+from catpose.structures import SUBCLASSES, ObjectPose, Plane, class_category
+from catpose.tracking.associate import AssociationConfig, TrackBook
+from catpose.tracking.cues import render_cues
+from catpose.tracking.kalman import (
+    CornerKalman,
+    KalmanConfig,
+    ScaleFusion,
+    corners_size,
+    fuse_inverse_variance,
+)
+from catpose.tracking.model import CueModel, check_cue_model
+
+log = logging.getLogger(__name__)
+
+Smoothing = Literal["kalman", "none"]
+TrackStatusName = Literal["born", "tracked", "redetected", "coasting"]
+
+
+@dataclass(frozen=True)
+class TrackerConfig:
+    """Options of the runtime (association and filter options in their own dataclasses).
+
+    Attributes:
+        smoothing: ``"kalman"`` (filtered corners + fused scale → PnP) or ``"none"`` (the
+            single-frame poses, with track ids).
+        association: matching and life cycle.
+        kalman: filter noise model and scale fusion.
+        disp_sigma_rel: σ of a displacement keypoint without an uncertainty head, as a fraction of
+            the object's projected size s (pixels).
+        heatmap_sigma_rel: σ of a heatmap keypoint without an uncertainty head (fraction of s).
+        sigma_min_px: lower bound of both σ.
+        redetect_every: with a cue model, run the single-frame estimator every this many frames to
+            find new objects (0 = only when no track is alive).
+        output_coasting: also report tracks that were not matched this frame, at their predicted
+            pose (status ``"coasting"``, score × ``coast_score_decay`` per missed frame).
+        coast_score_decay: see ``output_coasting``.
+    """
+
+    smoothing: Smoothing = "kalman"
+    association: AssociationConfig = field(default_factory=AssociationConfig)
+    kalman: KalmanConfig = field(default_factory=KalmanConfig)
+    disp_sigma_rel: float = 0.03
+    heatmap_sigma_rel: float = 0.03
+    sigma_min_px: float = 0.5
+    redetect_every: int = 10
+    output_coasting: bool = False
+    coast_score_decay: float = 0.8
+
+    def __post_init__(self) -> None:
+        if self.smoothing not in ("kalman", "none"):
+            raise ValueError(f"TrackerConfig.smoothing: expected 'kalman' or 'none', got {self.smoothing!r}")
+        for name in ("disp_sigma_rel", "heatmap_sigma_rel", "sigma_min_px"):
+            v = float(getattr(self, name))
+            if not (math.isfinite(v) and v >= 0):
+                raise ValueError(f"TrackerConfig.{name}: expected a finite number >= 0, got {v}")
+        if self.disp_sigma_rel <= 0 and self.sigma_min_px <= 0:
+            raise ValueError("TrackerConfig: disp_sigma_rel and sigma_min_px cannot both be 0")
+        if int(self.redetect_every) != self.redetect_every or self.redetect_every < 0:
+            raise ValueError(f"TrackerConfig.redetect_every: expected an integer >= 0, got {self.redetect_every}")
+        if not 0 <= self.coast_score_decay <= 1:
+            raise ValueError(f"TrackerConfig.coast_score_decay: expected a value in [0, 1], got {self.coast_score_decay}")
+
+    def replace(self, **kw) -> TrackerConfig:
+        return dataclasses.replace(self, **kw)
+
+
+@dataclass(frozen=True, eq=False)
+class TrackedPose:
+    """One tracked object in one frame.
+
+    Attributes:
+        track_id: integer id, stable while the track lives.
+        pose: the (filtered) pose; its ``keypoints_2d`` are pixels of the frame.
+        status: ``"born"`` (first frame of the track), ``"tracked"``, ``"redetected"`` (matched
+            again after missed frames) or ``"coasting"`` (not matched: predicted pose).
+        hits: frames the track was matched so far.
+        missed: consecutive frames it has not been matched (0 unless coasting).
+        source: ``"single_frame"`` or ``"cue_model"``: which network gave the measurement.
+    """
+
+    track_id: int
+    pose: ObjectPose
+    status: TrackStatusName
+    hits: int
+    missed: int
+    source: str
+
+    def to_json(self) -> dict:
+        return {"track_id": self.track_id, "status": self.status, "hits": self.hits,
+                "missed": self.missed, "source": self.source, **self.pose.to_json()}
+
+
+@dataclass(frozen=True, eq=False)
+class Measurement:
+    """One detection turned into what the filter consumes (image pixels).
+
+    Attributes:
+        category / subclass / score: as :class:`~catpose.structures.ObjectPose`.
+        corners: (8, 2) fused corner keypoints; ``corner_var`` (8, 2) their variances, px².
+        dims: (3,) relative dims (height 1); ``dims_var`` (3,) their variances.
+        center: (2,) centre of the corners' 2D box; ``size``: ``sqrt(w·h)`` of that box.
+        offset: (2,) the model's offset to the previous-frame centre, or None.
+        raw_pose: the single-frame estimator's own pose of this detection (``smoothing="none"``
+            only), or None.
+        source: which network produced it.
+    """
+
+    category: str
+    subclass: str | None
+    score: float
+    corners: np.ndarray
+    corner_var: np.ndarray
+    dims: np.ndarray
+    dims_var: np.ndarray
+    center: np.ndarray
+    size: float
+    offset: np.ndarray | None
+    raw_pose: ObjectPose | None
+    source: str
+
+
+@dataclass
+class _Track:
+    kalman: CornerKalman
+    scale: ScaleFusion
+    category: str
+    subclass: str | None
+    score: float
+    center: np.ndarray
+    keypoints_2d: np.ndarray | None = None  # last output's projected cuboid (9, 2), for the cues
+    pose: ObjectPose | None = None
+
+
+def _take(dets: Detections, i: int) -> Detections:
+    """Detection ``i`` alone (same corner peaks)."""
+    s = slice(i, i + 1)
+    return Detections(
+        dets.scores[s], dets.categories[s], dets.centers_int[s], dets.centers[s], dets.sizes[s],
+        dets.keypoints_disp[s], None if dets.dims is None else dets.dims[s], dets.corner_peaks,
+        dets.output_size,
+    )
+
+
+def _box_center(corners: np.ndarray) -> np.ndarray:
+    return (np.nanmax(corners, axis=0) + np.nanmin(corners, axis=0)) / 2.0
+
+
+class Tracker:
+    """Multi-object 6-DoF pose tracker.
+
+    Args:
+        weights: the single-frame estimator: a checkpoint / ONNX path or a ready
+            :class:`~catpose.inference.Predictor`.
+        config: runtime options (defaults when None).
+        cue_model: an optional :class:`~catpose.tracking.model.CueModel` used after the first
+            frame; None = single-frame + Kalman.
+        device / backend / decode_cfg: passed to :meth:`Predictor.from_checkpoint` for a path.
+    """
+
+    def __init__(
+        self,
+        weights: str | Path | Predictor,
+        config: TrackerConfig | None = None,
+        cue_model: CueModel | None = None,
+        *,
+        device: str = "cpu",
+        backend: str = "torch",
+        decode_cfg: DecodeConfig | None = None,
+    ) -> None:
+        if isinstance(weights, Predictor):
+            self.predictor = weights
+        else:
+            self.predictor = Predictor.from_checkpoint(weights, backend=backend, device=device, decode_cfg=decode_cfg)
+        self.config = config or TrackerConfig()
+        if not isinstance(self.config, TrackerConfig):
+            raise ValueError(f"Tracker: config must be a TrackerConfig, got {type(config).__name__}")
+        if cue_model is not None:
+            check_cue_model(cue_model, self.predictor.info)
+        self.cue_model = cue_model
+        if self.config.smoothing == "kalman" and self.predictor.decode_cfg.dims_mode != "predicted":
+            raise ValueError("Tracker: smoothing='kalman' needs a model with the 'scale' (relative dims) head")
+        self._cue_device = torch.device(device)
+        self.reset()
+
+    # ------------------------------------------------------------------ state
+    def reset(self) -> None:
+        """Start a new sequence: forget every track and the previous frame (ids restart at 1)."""
+        self.book = TrackBook(self.config.association)
+        self._tracks: dict[int, _Track] = {}
+        self._prev_x: np.ndarray | None = None
+        self.frame_index = 0
+
+    @property
+    def live_track_ids(self) -> tuple[int, ...]:
+        return tuple(self._tracks)
+
+    # ------------------------------------------------------------------ one frame
+    def update(
+        self,
+        image_rgb: np.ndarray,
+        camera: Camera,
+        object_height: float | None = None,
+        plane: Plane | None = None,
+    ) -> list[TrackedPose]:
+        """Process the next frame of the sequence.
+
+        Args:
+            image_rgb: (H, W, 3) uint8 RGB.
+            camera: OpenCV intrinsics in pixels of ``image_rgb``.
+            object_height / plane: metric-scale cues, as :meth:`Predictor.predict`.
+
+        Returns:
+            The tracked objects of this frame (coasting tracks only with ``output_coasting``),
+            by descending score.
+        """
+        self._check_input(image_rgb, camera)
+        cfg = self.config
+        prep = self.predictor.preprocess(image_rgb, camera)
+        use_cue = self.cue_model is not None and bool(self._tracks) and self._prev_x is not None
+        if use_cue:
+            meas = self._measure(self._run_cue_model(prep), prep.affine, camera, "cue_model",
+                                 object_height, plane)
+            due = cfg.redetect_every > 0 and self.frame_index % cfg.redetect_every == 0
+            if due:
+                single = self._measure(self.predictor.backend(prep.x), prep.affine, camera,
+                                       "single_frame", object_height, plane)
+                meas += self._unexplained(single, meas)
+        else:
+            meas = self._measure(self.predictor.backend(prep.x), prep.affine, camera, "single_frame",
+                                 object_height, plane)
+        for tr in self._tracks.values():
+            tr.kalman.predict()
+            tr.scale.predict()
+        with_offsets = use_cue and all(m.offset is not None for m in meas)
+        points = np.array([m.center + m.offset if with_offsets else m.center for m in meas]).reshape(-1, 2)
+        track_points = {
+            tid: (tr.center if with_offsets else tr.kalman.center) for tid, tr in self._tracks.items()
+        }
+        track_sizes = {tid: tr.kalman.size for tid, tr in self._tracks.items()}
+        step = self.book.step(
+            points, np.array([m.size for m in meas]), np.array([m.score for m in meas]),
+            [m.category for m in meas], track_points, track_sizes,
+        )
+        for tid in step.lost:
+            self._tracks.pop(tid, None)
+        out: list[TrackedPose] = []
+        redetected = set(step.redetected)
+        for di, tid in step.born:
+            m = meas[di]
+            self._tracks[tid] = _Track(
+                CornerKalman(m.corners, m.corner_var, cfg.kalman),
+                ScaleFusion(m.dims, m.dims_var, cfg.kalman),
+                m.category, m.subclass, m.score, m.center.copy(),
+            )
+            self._emit(out, tid, m, "born", camera, object_height, plane)
+        for di, tid in step.matched:
+            m = meas[di]
+            tr = self._tracks[tid]
+            tr.kalman.update(m.corners, m.corner_var)
+            tr.scale.update(m.dims, m.dims_var)
+            tr.score, tr.subclass, tr.center = m.score, m.subclass, m.center.copy()
+            self._emit(out, tid, m, "redetected" if tid in redetected else "tracked", camera, object_height, plane)
+        if cfg.output_coasting:
+            for tid in step.missed:
+                self._emit_coasting(out, tid, camera, object_height, plane)
+        self._prev_x = prep.x
+        self.frame_index += 1
+        out.sort(key=lambda t: -t.pose.score)
+        return out
+
+    # ------------------------------------------------------------------ internals
+    def _check_input(self, image_rgb, camera) -> None:
+        check_image(image_rgb)
+        if not isinstance(camera, Camera):
+            raise ValueError(f"Tracker.update: camera must be a catpose.geometry.Camera, got {type(camera).__name__}")
+        h, w = image_rgb.shape[:2]
+        if (camera.width, camera.height) != (w, h):
+            raise ValueError(
+                f"Tracker.update: camera is for a {camera.width}x{camera.height} image but the image is "
+                f"{w}x{h}; use camera.resized({w}, {h}) if the image was resized"
+            )
+
+    def _run_cue_model(self, prep) -> dict[str, torch.Tensor]:
+        model = self.cue_model
+        assert model is not None
+        w_in, h_in = self.predictor.info.input_size
+        A = np.asarray(prep.affine, dtype=np.float64)
+        kps = [tr.keypoints_2d for tr in self._tracks.values() if tr.keypoints_2d is not None]
+        kp = np.stack(kps) if kps else np.zeros((0, 9, 2))
+        kp_in = kp @ A[:, :2].T + A[:, 2]
+        dev = self._cue_device
+        prev = torch.from_numpy(self._prev_x).to(dev)
+        cues = render_cues(torch.from_numpy(kp_in[None]).float().to(dev), None, (h_in, w_in),
+                           model.cue_config, prev_image=prev)
+        with torch.inference_mode():
+            out = model(torch.from_numpy(prep.x).to(dev), cues)
+        return {k: v.float().cpu() for k, v in out.items()}
+
+    def _unexplained(self, single: list[Measurement], cue: list[Measurement]) -> list[Measurement]:
+        """Single-frame detections not near any cue-model detection of their category."""
+        keep = []
+        gate = self.config.association.gate
+        for m in single:
+            near = any(
+                c.category == m.category and np.linalg.norm(c.center - m.center) <= gate * max(c.size, m.size)
+                for c in cue
+            )
+            if not near:
+                keep.append(m)
+        return keep
+
+    def _gather(self, outputs: Mapping[str, torch.Tensor], name: str, xy: np.ndarray, channels: int):
+        t = outputs.get(name)
+        if t is None:
+            return None
+        if t.shape[1] != channels:
+            raise ValueError(f"Tracker: head {name!r} has {t.shape[1]} channels, expected {channels}")
+        x, y = int(xy[0]), int(xy[1])
+        return t[0, :, y, x].double().numpy()
+
+    def _measure(self, outputs, affine, camera, source, object_height, plane) -> list[Measurement]:
+        cfg = self.config
+        pred = self.predictor
+        dcfg = pred.decode_cfg
+        dets = decode(outputs, dcfg, pred.info.channel_groups)[0]
+        h_out = outputs["hm"].shape[-2]
+        stride = pred.info.input_size[1] / h_out
+        inv = np.linalg.inv(np.vstack([np.asarray(affine, dtype=np.float64), [0.0, 0.0, 1.0]]))
+        lin = inv[:2, :2]
+        px_per_out = stride * math.sqrt(abs(np.linalg.det(lin)))  # image px per output px
+
+        def to_img(p):
+            return output_to_image(p, affine, stride)
+
+        result = []
+        for i in range(len(dets)):
+            disp = to_img(dets.keypoints_disp[i])
+            if dets.corner_peaks is not None:
+                match = match_heatmap_keypoints(dets.keypoints_disp[i], dets.boxes[i], dets.corner_peaks, dcfg)
+                hm = to_img(match.points)
+            else:
+                hm = np.full((8, 2), np.nan)
+            s = corners_size(disp)
+            xy = dets.centers_int[i]
+            lv = self._gather(outputs, "hps_logvar", xy, 16)
+            if lv is not None:
+                var_d = np.exp(lv).reshape(8, 2) * px_per_out**2
+            else:
+                var_d = np.full((8, 2), max(cfg.disp_sigma_rel * s, cfg.sigma_min_px) ** 2)
+            lv = self._gather(outputs, "hm_hp_logvar", xy, 16)
+            if lv is not None:
+                var_h = np.exp(lv).reshape(8, 2) * px_per_out**2
+            else:
+                var_h = np.full((8, 2), max(cfg.heatmap_sigma_rel * s, cfg.sigma_min_px) ** 2)
+            corners, var = fuse_inverse_variance(disp, var_d, hm, var_h)
+            if dets.dims is not None:
+                dims = sanitize_dims(dets.dims[i])
+            else:
+                dims = np.ones(3)
+            lv = self._gather(outputs, "scale_logvar", xy, 3)
+            dims_var = np.exp(lv) if lv is not None else np.full(3, cfg.kalman.scale_meas_var)
+            off = self._gather(outputs, "tracking", xy, 2)
+            offset = None if off is None else off @ lin.T * stride
+            channel = int(dets.categories[i])
+            cls = pred.info.categories[channel]
+            raw = None
+            if cfg.smoothing == "none":
+                corr = select_keypoints(dets, i, dcfg).mapped(to_img)
+                poses = pred.poses_from_correspondences(_take(dets, i), [corr], camera, object_height, plane)
+                if not poses:
+                    continue
+                raw = poses[0]
+            result.append(Measurement(
+                class_category(cls), cls if cls in SUBCLASSES else None, float(dets.scores[i]),
+                corners, var, dims, dims_var, _box_center(corners), corners_size(corners), offset,
+                raw, source,
+            ))
+        return result
+
+    def _pose(self, tr: _Track, score: float, camera, object_height, plane) -> ObjectPose | None:
+        sol = solve_pnp(tr.kalman.positions, CORNER_IDS, tr.scale.dims, camera,
+                        method=self.predictor.decode_cfg.pnp_method)
+        if sol is None:
+            return None
+        factor, src = metric_scale(sol.keypoints_3d_cv, object_height, plane)
+        kp3 = sol.keypoints_3d_cv * factor
+        return ObjectPose(
+            category=tr.category, subclass=tr.subclass, score=float(score),
+            rotation_cv=sol.rotation_cv, translation_cv=sol.translation_cv * factor, dims=sol.dims,
+            scale=sol.dims * factor, keypoints_2d=camera.project(kp3), keypoints_3d_cv=kp3,
+            scale_source=src,
+        )
+
+    def _emit(self, out, tid, m: Measurement, status, camera, object_height, plane) -> None:
+        tr = self._tracks[tid]
+        st = self.book.tracks[tid]
+        pose = m.raw_pose if self.config.smoothing == "none" else self._pose(tr, m.score, camera, object_height, plane)
+        if pose is None:
+            log.debug("track %d: no valid pose this frame", tid)
+            return
+        tr.pose, tr.keypoints_2d = pose, pose.keypoints_2d
+        out.append(TrackedPose(tid, pose, status, st.hits, st.missed, m.source))
+
+    def _emit_coasting(self, out, tid, camera, object_height, plane) -> None:
+        tr = self._tracks[tid]
+        st = self.book.tracks[tid]
+        score = tr.score * self.config.coast_score_decay ** st.missed
+        pose = self._pose(tr, score, camera, object_height, plane)
+        if pose is None:
+            return
+        tr.keypoints_2d = pose.keypoints_2d
+        out.append(TrackedPose(tid, pose, "coasting", st.hits, st.missed, "prediction"))
