@@ -48,7 +48,7 @@ class KalmanConfig:
         scale_meas_var: variance of one frame's relative-scale measurement when the model gives none.
     """
 
-    accel_sigma_px: float = 0.5
+    accel_sigma_px: float = 0.1
     accel_sigma_rel: float = 0.01
     init_velocity_sigma_px: float = 2.0
     init_velocity_sigma_rel: float = 0.05

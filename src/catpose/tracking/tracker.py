@@ -89,8 +89,8 @@ class TrackerConfig:
     smoothing: Smoothing = "kalman"
     association: AssociationConfig = field(default_factory=AssociationConfig)
     kalman: KalmanConfig = field(default_factory=KalmanConfig)
-    disp_sigma_rel: float = 0.03
-    heatmap_sigma_rel: float = 0.03
+    disp_sigma_rel: float = 0.06
+    heatmap_sigma_rel: float = 0.06
     sigma_min_px: float = 0.5
     redetect_every: int = 10
     output_coasting: bool = False

@@ -1,0 +1,209 @@
+"""The tracking runtime on scripted scenes: oracle head maps (what a perfect network would output,
+:mod:`catpose.inference.oracle`) with noise added and objects dropped on chosen frames."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+from scipy.spatial.transform import Rotation
+
+from catpose.config import config_from_dict
+from catpose.data.targets import build_targets
+from catpose.data.transforms import affine_sample, letterbox_affine
+from catpose.geometry.camera import Camera
+from catpose.inference.oracle import maps_from_targets
+from catpose.inference.predictor import ModelInfo, Predictor
+from catpose.structures import ObjectAnnotation, Sample
+from catpose.tracking import CueConfig
+from catpose.tracking.associate import AssociationConfig
+from catpose.tracking.tracker import Tracker, TrackerConfig
+
+CATS = ("cup", "shoe")
+INPUT = (160, 128)
+CAM = Camera(150.0, 150.0, 80.0, 64.0, 160, 128)
+
+
+def _sample(t: int) -> Sample:
+    """Frame t: a cup moving right and a shoe moving left, at constant velocity."""
+    specs = [
+        ("cup", (20, 30 + 2 * t, 0), (-0.35 + 0.02 * t, 0.05, 2.0), (0.3, 0.35, 0.3)),
+        ("shoe", (15, -60, 0), (0.4 - 0.015 * t, 0.0, 2.3), (0.3, 0.3, 0.6)),
+    ]
+    objs = tuple(
+        ObjectAnnotation.from_pose(c, Rotation.from_euler("xyz", e, degrees=True).as_matrix(),
+                                   np.array(tr), np.array(s), CAM, object_id=k)
+        for k, (c, e, tr, s) in enumerate(specs)
+    )
+    return Sample(np.zeros((128, 160, 3), np.uint8), CAM, objs, frame_id=t)
+
+
+class OracleBackend:
+    """Head maps of ``self.sample`` (set before each frame), with hps / hp_offset noise (output px)
+    and the objects in ``self.drop`` (categories) suppressed."""
+
+    name = "oracle"
+
+    def __init__(self, noise: float = 0.0, seed: int = 0) -> None:
+        self.cfg = config_from_dict({"model": {"categories": list(CATS), "input_size": list(INPUT)},
+                                     "data": {"symmetry_variants": 1}})
+        self.sample: Sample | None = None
+        self.drop: set[str] = set()
+        self.noise = noise
+        self.rng = np.random.default_rng(seed)
+        self.calls = 0
+
+    def maps(self) -> dict[str, torch.Tensor]:
+        s = self.sample
+        objs = tuple(o for o in s.objects if o.category not in self.drop)
+        s = Sample(s.image, s.camera, objs, frame_id=s.frame_id)
+        A = letterbox_affine(s.camera.size, INPUT)
+        maps = maps_from_targets(build_targets(affine_sample(s, A, INPUT), self.cfg))
+        if self.noise:
+            for k in ("hps", "hp_offset"):
+                maps[k] = maps[k] + torch.from_numpy(self.rng.normal(0, self.noise, maps[k].shape)).float()
+        return maps
+
+    def __call__(self, x):
+        self.calls += 1
+        return self.maps()
+
+
+def _tracker(noise=0.0, **cfg) -> tuple[Tracker, OracleBackend]:
+    backend = OracleBackend(noise)
+    info = ModelInfo.from_config(backend.cfg)
+    pred = Predictor(None, info, backend=backend)
+    return Tracker(pred, TrackerConfig(**cfg)), backend
+
+
+def _run(tracker, backend, frames, drops=None):
+    drops = drops or {}
+    out = []
+    for t in range(frames):
+        backend.sample = _sample(t)
+        backend.drop = drops.get(t, set())
+        out.append(tracker.update(backend.sample.image, CAM))
+    return out
+
+
+def test_two_objects_keep_distinct_ids():
+    tracker, backend = _tracker()
+    frames = _run(tracker, backend, 10)
+    ids = {}
+    for t, res in enumerate(frames):
+        assert sorted(r.pose.category for r in res) == ["cup", "shoe"]
+        for r in res:
+            assert isinstance(r.track_id, int)
+            ids.setdefault(r.pose.category, set()).add(r.track_id)
+            assert r.status == ("born" if t == 0 else "tracked")
+    assert ids["cup"] != ids["shoe"] and all(len(v) == 1 for v in ids.values())
+    # noise-free: the filtered pose is the ground truth
+    gt = _sample(9)
+    cup = next(r for r in frames[-1] if r.pose.category == "cup")
+    np.testing.assert_allclose(cup.pose.keypoints_2d, gt.objects[0].keypoints_2d, atol=0.6)
+
+
+def _corner_error(frames, start=3):
+    errs = []
+    for t, res in enumerate(frames[start:], start):
+        gt = _sample(t)
+        for r in res:
+            g = next(o for o in gt.objects if o.category == r.pose.category)
+            errs.append(np.linalg.norm(r.pose.keypoints_2d[1:] - g.keypoints_2d[1:], axis=1).mean())
+    return float(np.mean(errs))
+
+
+def test_kalman_reduces_keypoint_noise():
+    kal, b1 = _tracker(noise=0.6, smoothing="kalman")
+    raw, b2 = _tracker(noise=0.6, smoothing="none")
+    e_kal = _corner_error(_run(kal, b1, 20))
+    e_raw = _corner_error(_run(raw, b2, 20))
+    assert e_kal < 0.8 * e_raw, (e_kal, e_raw)
+
+
+def test_redetection_keeps_id_and_loss_gives_new_id():
+    tracker, backend = _tracker(association=AssociationConfig(max_missed=3), output_coasting=True)
+    frames = _run(tracker, backend, 14, drops={4: {"cup"}, 5: {"cup"}, 9: {"cup"}, 10: {"cup"},
+                                                11: {"cup"}, 12: {"cup"}})
+    cup = [[r for r in res if r.pose.category == "cup"] for res in frames]
+    first = cup[0][0].track_id
+    assert [c[0].status for c in cup[4:6]] == ["coasting", "coasting"]
+    assert all(c[0].track_id == first for c in cup[:9])
+    assert cup[6][0].status == "redetected"
+    # dropped 4 frames > max_missed 3: lost, so frame 13 starts a new track
+    assert [len(c) for c in cup[9:13]] == [1, 1, 1, 0]
+    assert cup[13][0].status == "born" and cup[13][0].track_id != first
+    shoe_ids = {r.track_id for res in frames for r in res if r.pose.category == "shoe"}
+    assert len(shoe_ids) == 1
+
+
+def test_reset_restarts_ids():
+    tracker, backend = _tracker()
+    _run(tracker, backend, 2)
+    tracker.reset()
+    assert not tracker.live_track_ids
+    res = _run(tracker, backend, 1)[0]
+    assert sorted(r.track_id for r in res) == [1, 2]
+
+
+class OracleCueModel:
+    """A test double of a cue-conditioned model: the oracle maps plus zero tracking offsets and
+    constant log-variances; it records the cues it is given."""
+
+    def __init__(self, backend: OracleBackend, cue_config: CueConfig, logvar: float = 0.0) -> None:
+        self.backend = backend
+        self.info = ModelInfo.from_config(backend.cfg)
+        self.cue_config = cue_config
+        self.logvar = logvar
+        self.cues: list[torch.Tensor] = []
+
+    def __call__(self, image, cues):
+        assert image.shape == (1, 3, INPUT[1], INPUT[0])
+        self.cues.append(cues)
+        maps = self.backend.maps()
+        h, w = maps["hm"].shape[-2:]
+        maps["tracking"] = torch.zeros(1, 2, h, w)
+        maps["hps_logvar"] = torch.full((1, 16, h, w), self.logvar)
+        maps["scale_logvar"] = torch.full((1, 3, h, w), -4.0)
+        return maps
+
+
+@pytest.mark.parametrize("cue_set", ["seed", "centerposetrack"])
+def test_cue_model_runs_after_first_frame_with_rendered_cues(cue_set):
+    backend = OracleBackend()
+    pred = Predictor(None, ModelInfo.from_config(backend.cfg), backend=backend)
+    cue_cfg = CueConfig(cue_set=cue_set)
+    model = OracleCueModel(backend, cue_cfg)
+    tracker = Tracker(pred, TrackerConfig(redetect_every=4), cue_model=model)
+    frames = _run(tracker, backend, 9)
+    assert [r.source for r in frames[0]] == ["single_frame"] * 2
+    assert all(r.source == "cue_model" for res in frames[1:] for r in res)
+    assert len(model.cues) == 8
+    assert backend.calls == 3  # the single-frame estimator ran at frames 0, 4 and 8 only
+    c = model.cues[0]
+    assert c.shape == (1, cue_cfg.num_channels, INPUT[1], INPUT[0])
+    hm = c[0, 3:4] if cue_set == "centerposetrack" else c[0, :1]
+    assert hm.max() > 0.9  # the previous estimates were rendered
+    ids = {r.track_id for res in frames for r in res}
+    assert ids == {1, 2}  # re-detection frames do not duplicate tracks
+
+
+def test_cue_model_must_match_the_estimator():
+    backend = OracleBackend()
+    pred = Predictor(None, ModelInfo.from_config(backend.cfg), backend=backend)
+    model = OracleCueModel(backend, CueConfig())
+    model.info = ModelInfo((96, 64), CATS, (0.5,) * 3, (0.5,) * 3, model.info.heads)
+    with pytest.raises(ValueError, match="input size"):
+        Tracker(pred, cue_model=model)
+    with pytest.raises(ValueError, match="must implement"):
+        Tracker(pred, cue_model=object())
+
+
+def test_bad_frame_input():
+    tracker, _ = _tracker()
+    with pytest.raises(ValueError, match="camera is for a 160x128 image but the image is 80x64"):
+        tracker.update(np.zeros((64, 80, 3), np.uint8), CAM)
+    with pytest.raises(ValueError, match="uint8"):
+        tracker.update(np.zeros((128, 160, 3), np.float32), CAM)
+    with pytest.raises(ValueError, match="smoothing"):
+        TrackerConfig(smoothing="ema")
