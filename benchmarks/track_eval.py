@@ -63,6 +63,9 @@ def main(argv=None) -> int:
     ap.add_argument("--modes", default=",".join(MODES))
     ap.add_argument("--max-sequences", type=int, default=0)
     ap.add_argument("--set", action="append", default=[], help="TrackerConfig override a.b=value")
+    ap.add_argument("--cache-network", action="store_true",
+                    help="run the network once per frame and reuse its outputs in every mode (accuracy "
+                         "runs on a slow machine; frames/s is then not reported)")
     args = ap.parse_args(argv)
     modes = [m.strip() for m in args.modes.split(",") if m.strip()]
     bad = [m for m in modes if m not in MODES]
@@ -70,6 +73,8 @@ def main(argv=None) -> int:
         print(f"unknown modes {bad}; expected {list(MODES)}", file=sys.stderr)
         return 2
     predictor = Predictor.from_checkpoint(args.weights)
+    if args.cache_network:
+        predictor.backend = _CachedBackend(predictor.backend)
     base = _override(TrackerConfig(), args.set)
     trackers = {
         "sf_ids": Tracker(predictor, base.replace(smoothing="none")),
@@ -84,6 +89,8 @@ def main(argv=None) -> int:
     gt_lines, seconds, frames = [], dict.fromkeys(modes, 0.0), 0
     for name in tqdm(names, desc="sequences"):
         seq = seqs[name]
+        if args.cache_network:
+            predictor.backend.cache.clear()  # modes are interleaved per sequence
         gt_lines += [ground_truth_line(f.sample) for f in seq]
         frames += len(seq)
         for m in modes:
@@ -109,7 +116,7 @@ def main(argv=None) -> int:
         row = {
             "ap_iou3d_0.5": h["ap_iou3d_0.5"], "mean_error_2d": h["mean_error_2d"],
             "ap_azimuth_15": h["ap_azimuth_15"], "ap_elevation_10": h["ap_elevation_10"],
-            "fps": frames / max(seconds[m], 1e-9),
+            "fps": None if args.cache_network else frames / max(seconds[m], 1e-9),
         }
         if m != "single_frame":
             row["temporal"] = temporal_metrics(gt_tracked, read_tracked(args.out / f"{m}.jsonl", "pred")).to_json()
@@ -117,6 +124,21 @@ def main(argv=None) -> int:
     (args.out / "results.json").write_text(json.dumps(results, indent=1))
     print(_table(results))
     return 0
+
+
+class _CachedBackend:
+    """The backend's outputs memoised by the input bytes (identical inputs → identical outputs)."""
+
+    def __init__(self, backend) -> None:
+        self.backend, self.name, self.cache = backend, backend.name, {}
+
+    def __call__(self, x):
+        import hashlib
+
+        key = hashlib.sha1(x.tobytes()).hexdigest()
+        if key not in self.cache:
+            self.cache[key] = self.backend(x)
+        return self.cache[key]
 
 
 def _untracked_line(frame: Frame, poses) -> dict:
@@ -148,7 +170,7 @@ def _table(results: dict) -> str:
             f"{_fmt(r['ap_elevation_10']['mean'])} | {_fmt(t.get('jitter_rot_deg'), 2)} | "
             f"{_fmt(t.get('jitter_2d_px'), 2)} | {_fmt(t.get('motion_error_rot_deg'), 2)} / "
             f"{_fmt(t.get('motion_error_2d_px'), 2)} | {_fmt(t.get('id_switches_per_100'), 2)} | "
-            f"{_fmt(t.get('fragmentations_per_100'), 2)} | {r['fps']:.1f} |"
+            f"{_fmt(t.get('fragmentations_per_100'), 2)} | {_fmt(r['fps'], 1)} |"
         )
     rows.append(f"\n{results['frames']} frames, {results['sequences']} sequences")
     return "\n".join(rows)

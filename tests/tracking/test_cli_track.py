@@ -1,0 +1,153 @@
+"""``catpose track`` end to end with the bundled model: a generated video (Objectron sequence
+shards from the synthetic generator), the same frames as a folder / MP4, and ROS bags the test
+writes; plus the temporal metrics on its output."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torchvision  # noqa: F401  (import before the EGL renderer starts; the reverse order crashes)
+from bag_helpers import write_bag
+
+from catpose.cli import main
+from catpose.evaluation.temporal import temporal_metrics_from_files
+from catpose.tracking.sources import SourceError, iter_source
+
+WEIGHTS = Path(__file__).resolve().parents[2] / "src/catpose/assets/weights/cpu_cup_mug_shoe/best.pt"
+FRAMES = 6
+
+
+@pytest.fixture(scope="module")
+def video(tmp_path_factory):
+    """A generated 6-frame cup video (test split: instances the bundled model never saw)."""
+    from catpose.data.synth import SynthConfig, generate_dataset
+    from catpose.data.synth.render import RendererUnavailableError, get_renderer
+
+    try:
+        get_renderer()
+    except RendererUnavailableError as exc:  # pragma: no cover - EGL is part of the environment
+        pytest.skip(str(exc))
+    out = tmp_path_factory.mktemp("trk")
+    cfg = SynthConfig(categories=("cup",), videos=1, frames=FRAMES, size=(120, 160), seed=5,
+                      split_fractions=(0.0, 0.0, 1.0), sequences=True, max_distractors=0,
+                      occluder_prob=0.0, videos_per_shard=1)
+    generate_dataset(cfg, out, workers=1, progress=False)
+    frames = list(iter_source(out / "sequences"))
+    assert len(frames) == FRAMES
+    return out, frames
+
+
+def _lines(path: Path) -> list[dict]:
+    return [json.loads(s) for s in path.read_text().splitlines() if s.strip()]
+
+
+def test_track_objectron_sequence(video, tmp_path, capsys):
+    data, frames = video
+    out = tmp_path / "out"
+    rc = main(["track", str(data / "sequences"), "--weights", str(WEIGHTS), "--out", str(out), "--no-progress"])
+    assert rc == 0
+    preds = _lines(out / "predictions.jsonl")
+    gts = _lines(out / "ground_truth.jsonl")
+    assert [p["frame_id"] for p in preds] == list(range(FRAMES)) == [g["frame_id"] for g in gts]
+    objs = [o for p in preds for o in p["objects"]]
+    assert objs and all(isinstance(o["track_id"], int) for o in objs)
+    assert all(o["object_id"] == 0 for g in gts for o in g["objects"])
+    # the bundled model finds the cup and keeps one id through the 6 frames
+    assert len({o["track_id"] for o in objs}) == 1
+    assert sum(len(p["objects"]) for p in preds) >= FRAMES - 1
+    # the evaluator reads the file (track_id is an extra key it ignores) ...
+    assert main(["eval", "--gt", str(out / "ground_truth.jsonl"), "--pred", str(out / "predictions.jsonl"),
+                 "--out", str(tmp_path / "ev")]) == 0
+    # ... and so do the temporal metrics
+    t = temporal_metrics_from_files(out / "ground_truth.jsonl", out / "predictions.jsonl")
+    assert t.frames == FRAMES and t.id_switches == 0 and t.steps >= 1
+    import av
+
+    with av.open(str(out / "tracks.mp4")) as c:
+        n = sum(1 for _ in c.decode(video=0))
+    assert n == FRAMES
+    assert "tracks" in capsys.readouterr().out
+
+
+def test_track_folder_video_and_bags_agree(video, tmp_path):
+    import cv2
+
+    _, frames = video
+    cam = frames[0].camera
+    K = [cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1]
+    folder = tmp_path / "frames"
+    folder.mkdir()
+    for f in frames:
+        cv2.imwrite(str(folder / f"{f.frame_id:04d}.png"), f.image[:, :, ::-1])
+    images = [f.image for f in frames]
+    ros1 = write_bag(tmp_path / "cam.bag", images, K, "ros1")
+    ros2 = write_bag(tmp_path / "cam_ros2", images, K, "ros2", encoding="bgr8")
+    mcap_dir = write_bag(tmp_path / "cam_mcap", images, K, "mcap")
+    bare = tmp_path / "bare.mcap"
+    shutil.copy(next(mcap_dir.glob("*.mcap")), bare)
+    intr = f"{cam.fx},{cam.fy},{cam.cx},{cam.cy}"
+    results = {}
+    for name, src, extra in [("folder", folder, ["--intrinsics", intr]), ("ros1", ros1, []),
+                             ("ros2", ros2, []), ("mcap", bare, [])]:
+        out = tmp_path / f"out_{name}"
+        assert main(["track", str(src), "--weights", str(WEIGHTS), "--out", str(out), "--no-progress",
+                     "--no-video", *extra]) == 0
+        results[name] = _lines(out / "predictions.jsonl")
+        assert len(results[name]) == FRAMES
+        assert not (out / "ground_truth.jsonl").exists()
+    # lossless inputs with the same intrinsics give the same tracks
+    for name in ("ros1", "ros2", "mcap"):
+        for a, b in zip(results["folder"], results[name], strict=True):
+            assert len(a["objects"]) == len(b["objects"])
+            for oa, ob in zip(a["objects"], b["objects"], strict=True):
+                assert oa["track_id"] == ob["track_id"]
+                np.testing.assert_allclose(oa["keypoints_2d"], ob["keypoints_2d"], atol=1e-3)
+
+
+def test_bag_topic_errors(tmp_path):
+    img = np.zeros((16, 12, 3), np.uint8)
+    bag = write_bag(tmp_path / "two.bag", [img, img], [20, 0, 6, 0, 20, 8, 0, 0, 1], "ros1",
+                    extra_image_topic="/other/image")
+    with pytest.raises(SourceError, match="cannot choose the image topic automatically.*--image-topic"):
+        list(iter_source(bag))
+    with pytest.raises(SourceError, match="'/nope' is not in this bag; its topics: /camera/camera_info"):
+        list(iter_source(bag, image_topic="/nope"))
+    with pytest.raises(SourceError, match="is sensor_msgs/msg/CameraInfo, expected"):
+        list(iter_source(bag, image_topic="/camera/camera_info"))
+    frames = list(iter_source(bag, image_topic="/other/image"))
+    assert len(frames) == 2 and frames[0].camera.fx == 20 and frames[0].timestamp_ns == 1_000_000_000
+
+
+def test_cli_errors(tmp_path, capsys):
+    folder = tmp_path / "f"
+    folder.mkdir()
+    import cv2
+
+    cv2.imwrite(str(folder / "a.png"), np.zeros((8, 8, 3), np.uint8))
+    assert main(["track", str(folder), "--weights", str(WEIGHTS), "--out", str(tmp_path / "o")]) == 2
+    assert "--intrinsics fx,fy,cx,cy is required" in capsys.readouterr().err
+    assert main(["track", str(tmp_path / "missing.mp4"), "--weights", str(WEIGHTS), "--out", str(tmp_path / "o")]) == 2
+    assert "no such file or folder" in capsys.readouterr().err
+    bad = tmp_path / "bad.bag"
+    bad.write_bytes(b"not a bag")
+    assert main(["track", str(bad), "--weights", str(WEIGHTS), "--out", str(tmp_path / "o")]) == 2
+    assert "bad.bag: cannot open this bag" in capsys.readouterr().err
+    junk = tmp_path / "junk.bin"
+    junk.write_bytes(b"\x00" * 64)
+    assert main(["track", str(junk), "--weights", str(WEIGHTS), "--out", str(tmp_path / "o")]) == 2
+    assert "junk.bin" in capsys.readouterr().err
+
+
+def test_rerun_recording(video, tmp_path):
+    pytest.importorskip("rerun")
+    data, _ = video
+    out = tmp_path / "rr"
+    assert main(["track", str(data / "sequences"), "--weights", str(WEIGHTS), "--out", str(out),
+                 "--no-progress", "--no-video", "--rerun", "--max-frames", "3"]) == 0
+    rrd = out / "tracks.rrd"
+    assert rrd.is_file() and rrd.stat().st_size > 1000
+    assert rrd.read_bytes()[:4] == b"RRF2"
