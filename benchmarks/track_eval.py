@@ -40,6 +40,14 @@ from catpose.tracking.tracker import Tracker, TrackerConfig
 MODES = ("single_frame", "sf_ids", "sf_kalman", "sf_kalman_coast")
 
 
+def _parse(value: str, like):
+    if isinstance(like, bool):
+        if value.lower() not in ("true", "false", "1", "0"):
+            raise SystemExit(f"--set: expected true/false, got {value!r}")
+        return value.lower() in ("true", "1")
+    return type(like)(value)
+
+
 def _override(cfg: TrackerConfig, items: list[str]) -> TrackerConfig:
     """``kalman.accel_sigma_rel=0.02`` / ``association.gate=1.0`` / ``disp_sigma_rel=0.05``."""
     for item in items:
@@ -47,11 +55,10 @@ def _override(cfg: TrackerConfig, items: list[str]) -> TrackerConfig:
         parts = key.split(".")
         if len(parts) == 2:
             sub = getattr(cfg, parts[0])
-            field_type = type(getattr(sub, parts[1]))
-            cfg = cfg.replace(**{parts[0]: dataclasses.replace(sub, **{parts[1]: field_type(value)})})
+            value = _parse(value, getattr(sub, parts[1]))
+            cfg = cfg.replace(**{parts[0]: dataclasses.replace(sub, **{parts[1]: value})})
         else:
-            field_type = type(getattr(cfg, key))
-            cfg = cfg.replace(**{key: field_type(value)})
+            cfg = cfg.replace(**{key: _parse(value, getattr(cfg, key))})
     return cfg
 
 

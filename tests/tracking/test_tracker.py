@@ -207,3 +207,25 @@ def test_bad_frame_input():
         tracker.update(np.zeros((128, 160, 3), np.float32), CAM)
     with pytest.raises(ValueError, match="smoothing"):
         TrackerConfig(smoothing="ema")
+
+
+def test_symmetric_measurement_is_relabelled_to_the_track():
+    from catpose.geometry.box import Box, rotation_y
+    from catpose.tracking.tracker import Measurement, align_symmetric_measurement
+
+    R = Rotation.from_euler("xyz", (20, 35, 0), degrees=True).as_matrix()
+    dims = np.array([0.9, 1.0, 1.1])
+    track = CAM.project(Box(R, np.array([0.0, 0.0, 3.0]), dims).keypoints)[1:]
+    # the estimator describes the same cup rotated by 90° about its up axis (dims x, z swapped)
+    flipped = CAM.project(Box(R @ rotation_y(np.pi / 2), np.array([0.0, 0.0, 3.0]), dims[[2, 1, 0]]).keypoints)[1:]
+    assert np.abs(flipped - track).max() > 5
+    var = np.arange(16.0).reshape(8, 2) + 1
+    m = Measurement("cup", None, 0.9, flipped, var, dims[[2, 1, 0]], np.array([1.0, 2.0, 3.0]),
+                    np.zeros(2), 10.0, None, None, "single_frame")
+    a = align_symmetric_measurement(m, track + 0.5)
+    np.testing.assert_allclose(a.corners, track, atol=1e-9)
+    np.testing.assert_allclose(a.dims, dims)
+    np.testing.assert_allclose(a.dims_var, [3.0, 2.0, 1.0])
+    assert sorted(a.corner_var[:, 0].tolist()) == sorted(var[:, 0].tolist())
+    same = align_symmetric_measurement(a, track)
+    assert same is a

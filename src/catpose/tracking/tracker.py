@@ -48,7 +48,7 @@ from catpose.inference.decode import Detections, decode
 from catpose.inference.keypoints import CORNER_IDS, match_heatmap_keypoints, select_keypoints
 from catpose.inference.pose import metric_scale, solve_pnp
 from catpose.inference.predictor import Predictor, check_image, output_to_image, sanitize_dims
-from catpose.structures import SUBCLASSES, ObjectPose, Plane, class_category
+from catpose.structures import SUBCLASSES, SYMMETRIC_CATEGORIES, ObjectPose, Plane, class_category
 from catpose.tracking.associate import AssociationConfig, TrackBook
 from catpose.tracking.cues import render_cues
 from catpose.tracking.kalman import (
@@ -84,6 +84,11 @@ class TrackerConfig:
         output_coasting: also report tracks that were not matched this frame, at their predicted
             pose (status ``"coasting"``, score × ``coast_score_decay`` per missed frame).
         coast_score_decay: see ``output_coasting``.
+        align_symmetric: for objects symmetric about their up axis (bottle, cup; not a ``mug``
+            sub-class), relabel each measurement's corners by the rotation about the up axis
+            (0°, 90°, 180°, 270°; dims x and z swapped at 90° and 270°) that brings them closest to
+            the track's predicted corners before the filter update, so that a yaw flip of the
+            single-frame estimate (ambiguous for such objects) is not averaged across.
     """
 
     smoothing: Smoothing = "kalman"
@@ -95,6 +100,7 @@ class TrackerConfig:
     redetect_every: int = 10
     output_coasting: bool = False
     coast_score_decay: float = 0.8
+    align_symmetric: bool = True
 
     def __post_init__(self) -> None:
         if self.smoothing not in ("kalman", "none"):
@@ -179,6 +185,41 @@ class _Track:
     center: np.ndarray
     keypoints_2d: np.ndarray | None = None  # last output's projected cuboid (9, 2), for the cues
     pose: ObjectPose | None = None
+
+
+def _corner_permutations() -> list[tuple[np.ndarray, bool]]:
+    """For rotations of the box description by k·90° about its up (y) axis, k = 0..3: the index
+    (0..7 into corners 1..8) of the old corner each new corner is, and whether dims x/z swap.
+
+    Corner id = 1 + 4·[x>0] + 2·[y>0] + [z>0]. A description rotated by R_y(θ) has corner with signs
+    s' at the old corner with signs (s'z, s'y, −s'x) for θ = 90°, (−s'x, s'y, −s'z) for 180°.
+    """
+    signs = np.array([[(i >> 2) & 1, (i >> 1) & 1, i & 1] for i in range(8)]) * 2 - 1
+    index = {tuple(s): i for i, s in enumerate(signs)}
+    turn = [index[(s[2], s[1], -s[0])] for s in signs]  # 90°
+    out, perm = [], np.arange(8)
+    for k in range(4):
+        out.append((perm.copy(), k % 2 == 1))
+        perm = perm[turn]
+    return out
+
+
+_PERMUTATIONS = _corner_permutations()
+
+
+def align_symmetric_measurement(m: Measurement, predicted: np.ndarray) -> Measurement:
+    """``m`` with its corners relabelled by the up-axis rotation closest to ``predicted`` (8, 2)."""
+    best, best_d = None, np.inf
+    for perm, swap in _PERMUTATIONS:
+        d = np.nansum(np.linalg.norm(m.corners[perm] - predicted, axis=1))
+        if d < best_d:
+            best, best_d = (perm, swap), d
+    perm, swap = best
+    if not swap and np.array_equal(perm, np.arange(8)):
+        return m
+    dims = m.dims[[2, 1, 0]] if swap else m.dims
+    dims_var = m.dims_var[[2, 1, 0]] if swap else m.dims_var
+    return dataclasses.replace(m, corners=m.corners[perm], corner_var=m.corner_var[perm], dims=dims, dims_var=dims_var)
 
 
 def _take(dets: Detections, i: int) -> Detections:
@@ -306,6 +347,8 @@ class Tracker:
         for di, tid in step.matched:
             m = meas[di]
             tr = self._tracks[tid]
+            if cfg.align_symmetric and m.category in SYMMETRIC_CATEGORIES and m.subclass is None:
+                m = align_symmetric_measurement(m, tr.kalman.positions)
             tr.kalman.update(m.corners, m.corner_var)
             tr.scale.update(m.dims, m.dims_var)
             tr.score, tr.subclass, tr.center = m.score, m.subclass, m.center.copy()
