@@ -229,3 +229,16 @@ def test_symmetric_measurement_is_relabelled_to_the_track():
     assert sorted(a.corner_var[:, 0].tolist()) == sorted(var[:, 0].tolist())
     same = align_symmetric_measurement(a, track)
     assert same is a
+
+
+def test_an_unfiltered_kalman_tracker_reproduces_the_single_frame_poses():
+    from catpose.tracking.kalman import KalmanConfig
+
+    loose = KalmanConfig(accel_sigma_px=1e4, init_velocity_sigma_px=1e4, scale_process_var=1e6)
+    kal, b1 = _tracker(noise=0.6, kalman=loose)
+    raw, b2 = _tracker(noise=0.6, smoothing="none")
+    for a, b in zip(_run(kal, b1, 6), _run(raw, b2, 6), strict=True):
+        assert [r.track_id for r in a] == [r.track_id for r in b]
+        for ra, rb in zip(a, b, strict=True):
+            np.testing.assert_allclose(ra.pose.keypoints_2d, rb.pose.keypoints_2d, atol=0.05)
+            np.testing.assert_allclose(ra.pose.dims, rb.pose.dims, atol=1e-3)

@@ -54,7 +54,7 @@ class KalmanConfig:
     init_velocity_sigma_rel: float = 0.05
     meas_sigma_rel: float = 0.03
     meas_sigma_min_px: float = 0.5
-    scale_process_var: float = 1e-4
+    scale_process_var: float = 0.01
     scale_meas_var: float = 0.01
 
     def __post_init__(self) -> None:

@@ -89,6 +89,11 @@ class TrackerConfig:
             (0°, 90°, 180°, 270°; dims x and z swapped at 90° and 270°) that brings them closest to
             the track's predicted corners before the filter update, so that a yaw flip of the
             single-frame estimate (ambiguous for such objects) is not averaged across.
+        measurement: what the corner filter measures: ``"reprojected"`` (default) = the 8 corners
+            of the estimator's own pose (PnP on its keypoint strategy's correspondences, e.g. the
+            16 of displacement + heatmap), and its dims; ``"fused"`` = the 8 inverse-variance fused
+            displacement/heatmap keypoints and the ``scale`` head (CenterPoseTrack's, natural with
+            a cue model's uncertainty heads). The variances are the fused ones in both cases.
     """
 
     smoothing: Smoothing = "kalman"
@@ -101,8 +106,13 @@ class TrackerConfig:
     output_coasting: bool = False
     coast_score_decay: float = 0.8
     align_symmetric: bool = True
+    measurement: Literal["reprojected", "fused"] = "reprojected"
 
     def __post_init__(self) -> None:
+        if self.measurement not in ("reprojected", "fused"):
+            raise ValueError(
+                f"TrackerConfig.measurement: expected 'reprojected' or 'fused', got {self.measurement!r}"
+            )
         if self.smoothing not in ("kalman", "none"):
             raise ValueError(f"TrackerConfig.smoothing: expected 'kalman' or 'none', got {self.smoothing!r}")
         for name in ("disp_sigma_rel", "heatmap_sigma_rel", "sigma_min_px"):
@@ -457,12 +467,14 @@ class Tracker:
             channel = int(dets.categories[i])
             cls = pred.info.categories[channel]
             raw = None
-            if cfg.smoothing == "none":
+            if cfg.smoothing == "none" or cfg.measurement == "reprojected":
                 corr = select_keypoints(dets, i, dcfg).mapped(to_img)
                 poses = pred.poses_from_correspondences(_take(dets, i), [corr], camera, object_height, plane)
                 if not poses:
                     continue
                 raw = poses[0]
+                if cfg.measurement == "reprojected":
+                    corners, dims = np.asarray(raw.keypoints_2d[1:], dtype=np.float64), raw.dims
             result.append(Measurement(
                 class_category(cls), cls if cls in SUBCLASSES else None, float(dets.scores[i]),
                 corners, var, dims, dims_var, _box_center(corners), corners_size(corners), offset,
