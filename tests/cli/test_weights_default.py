@@ -14,6 +14,7 @@ from catpose.models.zoo import DEFAULT_MODEL, resolve_weights
         ["predict", "img.png", "--intrinsics", "1,1,0,0", "--out", "o"],
         ["val", "--data", "d", "--out", "o"],
         ["export", "onnx", "--out", "m.onnx"],
+        ["track", "clip.mp4", "--out", "o"],
     ],
 )
 def test_weights_default_everywhere(argv):

@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from catpose.cli import CatposeError
+from catpose.cli._args import add_weights_argument
 
 log = logging.getLogger(__name__)
 
@@ -39,7 +40,7 @@ def register(subparsers) -> None:
     p.add_argument("source", type=Path,
                    help="a video file, a folder of frames, Objectron data (shard, sequence or folder), "
                         "or a ROS 1 .bag / ROS 2 bag folder / .mcap file")
-    p.add_argument("--weights", type=Path, required=True, help="single-frame estimator (.pt or .onnx)")
+    add_weights_argument(p, "single-frame estimator (.pt or .onnx)")
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument("--intrinsics", help="fx,fy,cx,cy in pixels (videos and frame folders; overrides a bag's CameraInfo)")
     p.add_argument("--intrinsics-size", metavar="W,H", help="image size the intrinsics refer to (default: each frame's)")
