@@ -44,7 +44,7 @@ log = logging.getLogger(__name__)
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp")
 VIDEO_SUFFIXES = (".mp4", ".mov", ".avi", ".mkv", ".webm", ".m4v")
 
-_INTRINSICS_HELP = (
+INTRINSICS_HELP = (
     "fx,fy,cx,cy: pinhole intrinsics in pixels of the input images (e.g. 520,520,240,320); "
     "for Objectron frames use the portrait conversion of camera/intrinsics "
     "(catpose.geometry.Camera.from_objectron)"
@@ -96,7 +96,7 @@ def register(subparsers) -> None:
     )
     p.add_argument("source", type=Path, help="an image file, a folder of images, or a video file")
     add_weights_argument(p)
-    p.add_argument("--intrinsics", required=True, metavar="FX,FY,CX,CY", help=_INTRINSICS_HELP)
+    p.add_argument("--intrinsics", required=True, metavar="FX,FY,CX,CY", help=INTRINSICS_HELP)
     p.add_argument("--intrinsics-size", metavar="W,H",
                    help="image size the intrinsics refer to; rescaled to each image's size "
                         "(default: the first image's size, and every image must have it)")
