@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test test-slow bench lint clean
+.PHONY: demo test test-slow bench lint clean photoreal-env photoreal
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV) || python3 -m venv $(VENV)
@@ -28,6 +28,24 @@ bench: $(STAMP)
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks
+
+# The photoreal check (docs/photoreal.md): Blender's bpy wheel in its own virtual environment
+# (bpy 5.0.1 needs numpy < 2 and Python 3.11; catpose uses numpy 2).
+BPY_VENV := .venv-bpy
+BPY_VERSION := 5.0.1
+PHOTOREAL_ARGS ?= --videos-per-category 4 --frames 8 --size 480,640 --samples 16
+
+$(BPY_VENV)/.installed:
+	$(PY) -m venv $(BPY_VENV) || python3 -m venv $(BPY_VENV)
+	$(BPY_VENV)/bin/python -m pip install -q "bpy==$(BPY_VERSION)"
+	$(BPY_VENV)/bin/python -c "import bpy; print('bpy', bpy.app.version_string)"
+	touch $@
+
+photoreal-env: $(BPY_VENV)/.installed
+
+photoreal: $(STAMP) $(BPY_VENV)/.installed
+	$(BIN)/catpose photoreal --out data/photoreal $(PHOTOREAL_ARGS) \
+		--contact-sheet docs/images/photoreal_contact_sheet.png
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache
