@@ -141,6 +141,22 @@ def test_scene_file_meshes_and_fields(tmp_path):
                           zip([int(o["mesh"][5:-4]) for o in spec["objects"]], spec["objects"], strict=True)])))
 
 
+@pytest.mark.parametrize("category", ["book", "cereal_box", "cup", "laptop"])
+def test_exported_faces_wind_with_their_normals(category, tmp_path):
+    """A path tracer takes a face's side from its winding; the generator's winding is arbitrary
+    (half a rounded box winds inwards), so the export must orient every face by its normals."""
+    import trimesh
+
+    video = build_video(category, 0, 1, SMALL)
+    spec = json.loads(write_scene(video, tmp_path, "/hdris").read_text())
+    for o in spec["objects"]:
+        tm = trimesh.load(tmp_path / o["mesh"], process=False)
+        p = tm.vertices[tm.faces]
+        g = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+        n = tm.vertex_normals[tm.faces].sum(axis=1)
+        assert np.all((g * n).sum(axis=1) >= 0), o["mesh"]
+
+
 def test_videos_are_deterministic_and_objectron_like():
     a = build_video("shoe", 3, 8, (480, 640), seed=1)
     b = build_video("shoe", 3, 8, (480, 640), seed=1)

@@ -362,14 +362,16 @@ def generate_photoreal(config: PhotorealConfig, out: str | os.PathLike, bpy_pyth
 
 
 def contact_sheet(data: str | os.PathLike, out_png: str | os.PathLike, per_category: int = 3,
-                  tile_size: tuple[int, int] = (180, 240), cols: int | None = None) -> tuple[int, int]:
+                  tile_size: tuple[int, int] = (144, 192), cols: int | None = None) -> tuple[int, int]:
     """A PNG of ``per_category`` frames per category of the set at ``data`` (read back through
     :func:`catpose.data.read.read_samples` from ``data/test``), GT cuboids drawn with
     :func:`catpose.viz.overlay.draw_sample`; one video per tile where there are enough.
     Returns the sheet's (width, height)."""
+    import cv2
+
     from catpose.data.read import read_samples
     from catpose.viz.overlay import contact_sheet as tile
-    from catpose.viz.overlay import draw_sample, write_png
+    from catpose.viz.overlay import draw_sample
 
     root = Path(data) / SPLIT
     if not root.is_dir():
@@ -390,5 +392,10 @@ def contact_sheet(data: str | os.PathLike, out_png: str | os.PathLike, per_categ
     if not images:
         raise ValueError(f"{root}: no annotated frames found")
     sheet = tile(images, cols=cols or per_category * 3, tile_size=tile_size, labels=labels)
-    write_png(out_png, sheet)
+    out_png = Path(out_png)
+    out_png.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out_png.with_name(out_png.name + ".tmp" + out_png.suffix)
+    if not cv2.imwrite(str(tmp), cv2.cvtColor(sheet, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_PNG_COMPRESSION, 9]):
+        raise ValueError(f"{out_png}: could not write the contact sheet (use a .png or .jpg name)")
+    os.replace(tmp, out_png)
     return sheet.shape[1], sheet.shape[0]

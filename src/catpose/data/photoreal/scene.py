@@ -336,9 +336,26 @@ def _slot_mesh(mesh: Mesh, slot: int):
     faces = mesh.faces[mesh.material[mesh.faces[:, 0]] == slot]
     if len(faces) == 0:
         return None
+    faces = orient_faces(mesh.positions, mesh.normals, faces)
     used, inv = np.unique(faces.reshape(-1), return_inverse=True)
     return trimesh.Trimesh(mesh.positions[used].astype(np.float64), inv.reshape(-1, 3),
                            vertex_normals=mesh.normals[used].astype(np.float64), process=False)
+
+
+def orient_faces(positions: np.ndarray, normals: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """(M, 3) faces with their winding flipped where it disagrees with the vertex normals.
+
+    The generator's rasteriser draws both sides and shades with the vertex normals, so its
+    meshes' winding is arbitrary (half the faces of a rounded box wind inwards); a path tracer
+    takes the face's side from its winding, and a shading normal opposite to it renders black.
+    """
+    p = positions[faces].astype(np.float64)
+    g = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    n = normals[faces].astype(np.float64).sum(axis=1)
+    flip = (g * n).sum(axis=1) < 0
+    out = faces.copy()
+    out[flip] = out[flip][:, [0, 2, 1]]
+    return out
 
 
 def scene_description(video: PhotorealVideo, hdri_dir: str | os.PathLike, mesh_files: list[tuple[int, str, np.ndarray]],
