@@ -226,7 +226,13 @@ def process_video(config: PhotorealConfig, job: VideoJob, out: Path, bpy_python:
     video = plan_video(config, job)
     rdir = job.render_dir(out)
     scene_file = write_scene(video, rdir, hdris, threads)
-    rlog = render_video(bpy_python, scene_file, rdir / "frames", rdir / "blender.log")
+    frames_dir = rdir / "frames"
+    done = frames_dir / "render_log.json"
+    if done.exists() and all((frames_dir / f"frame_{i:04d}.png").exists() for i in range(len(video.path))):
+        rlog = json.loads(done.read_text())  # rendered by an earlier run (same scene)
+        rlog["seconds"] = []
+    else:
+        rlog = render_video(bpy_python, scene_file, frames_dir, rdir / "blender.log")
     samples = annotate(video, _read_frames(rdir / "frames", len(video.path)), visibilities(video))
     write_video_shards(config, job, out, samples)
     return samples, rlog

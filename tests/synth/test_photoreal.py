@@ -3,7 +3,8 @@
 The default tests need no Blender: they check the frames handed to Blender against the written
 ground truth (a point projected the way Blender's camera projects it lands on its annotated
 keypoint), and the records through the project's readers. One slow test renders a tiny frame
-when the bpy environment exists.
+when the bpy environment exists. (Here, not in tests/data: visibility uses the GL renderer, and
+like the other GL tests this module must run after tests/engine, whose DataLoader workers fork.)
 """
 
 from __future__ import annotations
@@ -38,18 +39,6 @@ from catpose.structures import CATEGORIES
 SMALL = (60, 80)
 
 
-@pytest.fixture(scope="module")
-def renderer():
-    """The project's GL renderer (visibility is measured with its id pass)."""
-    import os
-
-    os.environ.setdefault("LP_NUM_THREADS", "1")
-    from catpose.data.synth.render import RendererUnavailableError, get_renderer
-
-    try:
-        return get_renderer()
-    except RendererUnavailableError as exc:  # pragma: no cover - EGL is part of the environment
-        pytest.skip(str(exc))
 
 
 def _blender_project(spec: dict, frame: int, p_world_blender: np.ndarray) -> np.ndarray:
