@@ -79,6 +79,8 @@ class TrackNetConfig:
         transformer_mlp: MLP hidden width as a multiple of the bottleneck channels.
         heads: the extra heads (subset of :data:`TRACK_HEADS`).
         logvar_init: initial log-variance of the uncertainty heads (bias of their last conv).
+        freeze_bn: BatchNorm layers of the estimator's parts (RGB encoder, neck) keep their
+            statistics and affine parameters (for small-batch fine-tuning after a warm start).
         init_from: a single-frame checkpoint to warm-start from ("" = none).
     """
 
@@ -91,6 +93,7 @@ class TrackNetConfig:
     transformer_mlp: float = 2.0
     heads: tuple[str, ...] = TRACK_HEADS
     logvar_init: float = 0.0
+    freeze_bn: bool = True
     init_from: str = ""
 
     def __post_init__(self) -> None:
@@ -271,6 +274,28 @@ class CueNet(nn.Module):
             self.heads[name] = Head(spec, c, spec.channels, model_cfg.head_conv, group_norm=False)
             if name.endswith("_logvar"):
                 nn.init.constant_(self.heads[name].body[-1].bias, net_cfg.logvar_init)
+        if net_cfg.freeze_bn:
+            self.freeze_estimator_bn()
+
+    def _estimator_bns(self):
+        for part in (self.backbone, self.neck):
+            for m in part.modules():
+                if isinstance(m, nn.modules.batchnorm._BatchNorm):
+                    yield m
+
+    def freeze_estimator_bn(self) -> None:
+        """Fix the statistics and affine parameters of the RGB encoder's and neck's BatchNorms."""
+        for m in self._estimator_bns():
+            for p in m.parameters():
+                p.requires_grad_(False)
+        self._bn_frozen = True
+
+    def train(self, mode: bool = True) -> CueNet:
+        super().train(mode)
+        if getattr(self, "_bn_frozen", False):
+            for m in self._estimator_bns():
+                m.eval()
+        return self
 
     @property
     def head_names(self) -> tuple[str, ...]:
