@@ -1,7 +1,9 @@
 # Cue-conditioned tracker network (issue 10), CPU recipe: warm start from the bundled
 # single-frame model (ResNet-18/16, DLA-up, 128x160, cup/mug/shoe), seed cues (9 keypoint
 # heatmaps + 16 affinity fields), sum fusion at every level, one bottleneck transformer layer.
-# The `model` section is taken from the checkpoint in tracknet.init_from.
+# The `model` section defaults to the checkpoint's in tracknet.init_from; its keys here override.
+# The warm-started RGB backbone is frozen (model.freeze_at: 16) to save CPU time: the cue branch,
+# fusion, transformer, neck (decoder) and heads train.
 #   catpose synth --categories cup,shoe --videos 60 --frames 24 --size 120,160 --sequences \
 #       --out data/trk --workers 1
 #   catpose train-track --config configs/track_cpu.yaml
@@ -18,6 +20,8 @@ data:
   color_jitter: 0.3
   pca_lighting: 0.1
   workers: 1
+model:
+  freeze_at: 16
 tracknet:
   init_from: src/catpose/assets/weights/cpu_cup_mug_shoe/best.pt
   cues:
@@ -58,7 +62,7 @@ train:
   schedule: cosine
   warmup_steps: 50
   grad_clip: 100.0
-  num_threads: 2
+  num_threads: 1
   seed: 0
   run_root: runs
   checkpoint_every_min: 5.0

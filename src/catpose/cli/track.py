@@ -40,6 +40,8 @@ def register(subparsers) -> None:
                    help="a video file, a folder of frames, Objectron data (shard, sequence or folder), "
                         "or a ROS 1 .bag / ROS 2 bag folder / .mcap file")
     p.add_argument("--weights", type=Path, required=True, help="single-frame estimator (.pt or .onnx)")
+    p.add_argument("--cue-weights", type=Path, default=None,
+                   help="cue-conditioned network (model.pt of catpose train-track) used after the first frame")
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument("--intrinsics", help="fx,fy,cx,cy in pixels (videos and frame folders; overrides a bag's CameraInfo)")
     p.add_argument("--intrinsics-size", metavar="W,H", help="image size the intrinsics refer to (default: each frame's)")
@@ -237,7 +239,7 @@ def run(args: argparse.Namespace) -> int:
         smoothing=args.smoothing, output_coasting=args.coasting,
         association=AssociationConfig(method=args.association, max_missed=args.max_missed),
     )
-    tracker = Tracker(predictor, cfg, device=args.device)
+    tracker = Tracker(predictor, cfg, cue_model=args.cue_weights, device=args.device)
     video = None if args.no_video else VideoWriter(out / "tracks.mp4", args.fps)
     preds, gts, seq, n_obj, ids = [], [], None, 0, set()
     t0 = time.perf_counter()
@@ -278,6 +280,8 @@ def _check_args(args, kind: str):
     """Validate the options before any work; returns the user's intrinsics or None."""
     if not args.weights.is_file():
         raise FileNotFoundError(f"--weights {args.weights}: no such file")
+    if args.cue_weights is not None and not args.cue_weights.is_file():
+        raise FileNotFoundError(f"--cue-weights {args.cue_weights}: no such file")
     if args.object_height is not None and not (args.object_height > 0 and np.isfinite(args.object_height)):
         raise CatposeError(f"--object-height: expected a positive number of metres, got {args.object_height}")
     if args.max_missed < 0:

@@ -203,7 +203,8 @@ class Tracker:
             :class:`~catpose.inference.Predictor`.
         config: runtime options (defaults when None).
         cue_model: an optional :class:`~catpose.tracking.model.CueModel` used after the first
-            frame; None = single-frame + Kalman.
+            frame, or the path of a cue-model checkpoint (``catpose train-track``'s ``model.pt``,
+            loaded by :func:`catpose.tracking.network.load_cue_model`); None = single-frame + Kalman.
         device / backend / decode_cfg: passed to :meth:`Predictor.from_checkpoint` for a path.
     """
 
@@ -211,7 +212,7 @@ class Tracker:
         self,
         weights: str | Path | Predictor,
         config: TrackerConfig | None = None,
-        cue_model: CueModel | None = None,
+        cue_model: CueModel | str | Path | None = None,
         *,
         device: str = "cpu",
         backend: str = "torch",
@@ -224,6 +225,10 @@ class Tracker:
         self.config = config or TrackerConfig()
         if not isinstance(self.config, TrackerConfig):
             raise ValueError(f"Tracker: config must be a TrackerConfig, got {type(config).__name__}")
+        if isinstance(cue_model, (str, Path)):
+            from catpose.tracking.network import load_cue_model
+
+            cue_model = load_cue_model(cue_model, device)
         if cue_model is not None:
             check_cue_model(cue_model, self.predictor.info)
         self.cue_model = cue_model

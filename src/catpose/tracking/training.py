@@ -579,14 +579,93 @@ def validation_loss(net: CueNet, cfg: TrackExperimentConfig, dataset: TrackingDa
     return sum(losses) / max(len(idx), 1)
 
 
+@dataclass
+class _LoopState:
+    net: CueNet
+    opt: torch.optim.Optimizer
+    step: int = 0
+    epoch: int = 0
+    train_time_s: float = 0.0
+    loss: float = float("nan")
+    stop: bool = False
+
+    def saved(self) -> dict:
+        return {"step": self.step, "epoch": self.epoch, "train_time_s": self.train_time_s, "loss": self.loss}
+
+
+def _done(s: _LoopState, t: TrainConfig) -> bool:
+    return bool(s.stop or (t.max_steps and s.step >= t.max_steps)
+                or (t.time_budget_min > 0 and s.train_time_s >= 60 * t.time_budget_min) or s.epoch >= t.epochs)
+
+
+def _step(s: _LoopState, cfg: TrackExperimentConfig, batch: dict, device, size) -> dict[str, float]:
+    t = cfg.train
+    t0 = time.monotonic()
+    batch = _batch_to(batch, device)
+    f = lr_at(cfg, s.step, s.train_time_s)
+    for g in s.opt.param_groups:
+        g["lr"] = t.lr * g.get("lr_mult", 1.0) * f
+    out = s.net(batch["image"], batch_cues(batch, cfg.tracknet.cues, size))
+    loss, terms = track_loss(out, batch, t.loss_weights, cfg.track)
+    if not torch.isfinite(loss):
+        raise FloatingPointError(f"train-track: non-finite loss at step {s.step}: {terms}")
+    s.opt.zero_grad(set_to_none=True)
+    loss.backward()
+    if t.grad_clip > 0:
+        torch.nn.utils.clip_grad_norm_(s.net.parameters(), t.grad_clip)
+    s.opt.step()
+    s.step += 1
+    s.train_time_s += time.monotonic() - t0
+    lv = float(loss.detach())
+    s.loss = lv if math.isnan(s.loss) else 0.9 * s.loss + 0.1 * lv
+    return {"step": s.step, "epoch": s.epoch, "train_time_min": s.train_time_s / 60, "lr": t.lr * f,
+            "loss": lv, **terms}
+
+
+def _setup(cfg: TrackExperimentConfig, resume: bool, device) -> tuple[_LoopState, TrackingDataset, TrackingDataset | None]:
+    run_dir = cfg.run_dir
+    run_dir.mkdir(parents=True, exist_ok=True)
+    if not resume and (run_dir / LAST).exists():
+        raise ValueError(f"{run_dir / LAST} exists: pass --resume to continue it, or choose another name=")
+    if resume and not (run_dir / LAST).exists():
+        raise FileNotFoundError(f"--resume: no checkpoint {run_dir / LAST}")
+    if not cfg.data.train:
+        raise ValueError("train-track: data.train is empty (SequenceExample shards or folders expected)")
+    from catpose.config import save_config
+
+    save_config(cfg, run_dir / "config.yaml")  # type: ignore[arg-type]
+    dataset = TrackingDataset(load_videos(cfg.data.train), cfg, train=True)
+    if len(dataset) < cfg.train.batch_size:
+        raise ValueError(f"train-track: only {len(dataset)} training items for batch size {cfg.train.batch_size}")
+    val_ds = TrackingDataset(load_videos(cfg.data.val, cfg.track.val_videos), cfg, train=False) if cfg.data.val else None
+    net = build_network(cfg).to(device)
+    state = _LoopState(net, make_track_optimizer(cfg, net))
+    if resume:
+        from catpose.engine.checkpoint import load_training_state
+
+        st = load_training_state(run_dir / LAST, net, state.opt, None, map_location=device)
+        state.step, state.epoch = int(st.get("step", 0)), int(st.get("epoch", 0))
+        state.train_time_s = float(st.get("train_time_s", 0.0))
+        log.info("resumed %s at step %d (%.1f min)", run_dir / LAST, state.step, state.train_time_s / 60)
+    return state, dataset, val_ds
+
+
+def _progress_bar(cfg: TrackExperimentConfig, initial_min: float, enabled: bool):
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    total = cfg.train.time_budget_min if cfg.train.time_budget_min > 0 else None
+    fmt = "{l_bar}{bar}| {n:.1f}/{total:.0f} min [{elapsed}{postfix}]" if total else None
+    return tqdm(total=total, initial=initial_min, unit="min", desc="train-track", mininterval=5.0, bar_format=fmt)
+
+
 def train_track(cfg: TrackExperimentConfig, resume: bool = False, progress: bool = True) -> TrackTrainResult:
     """Train the cue network of ``cfg`` (see the module docstring); returns the run's summary.
 
     Stops at ``train.max_steps`` (0 = unlimited), ``train.time_budget_min`` (training time) or
-    ``train.epochs``, whichever first; SIGTERM / Ctrl-C stop after the current step with a
-    checkpoint.
+    ``train.epochs``, whichever first; SIGTERM stops after the current step with a checkpoint.
     """
-    from catpose.config import save_config
     from catpose.engine.train import CsvLog
 
     t = cfg.train
@@ -595,109 +674,47 @@ def train_track(cfg: TrackExperimentConfig, resume: bool = False, progress: bool
     torch.manual_seed(t.seed)
     device = torch.device("cuda" if torch.cuda.is_available() else "cpu")
     run_dir = cfg.run_dir
-    run_dir.mkdir(parents=True, exist_ok=True)
-    if not resume and (run_dir / LAST).exists():
-        raise ValueError(f"{run_dir / LAST} exists: pass --resume to continue it, or choose another name=")
-    save_config(cfg, run_dir / "config.yaml")  # type: ignore[arg-type]
-    if not cfg.data.train:
-        raise ValueError("train-track: data.train is empty (SequenceExample shards or folders expected)")
-    videos = load_videos(cfg.data.train)
-    dataset = TrackingDataset(videos, cfg, train=True)
-    if len(dataset) < t.batch_size:
-        raise ValueError(f"train-track: only {len(dataset)} training items for batch size {t.batch_size}")
-    val_ds = None
-    if cfg.data.val:
-        val_ds = TrackingDataset(load_videos(cfg.data.val, cfg.track.val_videos), cfg, train=False)
-    net = build_network(cfg).to(device)
-    opt = make_track_optimizer(cfg, net)
-    step, epoch, train_time = 0, 0, 0.0
-    if resume:
-        from catpose.engine.checkpoint import load_training_state
-
-        if not (run_dir / LAST).exists():
-            raise FileNotFoundError(f"--resume: no checkpoint {run_dir / LAST}")
-        st = load_training_state(run_dir / LAST, net, opt, None, map_location=device)
-        step, epoch, train_time = int(st.get("step", 0)), int(st.get("epoch", 0)), float(st.get("train_time_s", 0.0))
-        log.info("resumed %s at step %d (%.1f min)", run_dir / LAST, step, train_time / 60)
+    s, dataset, val_ds = _setup(cfg, resume, device)
     loader = DataLoader(dataset, batch_size=t.batch_size, shuffle=True, num_workers=cfg.data.workers,
                         drop_last=True, persistent_workers=cfg.data.workers > 0)
     size = (cfg.model.input_size[1], cfg.model.input_size[0])
     csv_log = CsvLog(run_dir / "train_log.csv")
-    stop = {"flag": False}
 
     def on_signal(signum, frame):
-        stop["flag"] = True
+        s.stop = True
 
     old = signal.signal(signal.SIGTERM, on_signal) if _main_thread() else None
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        total = t.time_budget_min if t.time_budget_min > 0 else None
-        bar = tqdm(total=total, initial=train_time / 60, unit="min", desc="train-track", mininterval=5.0,
-                   bar_format="{l_bar}{bar}| {n:.1f}/{total:.0f} min [{elapsed}{postfix}]" if total else None)
+    bar = _progress_bar(cfg, s.train_time_s / 60, progress)
     last_ckpt = time.monotonic()
-    loss_ema = float("nan")
-
-    def done() -> bool:
-        return (stop["flag"] or (t.max_steps and step >= t.max_steps)
-                or (t.time_budget_min > 0 and train_time >= 60 * t.time_budget_min) or epoch >= t.epochs)
-
-    def state() -> dict:
-        return {"step": step, "epoch": epoch, "train_time_s": train_time, "loss": loss_ema}
-
-    net.train()
+    s.net.train()
     try:
-        while not done():
+        while not _done(s, t):
             for batch in loader:
-                t0 = time.monotonic()
-                batch = _batch_to(batch, device)
-                f = lr_at(cfg, step, train_time)
-                for g in opt.param_groups:
-                    g["lr"] = t.lr * g.get("lr_mult", 1.0) * f
-                cues = batch_cues(batch, cfg.tracknet.cues, size)
-                out = net(batch["image"], cues)
-                loss, terms = track_loss(out, batch, t.loss_weights, cfg.track)
-                if not torch.isfinite(loss):
-                    raise FloatingPointError(f"train-track: non-finite loss at step {step}: {terms}")
-                opt.zero_grad(set_to_none=True)
-                loss.backward()
-                if t.grad_clip > 0:
-                    torch.nn.utils.clip_grad_norm_(net.parameters(), t.grad_clip)
-                opt.step()
-                dt = time.monotonic() - t0
-                step += 1
-                train_time += dt
-                lv = float(loss.detach())
-                loss_ema = lv if math.isnan(loss_ema) else 0.9 * loss_ema + 0.1 * lv
-                if step % max(t.log_every, 1) == 0:
-                    csv_log.write({"step": step, "epoch": epoch, "train_time_min": train_time / 60,
-                                   "lr": t.lr * f, "loss": lv, **terms})
+                row = _step(s, cfg, batch, device, size)
+                if s.step % max(t.log_every, 1) == 0:
+                    csv_log.write(row)
                 if bar is not None:
-                    bar.n = train_time / 60 if bar.total else step
-                    bar.set_postfix(step=step, loss=f"{loss_ema:.3f}", refresh=False)
+                    bar.n = s.train_time_s / 60 if bar.total else s.step
+                    bar.set_postfix(step=s.step, loss=f"{s.loss:.3f}", refresh=False)
                     bar.update(0)
                 if time.monotonic() - last_ckpt > 60 * t.checkpoint_every_min:
-                    _save(run_dir / LAST, net, cfg, optimizer=opt.state_dict(), **state())
+                    _save(run_dir / LAST, s.net, cfg, optimizer=s.opt.state_dict(), **s.saved())
                     last_ckpt = time.monotonic()
-                if done():
+                if _done(s, t):
                     break
             else:
-                epoch += 1
+                s.epoch += 1
     finally:
         if bar is not None:
             bar.close()
         if old is not None:
             signal.signal(signal.SIGTERM, old)
-    _save(run_dir / LAST, net, cfg, optimizer=opt.state_dict(), **state())
-    val = validation_loss(net, cfg, val_ds, device) if val_ds is not None else None
-    _save(run_dir / FINAL, net, cfg, val_loss=val, **state())
-    if val is not None:
-        csv_log.write({"step": step, "epoch": epoch, "train_time_min": train_time / 60, "lr": 0.0,
-                       "loss": float("nan"), "val_loss": val})
-    log.info("train-track: %d steps in %.1f min; loss %.4f; val loss %s → %s", step, train_time / 60,
-             loss_ema, "n/a" if val is None else f"{val:.4f}", run_dir / FINAL)
-    return TrackTrainResult(run_dir, step, train_time, loss_ema, val)
+    _save(run_dir / LAST, s.net, cfg, optimizer=s.opt.state_dict(), **s.saved())
+    val = validation_loss(s.net, cfg, val_ds, device) if val_ds is not None else None
+    _save(run_dir / FINAL, s.net, cfg, val_loss=val, **s.saved())
+    log.info("train-track: %d steps in %.1f min; loss %.4f; val loss %s → %s", s.step, s.train_time_s / 60,
+             s.loss, "n/a" if val is None else f"{val:.4f}", run_dir / FINAL)
+    return TrackTrainResult(run_dir, s.step, s.train_time_s, s.loss, val)
 
 
 def _main_thread() -> bool:
