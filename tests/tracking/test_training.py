@@ -217,9 +217,15 @@ def test_train_track_run_folder_resume_and_loading(tmp_path, monkeypatch):
 
     videos = [make_fixture_sequence(4, 1, seed=s, size=(64, 64)) for s in range(2)]
     monkeypatch.setattr(training, "load_videos", lambda patterns, max_videos=0: videos)
-    cfg = _cfg()
+    from catpose.config import ExperimentConfig
+    from catpose.models.centerpose import build_model
+    from catpose.models.checkpoint import save_checkpoint
+
+    cfg = _cfg(estimator_share=1.0, estimator_threshold=0.01)  # every prior from the estimator
+    sf = save_checkpoint(tmp_path / "sf.pt", build_model(cfg.model), ExperimentConfig(model=cfg.model))
     cfg = dataclasses.replace(
         cfg, name="t", data=dataclasses.replace(cfg.data, train=("x",), val=("y",), workers=0),
+        tracknet=dataclasses.replace(cfg.tracknet, init_from=str(sf)),
         train=dataclasses.replace(cfg.train, batch_size=2, max_steps=2, run_root=str(tmp_path), log_every=1),
     )
     res = training.train_track(cfg, progress=False)
@@ -230,3 +236,23 @@ def test_train_track_run_folder_resume_and_loading(tmp_path, monkeypatch):
         training.train_track(cfg, progress=False)
     more = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, max_steps=3))
     assert training.train_track(more, resume=True, progress=False).steps == 3
+
+
+def test_estimator_priors_come_from_its_detections():
+    from catpose.tracking.training import estimator_priors
+
+    class Fake(torch.nn.Module):
+        def forward(self, x):
+            b = x.shape[0]
+            hm = torch.full((b, 1, 16, 16), -10.0)
+            hm[0, 0, 5, 6] = 5.0  # one detection in image 0 at cell (6, 5)
+            hps = torch.zeros(b, 16, 16, 16)
+            hps[0, :, 5, 6] = torch.arange(16, dtype=torch.float32) * 0.1
+            return {"hm": hm, "hps": hps}
+
+    kp, keep = estimator_priors(Fake(), torch.zeros(2, 3, 64, 64), 0.3, max_priors=3)
+    assert kp.shape == (2, 3, 9, 2) and keep.shape == (2, 3, 9)
+    assert keep[0, 0].all() and not keep[0, 1:].any() and not keep[1].any()
+    corners = (torch.tensor([6.0, 5.0]) + (torch.arange(16) * 0.1).reshape(8, 2)) * 4
+    assert torch.allclose(kp[0, 0, 1:], corners, atol=1e-5)
+    assert torch.allclose(kp[0, 0, 0], corners.mean(0), atol=1e-5)

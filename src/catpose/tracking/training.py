@@ -115,6 +115,12 @@ class TrackTrainConfig:
         tracking / tracking_hp / nll: loss weights of the offsets and of the NLL terms.
         nll_window: half-size (cells) of the window searched for a corner's heatmap peak.
         logvar_clamp: log-variances are clamped to ±this in the NLL.
+        estimator_share: probability that an item's prior is, instead of simulated, the
+            single-frame estimator's own output on the previous image (the frozen
+            ``tracknet.init_from`` model, detections above ``estimator_threshold``; the centre
+            keypoint is taken as the mean of the 8 corners). Costs one estimator forward per such
+            item and step.
+        estimator_threshold: centre-score threshold of those detections.
         val_videos: at most this many validation videos for the validation loss.
     """
 
@@ -126,6 +132,8 @@ class TrackTrainConfig:
     nll: float = 0.1
     nll_window: int = 2
     logvar_clamp: float = 10.0
+    estimator_share: float = 0.0
+    estimator_threshold: float = 0.3
     val_videos: int = 8
 
     def __post_init__(self) -> None:
@@ -135,6 +143,11 @@ class TrackTrainConfig:
             v = float(getattr(self, name))
             if not math.isfinite(v) or v < 0:
                 raise ValueError(f"track.{name}: expected a number >= 0, got {v}")
+        if not 0 <= self.estimator_share <= 1 or not 0 < self.estimator_threshold < 1:
+            raise ValueError(
+                f"track: expected estimator_share in [0, 1] and estimator_threshold in (0, 1), got "
+                f"{self.estimator_share}, {self.estimator_threshold}"
+            )
         if self.nll_window < 0:
             raise ValueError(f"track.nll_window: expected >= 0, got {self.nll_window}")
 
@@ -413,6 +426,32 @@ def batch_cues(batch: dict, cfg: CueConfig, size: tuple[int, int]) -> torch.Tens
     return render_prior_cues(batch["prior_kp"], batch["prior_keep"], size, cfg, batch.get("prev_image"))
 
 
+def estimator_priors(estimator: torch.nn.Module, prev_image: torch.Tensor, threshold: float,
+                     groups=None, max_priors: int = MAX_PRIORS) -> tuple[torch.Tensor, torch.Tensor]:
+    """Priors from the single-frame estimator's detections on ``prev_image (B, 3, H, W)``.
+
+    Returns ``prior_kp (B, max_priors, 9, 2)`` (network-input pixels: output px × 4; the centre
+    keypoint = mean of the 8 displacement corners) and ``prior_keep (B, max_priors, 9)``.
+    """
+    from catpose.inference.config import DecodeConfig
+    from catpose.inference.decode import decode
+
+    with torch.no_grad():
+        dets = decode(estimator(prev_image), DecodeConfig(hm_threshold=threshold), groups)
+    b = prev_image.shape[0]
+    kp = torch.zeros(b, max_priors, 9, 2)
+    keep = torch.zeros(b, max_priors, 9, dtype=torch.bool)
+    for i, d in enumerate(dets):
+        n = min(len(d), max_priors)
+        if n == 0:
+            continue
+        corners = torch.as_tensor(np.asarray(d.keypoints_disp[:n]), dtype=torch.float32) * 4.0
+        kp[i, :n, 1:] = corners
+        kp[i, :n, 0] = corners.mean(dim=1)
+        keep[i, :n] = True
+    return kp, keep
+
+
 # ------------------------------------------------------------------------------------ losses
 def gaussian_nll(err: torch.Tensor, logvar: torch.Tensor, mask: torch.Tensor, clamp: float = 10.0) -> torch.Tensor:
     """Masked mean of ``½(err²·exp(−v) + v)`` with ``v = clamp(logvar, ±clamp)`` (err detached).
@@ -588,6 +627,8 @@ class _LoopState:
     train_time_s: float = 0.0
     loss: float = float("nan")
     stop: bool = False
+    estimator: torch.nn.Module | None = None
+    groups: tuple[int, ...] | None = None
 
     def saved(self) -> dict:
         return {"step": self.step, "epoch": self.epoch, "train_time_s": self.train_time_s, "loss": self.loss}
@@ -605,6 +646,13 @@ def _step(s: _LoopState, cfg: TrackExperimentConfig, batch: dict, device, size) 
     f = lr_at(cfg, s.step, s.train_time_s)
     for g in s.opt.param_groups:
         g["lr"] = t.lr * g.get("lr_mult", 1.0) * f
+    if s.estimator is not None:
+        use = torch.rand(batch["image"].shape[0]) < cfg.track.estimator_share
+        if use.any():
+            kp, keep = estimator_priors(s.estimator, batch["prev_image"][use.to(device)],
+                                        cfg.track.estimator_threshold, s.groups, batch["prior_kp"].shape[1])
+            batch["prior_kp"][use.to(device)] = kp.to(device)
+            batch["prior_keep"][use.to(device)] = keep.to(device)
     out = s.net(batch["image"], batch_cues(batch, cfg.tracknet.cues, size))
     loss, terms = track_loss(out, batch, t.loss_weights, cfg.track)
     if not torch.isfinite(loss):
@@ -640,6 +688,15 @@ def _setup(cfg: TrackExperimentConfig, resume: bool, device) -> tuple[_LoopState
     val_ds = TrackingDataset(load_videos(cfg.data.val, cfg.track.val_videos), cfg, train=False) if cfg.data.val else None
     net = build_network(cfg).to(device)
     state = _LoopState(net, make_track_optimizer(cfg, net))
+    if cfg.track.estimator_share > 0:
+        if not cfg.tracknet.init_from:
+            raise ValueError("track.estimator_share > 0 needs tracknet.init_from (the single-frame estimator)")
+        from catpose.inference.predictor import ModelInfo
+        from catpose.models.checkpoint import load_checkpoint
+
+        est, est_cfg, _ = load_checkpoint(cfg.tracknet.init_from)
+        state.estimator = est.eval().to(device)
+        state.groups = ModelInfo.from_config(est_cfg).channel_groups
     if resume:
         from catpose.engine.checkpoint import load_training_state
 
