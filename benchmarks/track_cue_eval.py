@@ -3,7 +3,9 @@
 Extends ``benchmarks/track_eval.py`` (same metrics, table and interleaving: every mode runs on
 every sequence in one process, sequence by sequence, so load changes on a shared machine hit all
 modes alike) with one mode per cue model: ``cue:NAME`` = ``Tracker(weights, cue_model=PATH)``
-(Kalman smoothing; the first frame and re-detections from the single-frame estimator).
+(Kalman smoothing; the first frame and re-detections from the single-frame estimator), and with
+``--raw`` also ``cue_raw:NAME``: the same without the filter (``smoothing="none"``: the cue
+network's own poses, conditioned on its previous output).
 
 Usage:
     python benchmarks/track_cue_eval.py --data data/trk/sequences/test \\
@@ -45,21 +47,27 @@ def main(argv=None) -> int:
     ap.add_argument("--cue", action="append", default=[], metavar="NAME=PATH", help="a cue model (repeatable)")
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--max-sequences", type=int, default=0)
-    ap.add_argument("--no-single-frame", action="store_true", help="skip the single_frame and sf_kalman modes")
+    ap.add_argument("--raw", action="store_true", help="also each cue model without the Kalman filter")
+    ap.add_argument("--no-single-frame", action="store_true",
+                    help="skip the single_frame, sf_ids (its poses with track ids) and sf_kalman modes")
     ap.add_argument("--set", action="append", default=[], help="TrackerConfig override a.b=value")
     args = ap.parse_args(argv)
     predictor = Predictor.from_checkpoint(args.weights)
     base = _override(TrackerConfig(), args.set).replace(smoothing="kalman")
     trackers: dict[str, Tracker | None] = {}
     if not args.no_single_frame:
-        trackers = {"single_frame": None, "sf_kalman": Tracker(predictor, base)}
+        trackers = {"single_frame": None, "sf_ids": Tracker(predictor, base.replace(smoothing="none")),
+                    "sf_kalman": Tracker(predictor, base)}
     for item in args.cue:
         name, sep, path = item.partition("=")
         if not sep or not name or not path:
             print(f"--cue: expected NAME=PATH, got {item!r}", file=sys.stderr)
             return 2
         try:
-            trackers[f"cue:{name}"] = Tracker(predictor, base, cue_model=load_cue_model(path))
+            cue_model = load_cue_model(path)
+            trackers[f"cue:{name}"] = Tracker(predictor, base, cue_model=cue_model)
+            if args.raw:
+                trackers[f"cue_raw:{name}"] = Tracker(predictor, base.replace(smoothing="none"), cue_model=cue_model)
         except (FileNotFoundError, ValueError) as exc:
             print(f"--cue {item}: {exc}", file=sys.stderr)
             return 2
