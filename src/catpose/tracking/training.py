@@ -188,7 +188,10 @@ def track_config_from_dict(data: dict | None, overrides: Sequence[str] = ()) -> 
     if init:
         from catpose.models.checkpoint import read_checkpoint
 
-        model = dict(read_checkpoint(init)["config"]["model"])
+        try:
+            model = dict(read_checkpoint(init)["config"]["model"])
+        except (ValueError, KeyError, TypeError) as exc:
+            raise ValueError(f"tracknet.init_from: {exc}") from None
         given = data.get("model") or {}
         if not isinstance(given, dict):
             raise ValueError(f"model: expected a mapping, got {given!r}")
