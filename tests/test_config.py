@@ -6,6 +6,7 @@ import dataclasses
 from pathlib import Path
 
 import pytest
+import yaml
 
 from catpose.config import (
     ExperimentConfig,
@@ -70,5 +71,10 @@ def test_yaml_round_trip_and_file_errors(tmp_path):
 
 @pytest.mark.parametrize("path", CONFIGS, ids=lambda p: p.name)
 def test_shipped_configs_parse(path):
-    cfg = load_config(path)
+    if "tracknet" in (yaml.safe_load(path.read_text()) or {}):  # a cue-network config (train-track)
+        from catpose.tracking.training import load_track_config
+
+        cfg = load_track_config(path)
+    else:
+        cfg = load_config(path)
     assert cfg.name
