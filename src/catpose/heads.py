@@ -35,8 +35,10 @@ PER_CLASS = -1
 Activation = Literal["sigmoid", "none"]
 #: ``focal``: penalty-reduced focal loss on the heatmap logits; ``l1_centre``: L1 at each
 #: object's integer centre; ``l1_centre_visible``: the same over the in-map corners only;
-#: ``l1_corner``: L1 at each in-map corner's integer cell.
-LossKind = Literal["focal", "l1_centre", "l1_centre_visible", "l1_corner"]
+#: ``l1_corner``: L1 at each in-map corner's integer cell; ``gaussian_nll``: Gaussian negative
+#: log-likelihood of a paired head's (detached) error (the tracker network's log-variance heads,
+#: trained by :mod:`catpose.tracking.training`).
+LossKind = Literal["focal", "l1_centre", "l1_centre_visible", "l1_corner", "gaussian_nll"]
 
 
 @dataclass(frozen=True)
