@@ -18,7 +18,9 @@ R0 = Rotation.from_euler("xyz", (20, 30, 0), degrees=True)
 
 
 def _ann(rot: Rotation, t=(0.0, 0.0, 2.0), category="shoe"):
-    return ObjectAnnotation.from_pose(category, rot.as_matrix(), np.array(t), np.array([0.3, 0.3, 0.6]), CAM)
+    # the ground truth says which objects are symmetric (a cup without a handle is)
+    return ObjectAnnotation.from_pose(category, rot.as_matrix(), np.array(t), np.array([0.3, 0.3, 0.6]), CAM,
+                                      symmetric=category in ("bottle", "cup"))
 
 
 def _write(tmp_path, gt_rows, pred_rows):

@@ -291,9 +291,10 @@ def _check_args(args, kind: str):
         raise CatposeError(f"--fps: expected a positive number, got {args.fps}")
     intr = _intrinsics(args)
     if kind in ("video", "folder") and intr is None:
-        from catpose.cli.predict import parse_intrinsics
-
-        parse_intrinsics(None)  # raises the project's explanation of --intrinsics
+        raise CatposeError(
+            f"{args.source}: a {kind} carries no camera: --intrinsics fx,fy,cx,cy is required (pixels of "
+            f"the frames, or of --intrinsics-size W,H)"
+        )
     return intr
 
 
