@@ -292,10 +292,10 @@ def _check_args(args, kind: str):
         raise CatposeError(f"--fps: expected a positive number, got {args.fps}")
     intr = _intrinsics(args)
     if kind in ("video", "folder") and intr is None:
-        from catpose.cli.predict import INTRINSICS_HELP
-
-        raise CatposeError(f"--intrinsics fx,fy,cx,cy is required for a video or a folder of images "
-                           f"(without them no 3D pose can be computed): {INTRINSICS_HELP}")
+        raise CatposeError(
+            f"{args.source}: a {kind} carries no camera: --intrinsics fx,fy,cx,cy is required (pixels of "
+            f"the frames, or of --intrinsics-size W,H)"
+        )
     return intr
 
 
