@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from catpose.cli import build_parser
-from catpose.models.zoo import DEFAULT_MODEL, resolve_weights
+from catpose.zoo import DEFAULT_MODEL, resolve_weights
 
 
 @pytest.mark.parametrize(

@@ -90,12 +90,12 @@ def check_count(value: int, option: str) -> int:
 def weights_path(text: str) -> Path:
     """argparse ``type`` of ``--weights``: ``default``, a bundled model's name, or a file path.
 
-    Bundled names resolve to their ``best.pt`` (:mod:`catpose.models.zoo`, offline); anything
+    Bundled names resolve to their ``best.pt`` (:mod:`catpose.zoo`, offline); anything
     else is returned as a path (checked later by :func:`check_in_file`).
     """
     import argparse
 
-    from catpose.models.zoo import bundled_models, resolve_weights
+    from catpose.zoo import bundled_models, resolve_weights
 
     if text == "default" or text in bundled_models():
         try:
@@ -107,7 +107,7 @@ def weights_path(text: str) -> Path:
 
 def add_weights_argument(parser, what: str = "checkpoint (.pt) or exported model (.onnx)") -> None:
     """``--weights W`` (default: the bundled default model)."""
-    from catpose.models.zoo import DEFAULT_MODEL
+    from catpose.zoo import DEFAULT_MODEL
 
     parser.add_argument(
         "--weights", type=weights_path, default="default",

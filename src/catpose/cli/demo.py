@@ -22,7 +22,7 @@ DEMO_SIZE = (120, 160)  # the bundled model's training frames (W, H)
 
 def bundled_weights() -> Path:
     """Path of the default bundled checkpoint (may not exist in a stripped install)."""
-    from catpose.models.zoo import DEFAULT_MODEL, weights_root
+    from catpose.zoo import DEFAULT_MODEL, weights_root
 
     return weights_root() / DEFAULT_MODEL / "best.pt"
 

@@ -180,9 +180,9 @@ class Predictor:
 
     @classmethod
     def pretrained(cls, name: str = "default", **kwargs) -> Predictor:
-        """The bundled model ``name`` (``"default"``: :data:`catpose.models.zoo.DEFAULT_MODEL`),
+        """The bundled model ``name`` (``"default"``: :data:`catpose.zoo.DEFAULT_MODEL`),
         loaded offline; keyword arguments as for :meth:`from_checkpoint`."""
-        from catpose.models.zoo import resolve_weights
+        from catpose.zoo import resolve_weights
 
         return cls.from_checkpoint(resolve_weights(name), **kwargs)
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from catpose import Predictor
-from catpose.models.zoo import DEFAULT_MODEL, bundled_models, resolve_weights
+from catpose.zoo import DEFAULT_MODEL, bundled_models, resolve_weights
 
 
 def test_default_resolves_to_a_bundled_model_with_config_and_log():
@@ -27,3 +27,14 @@ def test_path_passes_through_and_unknown_name_is_a_clear_error(tmp_path):
 def test_predictor_pretrained_loads_the_default():
     p = Predictor.pretrained()
     assert p.info.categories  # a real model with categories, loaded without any download
+
+
+def test_cli_start_up_does_not_import_torch():
+    """Building the CLI parser (every command's start-up, e.g. ``catpose synth``) stays torch-free:
+    resolving ``--weights default`` once pulled torch (1.5 s) into every command."""
+    import subprocess
+    import sys
+
+    code = "import sys, catpose.cli; catpose.cli.build_parser(); print('torch' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
