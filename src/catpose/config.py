@@ -507,8 +507,9 @@ def config_from_dict(data: dict | None, overrides: list[str] | tuple[str, ...] =
     return _build(ExperimentConfig, data)
 
 
-def load_config(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> ExperimentConfig:
-    """Read a YAML config file (see ``configs/``) and apply ``a.b=value`` overrides."""
+def read_yaml_mapping(path: str | Path) -> dict:
+    """The top-level mapping of a YAML config file, with clear errors for a missing file, bad
+    YAML or a non-mapping document."""
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"config file not found: {path}")
@@ -518,6 +519,12 @@ def load_config(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -
         raise ValueError(f"{path}: not valid YAML: {exc}") from None
     if not isinstance(data, dict):
         raise ValueError(f"{path}: expected a mapping at the top level, got {type(data).__name__}")
+    return data
+
+
+def load_config(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> ExperimentConfig:
+    """Read a YAML config file (see ``configs/``) and apply ``a.b=value`` overrides."""
+    data = read_yaml_mapping(path)
     try:
         return config_from_dict(data, overrides)
     except ValueError as exc:

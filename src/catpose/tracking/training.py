@@ -50,7 +50,6 @@ from pathlib import Path
 
 import numpy as np
 import torch
-import yaml
 from torch.utils.data import DataLoader, Dataset
 
 from catpose.config import (
@@ -204,15 +203,9 @@ def track_config_from_dict(data: dict | None, overrides: Sequence[str] = ()) -> 
 
 def load_track_config(path: str | Path, overrides: Sequence[str] = ()) -> TrackExperimentConfig:
     """Read a YAML cue-network config (e.g. ``configs/track_cpu.yaml``) plus overrides."""
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"config file not found: {path}")
-    try:
-        data = yaml.safe_load(path.read_text()) or {}
-    except yaml.YAMLError as exc:
-        raise ValueError(f"{path}: not valid YAML: {exc}") from None
-    if not isinstance(data, dict):
-        raise ValueError(f"{path}: expected a mapping at the top level, got {type(data).__name__}")
+    from catpose.config import read_yaml_mapping
+
+    data = read_yaml_mapping(path)
     try:
         return track_config_from_dict(data, overrides)
     except ValueError as exc:
