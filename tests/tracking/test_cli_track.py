@@ -14,6 +14,7 @@ import torchvision  # noqa: F401  (import before the EGL renderer starts; the re
 
 from catpose.cli import main
 from catpose.evaluation.temporal import temporal_metrics_from_files
+from catpose.geometry.camera import gl_to_cv
 from catpose.tracking.sources import SourceError, iter_source
 from tests.tracking.bag_helpers import write_bag
 
@@ -151,3 +152,95 @@ def test_rerun_recording(video, tmp_path):
     rrd = out / "tracks.rrd"
     assert rrd.is_file() and rrd.stat().st_size > 1000
     assert rrd.read_bytes()[:4] == b"RRF2"
+
+
+def _bag_messages(path: Path) -> dict[str, list]:
+    """topic -> [(bag time, message, raw bytes)] of any bag (rosbags' AnyReader)."""
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    from catpose.tracking.bag_out import VISION_MSGS
+
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    out: dict[str, list] = {}
+    with AnyReader([path], default_typestore=store) as reader:
+        for c, t, raw in reader.messages():
+            msg = None if c.msgtype in VISION_MSGS else reader.deserialize(raw, c.msgtype)
+            out.setdefault(c.topic, []).append((t, msg, bytes(raw), c.msgtype))
+    return out
+
+
+@pytest.mark.parametrize("kind", ["ros1", "ros2", "mcap"])
+def test_bag_out_writes_poses_back(video, tmp_path, kind):
+    _, frames = video
+    cam = frames[0].camera
+    K = [cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1]
+    src = write_bag(tmp_path / ("cam.bag" if kind == "ros1" else "cam"), [f.image for f in frames], K, kind)
+    bag_out = tmp_path / ("poses.bag" if kind == "ros1" else "poses")
+    out = tmp_path / "out"
+    assert main(["track", str(src), "--weights", str(WEIGHTS), "--out", str(out), "--no-progress", "--no-video",
+                 "--bag-out", str(bag_out)]) == 0
+    preds = _lines(out / "predictions.jsonl")
+    assert bag_out.exists() and not bag_out.with_name(bag_out.name + ".tmp").exists()
+    before, after = _bag_messages(src), _bag_messages(bag_out)
+    for topic, msgs in before.items():  # the input, unchanged
+        assert [(t, raw) for t, _, raw, _ in msgs] == [(t, raw) for t, _, raw, _ in after[topic]]
+    expected = {"/catpose/poses", "/catpose/markers"} | ({"/catpose/detections"} if kind != "ros1" else set())
+    assert set(after) - set(before) == expected
+    images = before["/camera/image_raw"]
+    assert sum(len(p["objects"]) for p in preds) > 0
+    for k, pred in enumerate(preds):
+        t_img, img_msg = images[k][0], images[k][1]
+        t, poses, _, _ = after["/catpose/poses"][k]
+        assert t == t_img and poses.header.stamp == img_msg.header.stamp
+        assert poses.header.frame_id == img_msg.header.frame_id == "camera"
+        assert len(poses.poses) == len(pred["objects"])
+        markers = after["/catpose/markers"][k][1].markers
+        assert markers[0].action == 3 and len(markers) == 1 + len(pred["objects"])  # DELETEALL, then cuboids
+        for obj, p, m in zip(pred["objects"], poses.poses, markers[1:], strict=True):
+            kp_cv = gl_to_cv(np.array(obj["keypoints_3d"]))  # evaluator format: Objectron camera frame
+            np.testing.assert_allclose([p.position.x, p.position.y, p.position.z], kp_cv[0], atol=1e-6)
+            assert m.id == obj["track_id"] and m.ns == obj["category"] and m.type == 5 and len(m.points) == 24
+            corners = np.array([[q.x, q.y, q.z] for q in m.points])
+            np.testing.assert_allclose(np.unique(corners.round(5), axis=0),
+                                       np.unique(kp_cv[1:].round(5), axis=0), atol=2e-5)
+        if kind != "ros1":
+            from catpose.tracking.bag_out import ros2_typestore
+
+            store = ros2_typestore()
+            raw = after["/catpose/detections"][k][2]
+            dets = store.deserialize_cdr(raw, "vision_msgs/msg/Detection3DArray").detections
+            assert [int(d.id) for d in dets] == [o["track_id"] for o in pred["objects"]]
+            for d, obj in zip(dets, pred["objects"], strict=True):
+                assert d.results[0].hypothesis.class_id == obj["category"]
+                np.testing.assert_allclose(d.results[0].hypothesis.score, obj["score"], rtol=1e-6)
+                np.testing.assert_allclose([d.bbox.size.x, d.bbox.size.y, d.bbox.size.z], obj["scale"], atol=1e-6)
+    # the written bag is itself a valid input (one image topic, CameraInfo)
+    assert len(list(iter_source(bag_out))) == FRAMES
+
+
+def test_bag_out_errors(video, tmp_path, capsys):
+    data, frames = video
+    cam = frames[0].camera
+    K = [cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1]
+    ros1 = write_bag(tmp_path / "cam.bag", [f.image for f in frames[:2]], K, "ros1")
+    mcap_dir = write_bag(tmp_path / "cam_mcap", [f.image for f in frames[:2]], K, "mcap")
+    bare = tmp_path / "bare.mcap"
+    shutil.copy(next(mcap_dir.glob("*.mcap")), bare)
+    (tmp_path / "exists.bag").write_bytes(b"x")
+    base = ["--weights", str(WEIGHTS), "--out", str(tmp_path / "o"), "--no-progress", "--no-video"]
+    cases = [
+        (data / "sequences", tmp_path / "x.bag", "is not a ROS bag"),
+        (ros1, tmp_path / "exists.bag", "already exists"),
+        (ros1, tmp_path / "folder_out", "give a path ending in .bag"),
+        (mcap_dir, tmp_path / "x.bag", "give a path without a suffix"),
+        (bare, tmp_path / "y", "no metadata.yaml"),
+        (ros1, tmp_path / "missing" / "x.bag", "does not exist"),
+    ]
+    for src, bag_out, message in cases:
+        assert main(["track", str(src), *base, "--bag-out", str(bag_out)]) == 2, message
+        err = capsys.readouterr().err
+        assert message in err and "Traceback" not in err
+    assert main(["track", str(ros1), *base, "--bag-out", str(tmp_path / "z.bag"), "--pose-topic", "catpose"]) == 2
+    assert "--pose-topic 'catpose'" in capsys.readouterr().err
+    assert not (tmp_path / "o" / "predictions.jsonl").exists()  # refused before any work

@@ -5,13 +5,16 @@ Writes ``OUT/predictions.jsonl`` (the evaluator's prediction format, one line pe
 object with an integer ``track_id``), ``OUT/tracks.mp4`` (cuboids and track ids drawn), with
 ``--rerun`` ``OUT/tracks.rrd`` (a rerun recording of the cuboids and the camera), and for
 annotated Objectron input ``OUT/ground_truth.jsonl`` (with each object's ``object_id``), so
-``catpose eval`` and the temporal metrics run on the output directly.
+``catpose eval`` and the temporal metrics run on the output directly. For a bag input,
+``--bag-out`` writes a copy of the bag with the poses as topics (``/catpose/poses``,
+``/catpose/markers``, ROS 2 also ``/catpose/detections``; :mod:`catpose.tracking.bag_out`).
 
 Example::
 
     catpose track clip.mp4 --weights best.pt --intrinsics 520,520,240,320 --out runs/track/a
     catpose track data/trk/sequences/test/cup --weights best.pt --out runs/track/cup
     catpose track run.bag --weights best.pt --image-topic /cam/image_raw --out runs/track/bag
+    catpose track run.bag --weights default --out runs/track/bag --bag-out runs/track/run_poses.bag
 """
 
 from __future__ import annotations
@@ -48,6 +51,12 @@ def register(subparsers) -> None:
     p.add_argument("--intrinsics-size", metavar="W,H", help="image size the intrinsics refer to (default: each frame's)")
     p.add_argument("--image-topic", help="bag: sensor_msgs/Image or CompressedImage topic (default: the only one)")
     p.add_argument("--camera-info-topic", help="bag: sensor_msgs/CameraInfo topic (default: the only one)")
+    p.add_argument("--bag-out", type=Path, default=None, metavar="PATH",
+                   help="bag input: also write a copy of the bag with the poses as topics (a new .bag "
+                        "for a ROS 1 bag, a new bag folder for a ROS 2 bag)")
+    p.add_argument("--pose-topic", default="/catpose", metavar="PREFIX",
+                   help="--bag-out: prefix of the pose topics (default /catpose: /catpose/poses, "
+                        "/catpose/markers, ROS 2 also /catpose/detections)")
     p.add_argument("--object-height", type=float, metavar="H", help="known object height in metres (metric poses)")
     p.add_argument("--smoothing", choices=("kalman", "none"), default="kalman",
                    help="kalman (default): filtered corners + fused scale; none: single-frame poses with ids")
@@ -68,27 +77,18 @@ def register(subparsers) -> None:
 
 
 # ---------------------------------------------------------------------------- output writers
-def _color(track_id: int) -> tuple[int, int, int]:
-    """A distinct, deterministic RGB colour per track id (golden-ratio hues)."""
-    import colorsys
-
-    h = (track_id * 0.618033988749895) % 1.0
-    r, g, b = colorsys.hsv_to_rgb(h, 0.85, 1.0)
-    return int(r * 255), int(g * 255), int(b * 255)
-
-
 def draw_tracks(image_rgb: np.ndarray, tracked) -> np.ndarray:
     """A copy of ``image_rgb`` with every tracked cuboid in its track's colour and ``#id``."""
-    from catpose.viz.overlay import draw_cuboid, draw_label
+    from catpose.viz.overlay import draw_cuboid, draw_label, track_color
 
     out = np.ascontiguousarray(image_rgb).copy()
     for t in tracked:
         kp = np.asarray(t.pose.keypoints_2d, dtype=np.float64)
-        out = draw_cuboid(out, kp, _color(t.track_id), None, draw_indices=False)
+        out = draw_cuboid(out, kp, track_color(t.track_id), None, draw_indices=False)
         top = kp[np.argmin(kp[:, 1])] if np.isfinite(kp).all() else None
         if top is not None:
             out = draw_label(out, f"#{t.track_id} {t.pose.category}", (top[0], max(10.0, top[1] - 3)),
-                             _color(t.track_id))
+                             track_color(t.track_id))
     return out
 
 
@@ -158,6 +158,8 @@ class RerunWriter:
         rr = self.rr
         from scipy.spatial.transform import Rotation
 
+        from catpose.viz.overlay import track_color
+
         cam = frame.camera
         self.rec.set_time("frame", sequence=self._t)
         self._t += 1
@@ -173,7 +175,7 @@ class RerunWriter:
         self.rec.log("camera/objects", rr.Boxes3D(
             centers=centers, half_sizes=half, quaternions=[rr.Quaternion(xyzw=q) for q in quats],
             labels=[f"#{t.track_id} {t.pose.category}" for t in tracked],
-            colors=[_color(t.track_id) for t in tracked], class_ids=[t.track_id for t in tracked]))
+            colors=[track_color(t.track_id) for t in tracked], class_ids=[t.track_id for t in tracked]))
 
     def close(self) -> None:
         self.rec.flush()
@@ -231,6 +233,7 @@ def run(args: argparse.Namespace) -> int:
     from catpose.tracking.tracker import Tracker, TrackerConfig
 
     intr = _check_args(args, source_kind(args.source))
+    bag_writer = _bag_writer(args)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     rr_writer = RerunWriter(out / "tracks.rrd") if args.rerun else None
@@ -262,6 +265,8 @@ def run(args: argparse.Namespace) -> int:
                 video.write(draw_tracks(frame.image, tracked))
             if rr_writer is not None:
                 rr_writer.log(frame, tracked)
+            if bag_writer is not None:
+                bag_writer.add(frame, tracked)
     except SourceError as exc:
         raise CatposeError(str(exc)) from None
     finally:
@@ -273,9 +278,26 @@ def run(args: argparse.Namespace) -> int:
     _write_jsonl_atomic(out / "predictions.jsonl", preds)
     if gts:
         _write_jsonl_atomic(out / "ground_truth.jsonl", gts)
+    if bag_writer is not None:
+        print(f"poses → {bag_writer.close()} ({bag_writer.prefix}/*)")
     _summary(out, len(preds), n_obj, len(ids), time.perf_counter() - t0, bool(gts), wrote_video,
              rr_writer is not None)
     return 0
+
+
+def _bag_writer(args):
+    """The ``--bag-out`` writer (checked before any work), or None."""
+    if args.bag_out is None:
+        return None
+    from catpose.tracking.bag_out import BagOutError, BagPoseWriter
+    from catpose.tracking.sources import source_kind
+
+    if source_kind(args.source) != "rosbag":
+        raise CatposeError(f"--bag-out: {args.source} is not a ROS bag; poses are written back only into bags")
+    try:
+        return BagPoseWriter(args.source, args.bag_out, args.pose_topic)
+    except BagOutError as exc:
+        raise CatposeError(str(exc)) from None
 
 
 def _check_args(args, kind: str):

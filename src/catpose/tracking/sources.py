@@ -48,7 +48,9 @@ class Frame:
         image: (H, W, 3) uint8 RGB.
         camera: OpenCV intrinsics in pixels of ``image``.
         sample: the annotated Objectron sample (ground truth), or None.
-        timestamp_ns: capture time (bags), or None.
+        timestamp_ns: capture time (bags: the message's bag time), or None.
+        stamp_ns: bags: the image header's stamp in nanoseconds (None elsewhere).
+        ros_frame_id: bags: the image header's ``frame_id`` (the camera's optical frame).
     """
 
     sequence_id: str
@@ -57,6 +59,8 @@ class Frame:
     camera: Camera
     sample: Sample | None = None
     timestamp_ns: int | None = None
+    stamp_ns: int | None = None
+    ros_frame_id: str | None = None
 
 
 @dataclass(frozen=True)
@@ -237,6 +241,17 @@ def _decode_image_msg(msg, msgtype: str, where: str) -> np.ndarray:
     return np.ascontiguousarray(img)
 
 
+def _header_of(msg, fallback_ns: int) -> tuple[int, str]:
+    """(stamp in ns, frame_id) of a message's ``std_msgs/Header``; the bag time if it has none."""
+    header = getattr(msg, "header", None)
+    stamp = getattr(header, "stamp", None)
+    if stamp is None:
+        return fallback_ns, ""
+    sec = getattr(stamp, "sec", getattr(stamp, "secs", 0))
+    nsec = getattr(stamp, "nanosec", getattr(stamp, "nsecs", 0))
+    return int(sec) * 1_000_000_000 + int(nsec), str(getattr(header, "frame_id", ""))
+
+
 def _camera_from_info(msg, where: str) -> Camera:
     K = getattr(msg, "k", None)
     if K is None:
@@ -278,7 +293,9 @@ def iter_rosbag(
         for k, (c, t, raw) in enumerate(messages(img_conns)):
             if max_frames and k >= max_frames:
                 return
-            img = _decode_image_msg(deser(raw, c.msgtype), c.msgtype, f"{path}:{img_topic} message {k}")
+            msg = deser(raw, c.msgtype)
+            img = _decode_image_msg(msg, c.msgtype, f"{path}:{img_topic} message {k}")
+            stamp_ns, ros_frame = _header_of(msg, int(t))
             h, w = img.shape[:2]
             if intrinsics is not None:
                 cam = intrinsics.camera_for(w, h)
@@ -287,7 +304,7 @@ def iter_rosbag(
                 cam = infos[j].camera
                 if (cam.width, cam.height) != (w, h):
                     cam = cam.resized(w, h)
-            yield Frame(path.stem, k, img, cam, None, int(t))
+            yield Frame(path.stem, k, img, cam, None, int(t), stamp_ns, ros_frame)
     finally:
         reader.close()
 

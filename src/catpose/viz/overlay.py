@@ -77,6 +77,15 @@ def _font_scale(img: np.ndarray) -> float:
     return max(0.25, min(img.shape[:2]) / 900)
 
 
+def track_color(track_id: int) -> tuple[int, int, int]:
+    """A distinct, deterministic RGB colour per track id (golden-ratio hues)."""
+    import colorsys
+
+    h = (track_id * 0.618033988749895) % 1.0
+    r, g, b = colorsys.hsv_to_rgb(h, 0.85, 1.0)
+    return int(r * 255), int(g * 255), int(b * 255)
+
+
 def draw_cuboid(
     image_rgb: np.ndarray,
     keypoints_2d: np.ndarray,
