@@ -10,11 +10,24 @@
 # WORKERS (CPU cores - 2), MINUTES of training (6), NAME of the run (gpu_recipe), CONFIG
 # (configs/gpu_recipe.yaml; e.g. CONFIG=configs/cpu_cup_mug_shoe.yaml trains the CPU config on
 # the GPU with the same data and budget).
+# PRESET=nine: the nine-category model instead (configs/gpu_nine_lite0.yaml, ImageNet
+# EfficientNet-Lite0): CATEGORIES=all, VIDEOS=300, SYNTH_ARGS="--max-objects 2
+# --annotate-distractors", DATA=data/synth_gpu9, MINUTES=20, NAME=gpu_nine_lite0 (each still
+# overridable). CATEGORIES and SYNTH_ARGS also work without a preset.
 # Re-running resumes both steps: the generator skips finished shards, training continues
 # runs/$NAME/last.pt if it exists.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+if [ "${PRESET:-}" = nine ]; then
+  CATEGORIES=${CATEGORIES:-all}; VIDEOS=${VIDEOS:-300}; DATA=${DATA:-data/synth_gpu9}
+  SYNTH_ARGS=${SYNTH_ARGS:---max-objects 2 --annotate-distractors}; MINUTES=${MINUTES:-20}
+  NAME=${NAME:-gpu_nine_lite0}; CONFIG=${CONFIG:-configs/gpu_nine_lite0.yaml}
+elif [ -n "${PRESET:-}" ]; then
+  echo "gpu_recipe.sh: PRESET=$PRESET unknown (expected: nine, or unset)" >&2; exit 2
+fi
+CATEGORIES=${CATEGORIES:-cup,shoe}
+SYNTH_ARGS=${SYNTH_ARGS:-}
 CATPOSE=${CATPOSE:-.venv/bin/catpose}
 [ -x "$CATPOSE" ] || CATPOSE=catpose
 DATA=${DATA:-data/synth_gpu}
@@ -28,9 +41,10 @@ NAME=${NAME:-gpu_recipe}
 CONFIG=${CONFIG:-configs/gpu_recipe.yaml}
 
 t0=$(date +%s)
-echo "== 1/2 synthesize: $VIDEOS videos x $FRAMES frames per category at $SIZE, $WORKERS workers"
-LP_NUM_THREADS=1 "$CATPOSE" synth --categories cup,shoe --videos "$VIDEOS" --frames "$FRAMES" \
-  --size "$SIZE" --out "$DATA" --seed 0 --workers "$WORKERS" --no-progress
+echo "== 1/2 synthesize: $CATEGORIES, $VIDEOS videos x $FRAMES frames per category at $SIZE, $WORKERS workers"
+# shellcheck disable=SC2086  # SYNTH_ARGS is a list of options
+LP_NUM_THREADS=1 "$CATPOSE" synth --categories "$CATEGORIES" --videos "$VIDEOS" --frames "$FRAMES" \
+  --size "$SIZE" --out "$DATA" --seed 0 --workers "$WORKERS" --no-progress $SYNTH_ARGS
 t1=$(date +%s)
 echo "== data ready in $(( t1 - t0 )) s"
 
