@@ -9,7 +9,9 @@ training, so scoring the snapshots on the test split keeps the test frames out o
 selection. Each snapshot is scored with the training loop's own ``evaluate_model`` (the
 project's predictor and Objectron evaluator, metric scale from each frame's ground plane,
 symmetric categories best of 100 rotations, mugs not symmetric). Prints one Markdown row per
-snapshot: training minutes, images seen, mean and per-category AP @ 0.5, AP 2D, AP azimuth.
+snapshot: training minutes, images seen, mean and per-category AP @ 0.5, AP 2D, AP azimuth, and
+false positives per negative frame (mean over categories; a frame without an instance of the
+category that gets a detection of it at the checkpoint's threshold).
 """
 
 from __future__ import annotations
@@ -50,14 +52,15 @@ def score_run(run: Path, frames, device: torch.device, minutes=None) -> list[dic
 
 def table(rows: list[dict], n_frames: int, data: str) -> str:
     cats = list(dict.fromkeys(c for r in rows for c in r["categories"]))
-    head = ["run", "training min", "images seen", "mean AP@0.5", *cats, "AP 2D", "AP azimuth"]
+    head = ["run", "training min", "images seen", "mean AP@0.5", *cats, "AP 2D", "AP azimuth", "FP / neg. frame"]
     out = [f"AP on {n_frames} frames of {data}", "",
            "| " + " | ".join(head) + " |", "|" + "---|" * 2 + "---:|" * (len(head) - 2)]
     for r in rows:
         per_cat = [f"{r[f'ap_iou50_{c}']:.3f}" if f"ap_iou50_{c}" in r else "–" for c in cats]
         out.append("| " + " | ".join([r["run"], f"{r['minute']}", f"{r['images']:,}", f"{r['ap_iou50']:.3f}",
                                        *per_cat, f"{r.get('ap_2d', float('nan')):.3f}",
-                                       f"{r.get('ap_azimuth', float('nan')):.3f}"]) + " |")
+                                       f"{r.get('ap_azimuth', float('nan')):.3f}",
+                                       f"{r.get('fp_neg', float('nan')):.3f}"]) + " |")
     return "\n".join(out)
 
 

@@ -77,3 +77,19 @@ def test_resume_without_a_checkpoint_touches_nothing(tmp_path, capsys):
     assert main(["train", "--config", str(tmp_path / "c.yaml"), "--resume"]) == 2
     assert "--resume: no checkpoint" in capsys.readouterr().err
     assert not (tmp_path / "r").exists()
+
+
+def test_validation_reports_false_positives_per_negative_frame(tmp_path):
+    from catpose.data.fixtures import make_fixture_samples
+    from catpose.engine.validation import evaluate_model
+    from catpose.models.centerpose import build_model
+
+    cfg = _cfg(tmp_path)
+    cups = make_fixture_samples(1, 2, seed=1, size=(64, 96), categories=["cup"])
+    shoes = make_fixture_samples(1, 3, seed=2, size=(64, 96), categories=["shoe"])
+    torch.manual_seed(0)
+    m = evaluate_model(build_model(cfg.model).eval(), cfg, cups + shoes, torch.device("cpu"))
+    per_cat = {k[len("fp_neg_"):]: v for k, v in m.items() if k.startswith("fp_neg_")}
+    assert set(per_cat) == {"cup", "shoe"}  # each has frames without it (the mug channel reports as cup)
+    assert all(v >= 0 for v in per_cat.values())
+    assert m["fp_neg"] == pytest.approx(sum(per_cat.values()) / 2)

@@ -19,7 +19,9 @@ def evaluate_model(model: torch.nn.Module, cfg: ExperimentConfig, frames, device
     """Predict every frame and score with the Objectron evaluator.
 
     Returns ``ap_iou50`` (mean over categories), ``ap_iou50_<cat>``, ``ap_2d`` (2D error AP,
-    CenterPose thresholds), ``ap_azimuth``, ``num_frames`` and ``mean_dets``.
+    CenterPose thresholds), ``ap_azimuth``, ``fp_neg`` (false positives per negative frame, mean
+    over the categories that have negative frames) and ``fp_neg_<cat>``, ``num_frames`` and
+    ``mean_dets``.
     """
     from catpose.evaluation.evaluator import ObjectronEvaluator
     from catpose.evaluation.scoring import predict_and_score
@@ -39,6 +41,12 @@ def evaluate_model(model: torch.nn.Module, cfg: ExperimentConfig, frames, device
             out[key] = float(res.ap(metric).get("mean", math.nan))
         except (KeyError, ValueError):
             pass
+    per_cat = {f.category: f.per_negative_frame for f in res.false_positives
+               if f.category in cfg.model.output_categories and not math.isnan(f.per_negative_frame)}
+    for c, v in per_cat.items():
+        out[f"fp_neg_{c}"] = float(v)
+    if per_cat:
+        out["fp_neg"] = float(sum(per_cat.values()) / len(per_cat))
     out["num_frames"] = float(len(frames))
     out["mean_dets"] = n_det / max(len(frames), 1)
     return out
