@@ -20,23 +20,14 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import sys
-import time
 from pathlib import Path
 
-from tqdm import tqdm
-
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from track_eval import _override, _table, _untracked_line, _write  # noqa: E402
+from track_eval import _override, _table, run_modes  # noqa: E402
 
-from catpose.cli.track import ground_truth_line, prediction_line  # noqa: E402
-from catpose.evaluation.evaluator import evaluate_records  # noqa: E402
-from catpose.evaluation.formats import FrameRecord  # noqa: E402
-from catpose.evaluation.temporal import read_tracked, temporal_metrics  # noqa: E402
 from catpose.inference.predictor import Predictor  # noqa: E402
 from catpose.tracking.network import load_cue_model  # noqa: E402
-from catpose.tracking.sources import Frame, iter_objectron  # noqa: E402
 from catpose.tracking.tracker import Tracker, TrackerConfig  # noqa: E402
 
 
@@ -71,48 +62,8 @@ def main(argv=None) -> int:
         except (FileNotFoundError, ValueError) as exc:
             print(f"--cue {item}: {exc}", file=sys.stderr)
             return 2
-    modes = list(trackers)
-    seqs: dict[str, list[Frame]] = {}
-    for f in iter_objectron(args.data):
-        seqs.setdefault(f.sequence_id, []).append(f)
-    names = list(seqs)[: args.max_sequences or None]
-    lines = {m: [] for m in modes}
-    gt_lines, seconds, frames = [], dict.fromkeys(modes, 0.0), 0
-    for name in tqdm(names, desc="sequences"):
-        seq = seqs[name]
-        gt_lines += [ground_truth_line(f.sample) for f in seq]
-        frames += len(seq)
-        for m in modes:
-            tr = trackers[m]
-            if tr is not None:
-                tr.reset()
-            t0 = time.perf_counter()
-            for f in seq:
-                if tr is None:
-                    lines[m].append(_untracked_line(f, predictor.predict(f.image, f.camera)))
-                else:
-                    lines[m].append(prediction_line(f, tr.update(f.image, f.camera)))
-            seconds[m] += time.perf_counter() - t0
-    args.out.mkdir(parents=True, exist_ok=True)
-    _write(args.out / "gt.jsonl", gt_lines)
-    gt_recs = [FrameRecord.from_json(d, "gt") for d in gt_lines]
-    gt_tracked = read_tracked(args.out / "gt.jsonl", "gt")
-    results = {"frames": frames, "sequences": len(names), "config": dataclasses.asdict(base),
-               "cue_models": args.cue, "modes": {}}
-    for m in modes:
-        fname = m.replace(":", "_")
-        _write(args.out / f"{fname}.jsonl", lines[m])
-        ev = evaluate_records(gt_recs, [FrameRecord.from_json(d, "pred") for d in lines[m]])
-        h = ev.headline("ranked")
-        row = {
-            "ap_iou3d_0.5": h["ap_iou3d_0.5"], "mean_error_2d": h["mean_error_2d"],
-            "ap_azimuth_15": h["ap_azimuth_15"], "ap_elevation_10": h["ap_elevation_10"],
-            "fps": frames / max(seconds[m], 1e-9),
-        }
-        if m != "single_frame":
-            row["temporal"] = temporal_metrics(gt_tracked, read_tracked(args.out / f"{fname}.jsonl", "pred")).to_json()
-        results["modes"][m] = row
-    (args.out / "results.json").write_text(json.dumps(results, indent=1))
+    results = run_modes(predictor, trackers, args.data, args.out, args.max_sequences,
+                        {"config": dataclasses.asdict(base), "cue_models": args.cue})
     print(_table(results))
     return 0
 

@@ -88,49 +88,68 @@ def main(argv=None) -> int:
         "sf_kalman": Tracker(predictor, base.replace(smoothing="kalman")),
         "sf_kalman_coast": Tracker(predictor, base.replace(smoothing="kalman", output_coasting=True)),
     }
+    trackers = {m: None if m == "single_frame" else trackers[m] for m in modes}
+    on_sequence = predictor.backend.cache.clear if args.cache_network else None  # modes interleave per sequence
+    results = run_modes(predictor, trackers, args.data, args.out, args.max_sequences,
+                        {"config": dataclasses.asdict(base)}, on_sequence=on_sequence,
+                        report_fps=not args.cache_network)
+    print(_table(results))
+    return 0
+
+
+def run_modes(predictor: Predictor, trackers: dict, data: Path, out: Path, max_sequences: int = 0,
+              info: dict | None = None, on_sequence=None, report_fps: bool = True) -> dict:
+    """Run every mode on every sequence of ``data``, interleaved sequence by sequence, and score.
+
+    ``trackers`` maps a mode name to its :class:`Tracker`, or to None for the single-frame
+    estimator alone (``predictor``, no ids). Writes ``OUT/gt.jsonl``, ``OUT/<mode>.jsonl``
+    (``:`` in names becomes ``_``) and ``OUT/results.json``; returns the results (``info`` merged
+    in). ``on_sequence()`` is called before each sequence.
+    """
+    modes = list(trackers)
     seqs: dict[str, list[Frame]] = {}
-    for f in iter_objectron(args.data):
+    for f in iter_objectron(data):
         seqs.setdefault(f.sequence_id, []).append(f)
-    names = list(seqs)[: args.max_sequences or None]
+    names = list(seqs)[: max_sequences or None]
     lines = {m: [] for m in modes}
     gt_lines, seconds, frames = [], dict.fromkeys(modes, 0.0), 0
     for name in tqdm(names, desc="sequences"):
         seq = seqs[name]
-        if args.cache_network:
-            predictor.backend.cache.clear()  # modes are interleaved per sequence
+        if on_sequence is not None:
+            on_sequence()
         gt_lines += [ground_truth_line(f.sample) for f in seq]
         frames += len(seq)
         for m in modes:
-            if m != "single_frame":
-                trackers[m].reset()
+            tr = trackers[m]
+            if tr is not None:
+                tr.reset()
             t0 = time.perf_counter()
             for f in seq:
-                if m == "single_frame":
-                    poses = predictor.predict(f.image, f.camera)
-                    lines[m].append(_untracked_line(f, poses))
+                if tr is None:
+                    lines[m].append(_untracked_line(f, predictor.predict(f.image, f.camera)))
                 else:
-                    lines[m].append(prediction_line(f, trackers[m].update(f.image, f.camera)))
+                    lines[m].append(prediction_line(f, tr.update(f.image, f.camera)))
             seconds[m] += time.perf_counter() - t0
-    args.out.mkdir(parents=True, exist_ok=True)
-    _write(args.out / "gt.jsonl", gt_lines)
+    out.mkdir(parents=True, exist_ok=True)
+    _write(out / "gt.jsonl", gt_lines)
     gt_recs = [FrameRecord.from_json(d, "gt") for d in gt_lines]
-    gt_tracked = read_tracked(args.out / "gt.jsonl", "gt")
-    results = {"frames": frames, "sequences": len(names), "config": dataclasses.asdict(base), "modes": {}}
+    gt_tracked = read_tracked(out / "gt.jsonl", "gt")
+    results = {"frames": frames, "sequences": len(names), **(info or {}), "modes": {}}
     for m in modes:
-        _write(args.out / f"{m}.jsonl", lines[m])
+        fname = m.replace(":", "_")
+        _write(out / f"{fname}.jsonl", lines[m])
         ev = evaluate_records(gt_recs, [FrameRecord.from_json(d, "pred") for d in lines[m]])
         h = ev.headline("ranked")
         row = {
             "ap_iou3d_0.5": h["ap_iou3d_0.5"], "mean_error_2d": h["mean_error_2d"],
             "ap_azimuth_15": h["ap_azimuth_15"], "ap_elevation_10": h["ap_elevation_10"],
-            "fps": None if args.cache_network else frames / max(seconds[m], 1e-9),
+            "fps": frames / max(seconds[m], 1e-9) if report_fps else None,
         }
-        if m != "single_frame":
-            row["temporal"] = temporal_metrics(gt_tracked, read_tracked(args.out / f"{m}.jsonl", "pred")).to_json()
+        if trackers[m] is not None:
+            row["temporal"] = temporal_metrics(gt_tracked, read_tracked(out / f"{fname}.jsonl", "pred")).to_json()
         results["modes"][m] = row
-    (args.out / "results.json").write_text(json.dumps(results, indent=1))
-    print(_table(results))
-    return 0
+    (out / "results.json").write_text(json.dumps(results, indent=1))
+    return results
 
 
 class _CachedBackend:

@@ -113,3 +113,12 @@ def add_weights_argument(parser, what: str = "checkpoint (.pt) or exported model
         "--weights", type=weights_path, default="default",
         help=f"{what}, or 'default' / a bundled model's name [default: {DEFAULT_MODEL}]",
     )
+
+
+def add_config_arguments(p, example: str = "see configs/") -> None:
+    """``--config``, ``--resume``, ``--print-config`` and ``KEY=VALUE`` overrides (the training commands)."""
+    p.add_argument("--config", required=True, help=f"YAML config file ({example})")
+    p.add_argument("--resume", action="store_true", help="continue runs/<name>/last.pt")
+    p.add_argument("--print-config", action="store_true", help="print the resolved config and exit")
+    p.add_argument("overrides", nargs="*", metavar="KEY=VALUE", help="config overrides")
+

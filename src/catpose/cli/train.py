@@ -6,6 +6,8 @@ import argparse
 import json
 import logging
 
+from catpose.cli._args import add_config_arguments
+
 log = logging.getLogger(__name__)
 
 
@@ -20,10 +22,7 @@ def register(subparsers) -> None:
             "--nproc_per_node=N -m catpose.cli train --config ..."
         ),
     )
-    p.add_argument("--config", required=True, help="YAML config file (see configs/)")
-    p.add_argument("--resume", action="store_true", help="continue runs/<name>/last.pt")
-    p.add_argument("--print-config", action="store_true", help="print the resolved config and exit")
-    p.add_argument("overrides", nargs="*", metavar="KEY=VALUE", help="config overrides")
+    add_config_arguments(p)
     p.set_defaults(func=run)
 
 

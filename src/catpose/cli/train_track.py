@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import json
 
+from catpose.cli._args import add_config_arguments
+
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
@@ -18,11 +20,8 @@ def register(subparsers) -> None:
             "name=myrun."
         ),
     )
-    p.add_argument("--config", required=True, help="YAML config file (e.g. configs/track_cpu.yaml)")
-    p.add_argument("--resume", action="store_true", help="continue runs/<name>/last.pt")
-    p.add_argument("--print-config", action="store_true", help="print the resolved config and exit")
+    add_config_arguments(p, "e.g. configs/track_cpu.yaml")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.add_argument("overrides", nargs="*", metavar="KEY=VALUE", help="config overrides")
     p.set_defaults(func=run)
 
 
