@@ -42,8 +42,10 @@ def main(argv=None) -> int:
     ap.add_argument("--no-single-frame", action="store_true",
                     help="skip the single_frame, sf_ids (its poses with track ids) and sf_kalman modes")
     ap.add_argument("--set", action="append", default=[], help="TrackerConfig override a.b=value")
+    ap.add_argument("--backend", choices=("torch", "onnx"), default="torch",
+                    help="runtime of the estimator and the cue models (onnx: .onnx files from catpose export onnx)")
     args = ap.parse_args(argv)
-    predictor = Predictor.from_checkpoint(args.weights)
+    predictor = Predictor.from_checkpoint(args.weights, backend=args.backend)
     base = _override(TrackerConfig(), args.set).replace(smoothing="kalman")
     trackers: dict[str, Tracker | None] = {}
     if not args.no_single_frame:
@@ -55,7 +57,7 @@ def main(argv=None) -> int:
             print(f"--cue: expected NAME=PATH, got {item!r}", file=sys.stderr)
             return 2
         try:
-            cue_model = load_cue_model(path)
+            cue_model = load_cue_model(path, backend=args.backend)
             trackers[f"cue:{name}"] = Tracker(predictor, base, cue_model=cue_model)
             if args.raw:
                 trackers[f"cue_raw:{name}"] = Tracker(predictor, base.replace(smoothing="none"), cue_model=cue_model)

@@ -8,6 +8,9 @@ Example::
 
 The ONNX file carries the categories, input size and normalisation in its metadata, so
 ``catpose predict`` and ``Predictor.from_checkpoint(path, backend="onnx")`` need nothing else.
+A ``catpose train-track`` checkpoint (the tracker's cue network) exports the same way, with a
+second input ``cues`` and its cue set in the metadata (:mod:`catpose.tracking.onnx`); use it as
+``catpose track --backend onnx --weights est.onnx --cue-weights cue.onnx``.
 After export the ONNX outputs are compared with PyTorch on a random input (``--no-check`` skips).
 """
 
@@ -81,6 +84,8 @@ def run(args: argparse.Namespace) -> int:
         raise CatposeError(f"--weights {args.weights}: already an ONNX model; expected a catpose "
                            f"checkpoint (.pt)")
     size = _input_size(args.input_size)
+    if _is_cue_checkpoint(args.weights):
+        return _export_cue(args, out, size)
     model, cfg, _ = load_checkpoint(args.weights)
     info = ModelInfo.from_config(cfg)
     if size is not None:
@@ -99,3 +104,43 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_check:
         print(f"onnxruntime vs PyTorch: max abs diff {diff:.2e}")
     return 0
+
+
+def _is_cue_checkpoint(path: Path) -> bool:
+    from catpose.models.checkpoint import read_checkpoint
+    from catpose.tracking.network import CUE_CHECKPOINT_KIND
+
+    try:
+        return read_checkpoint(path).get("kind") == CUE_CHECKPOINT_KIND
+    except Exception:  # not readable here: load_checkpoint gives the precise error
+        return False
+
+
+def _export_cue(args: argparse.Namespace, out: Path, size) -> int:
+    """``catpose export onnx`` of a ``catpose train-track`` checkpoint (the cue network)."""
+    from catpose.io import atomic_path
+    from catpose.tracking.network import load_cue_model
+    from catpose.tracking.onnx import OnnxCueModel, cue_parity, export_cue_onnx
+
+    if size is not None:
+        raise CatposeError("--input-size: a cue network is exported at its training input size (the "
+                           "tracker renders its cues there); leave --input-size out")
+    if args.dynamo:
+        raise CatposeError("--dynamo: cue networks are exported with the TorchScript exporter only")
+    model = load_cue_model(args.weights)
+    info = model.info
+    with atomic_path(out) as tmp:
+        export_cue_onnx(model, tmp, opset=args.opset)
+        size_mb = tmp.stat().st_size / 1e6
+        if not args.no_check:
+            diff = cue_parity(model, OnnxCueModel(tmp))
+            if diff > 1e-3:
+                raise CatposeError(f"{out}: onnxruntime outputs differ from PyTorch by {diff:.2e} "
+                                   f"(> 1e-3); nothing written")
+    print(f"exported cue network {args.weights} → {out} (input {info.input_size[0]}x{info.input_size[1]}, "
+          f"cues {model.cue_config.cue_set} ({model.cue_config.num_channels} channels), "
+          f"heads {', '.join(info.heads)}, {size_mb:.1f} MB)")
+    if not args.no_check:
+        print(f"onnxruntime vs PyTorch: max abs diff {diff:.2e}")
+    return 0
+

@@ -39,8 +39,8 @@ class _TupleOutputs(torch.nn.Module):
         self.model = model
         self.heads = heads
 
-    def forward(self, x: torch.Tensor):
-        out = self.model(x)
+    def forward(self, *inputs: torch.Tensor):
+        out = self.model(*inputs)
         return tuple(out[h] for h in self.heads)
 
 
@@ -56,6 +56,8 @@ def export_onnx(
     *,
     opset: int | None = None,
     dynamo: bool | None = None,
+    extra_inputs: tuple[tuple[str, int], ...] = (),
+    extra_metadata: dict[str, str] | None = None,
 ) -> Path:
     """Export ``model`` to ONNX at ``info.input_size`` with its model info in the metadata.
 
@@ -65,6 +67,9 @@ def export_onnx(
         path: output ``.onnx`` file (parent folders created).
         opset: ONNX opset (default 17, or 19 with deformable conv).
         dynamo: use the dynamo exporter (default: only when the model has deformable conv).
+        extra_inputs: ``(name, channels)`` of further (1, C, H, W) float32 inputs, passed to the
+            model after the image (e.g. the cue network's ``("cues", 25)``).
+        extra_metadata: more ONNX metadata entries (key → string).
 
     Returns:
         The written path.
@@ -79,8 +84,10 @@ def export_onnx(
     opset = opset or (DEFORM_OPSET if dynamo else DEFAULT_OPSET)
     w, h = info.input_size
     x = torch.zeros(1, 3, h, w)
+    args = (x, *(torch.zeros(1, c, h, w) for _, c in extra_inputs))
+    names = [INPUT_NAME, *(n for n, _ in extra_inputs)]
     with torch.no_grad():
-        heads = tuple(model(x).keys())
+        heads = tuple(model(*args).keys())
     wrapped = _TupleOutputs(model, heads).eval()
     log.info("exporting ONNX (%s exporter, opset %d, input %dx%d) to %s",
              "dynamo" if dynamo else "torchscript", opset, w, h, path)
@@ -88,13 +95,13 @@ def export_onnx(
         warnings.simplefilter("ignore")
         if dynamo:
             program = torch.onnx.export(
-                wrapped, (x,), input_names=[INPUT_NAME], output_names=list(heads),
+                wrapped, args, input_names=names, output_names=list(heads),
                 opset_version=opset, dynamo=True, verbose=False,
             )
             program.save(str(path))
         else:
             torch.onnx.export(
-                wrapped, (x,), str(path), input_names=[INPUT_NAME], output_names=list(heads),
+                wrapped, args, str(path), input_names=names, output_names=list(heads),
                 opset_version=opset, dynamo=False, do_constant_folding=True,
             )
     proto = onnx.load(str(path))
@@ -102,19 +109,27 @@ def export_onnx(
     del proto.metadata_props[:]
     entry = proto.metadata_props.add()
     entry.key, entry.value = METADATA_KEY, json.dumps(meta)
+    for key, value in (extra_metadata or {}).items():
+        entry = proto.metadata_props.add()
+        entry.key, entry.value = key, value
     onnx.save(proto, str(path))
     return path
 
 
-def read_model_info(path: str | Path) -> ModelInfo:
-    """The :class:`ModelInfo` stored in an exported ONNX file (raises ValueError if absent)."""
+def read_metadata(path: str | Path) -> dict[str, str]:
+    """The metadata entries of an ONNX file (raises ValueError if it is not readable ONNX)."""
     import onnx
 
     try:
         proto = onnx.load(str(path), load_external_data=False)
     except Exception as exc:
         raise ValueError(f"{path}: not a readable ONNX model ({type(exc).__name__}: {exc})") from None
-    props = {p.key: p.value for p in proto.metadata_props}
+    return {p.key: p.value for p in proto.metadata_props}
+
+
+def read_model_info(path: str | Path) -> ModelInfo:
+    """The :class:`ModelInfo` stored in an exported ONNX file (raises ValueError if absent)."""
+    props = read_metadata(path)
     if METADATA_KEY not in props:
         raise ValueError(f"{path}: ONNX model without catpose metadata ({METADATA_KEY!r}); export it "
                          f"with `catpose export onnx`")
@@ -157,10 +172,15 @@ class OnnxBackend:
         except Exception as exc:
             raise ValueError(f"{self.path}: onnxruntime cannot load it ({type(exc).__name__}: {exc})") from None
         self.output_names = [o.name for o in self.session.get_outputs()]
+        self.input_names = [i.name for i in self.session.get_inputs()]
         shape = self.session.get_inputs()[0].shape
         self.input_shape = tuple(shape)
 
-    def __call__(self, x: np.ndarray) -> dict[str, torch.Tensor]:
-        x = np.ascontiguousarray(x, dtype=np.float32)
-        outs = self.session.run(self.output_names, {INPUT_NAME: x})
+    def __call__(self, x: np.ndarray, **extra: np.ndarray) -> dict[str, torch.Tensor]:
+        """Head maps for the normalised image ``x`` (1, 3, H, W) (and any extra inputs by name)."""
+        feed = {INPUT_NAME: np.ascontiguousarray(x, dtype=np.float32)}
+        feed.update({k: np.ascontiguousarray(v, dtype=np.float32) for k, v in extra.items()})
+        if set(feed) != set(self.input_names):
+            raise ValueError(f"{self.path}: the model takes inputs {self.input_names}, got {sorted(feed)}")
+        outs = self.session.run(self.output_names, feed)
         return {name: torch.from_numpy(np.asarray(o)) for name, o in zip(self.output_names, outs, strict=True)}

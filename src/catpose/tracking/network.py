@@ -402,20 +402,36 @@ class CueNetModel:
             return self.net(image.to(self.device), cues.to(self.device))
 
 
-def load_cue_model(path: str | Path, device: str | torch.device = "cpu") -> CueNetModel:
-    """A cue-model checkpoint written by ``catpose train-track`` → a ready :class:`CueNetModel`.
+def load_cue_model(path: str | Path, device: str | torch.device = "cpu", backend: str = "torch"):
+    """A cue model ready for the tracker.
+
+    ``backend="torch"``: a checkpoint written by ``catpose train-track`` → :class:`CueNetModel`;
+    ``backend="onnx"``: its export (``catpose export onnx``) →
+    :class:`~catpose.tracking.onnx.OnnxCueModel`.
 
     Raises:
         FileNotFoundError: no such file.
-        ValueError: not a catpose cue-model checkpoint (e.g. a single-frame one), or weights that
-            do not match its saved config.
+        ValueError: not a catpose cue model of that backend (e.g. a single-frame one), or weights
+            that do not match its saved config.
     """
     from catpose.models.checkpoint import read_checkpoint
     from catpose.tracking.training import track_config_from_dict
 
     path = Path(path)
+    if backend not in ("torch", "onnx"):
+        raise ValueError(f"load_cue_model: unknown backend {backend!r}; expected 'torch' or 'onnx'")
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such cue-model checkpoint file")
+    if backend == "onnx":
+        if path.suffix != ".onnx":
+            raise ValueError(f"{path}: the onnx backend needs an exported cue model (catpose export onnx "
+                             f"--weights {path} --out {path.with_suffix('.onnx').name})")
+        from catpose.tracking.onnx import OnnxCueModel
+
+        return OnnxCueModel(path, device=str(device))
+    if path.suffix == ".onnx":
+        raise ValueError(f"{path}: an ONNX cue model needs the onnx backend (--backend onnx, with an "
+                         f"ONNX --weights too)")
     data = read_checkpoint(path)
     if data.get("kind") != CUE_CHECKPOINT_KIND:
         raise ValueError(

@@ -254,8 +254,9 @@ class Tracker:
             :class:`~catpose.inference.Predictor`.
         config: runtime options (defaults when None).
         cue_model: an optional :class:`~catpose.tracking.model.CueModel` used after the first
-            frame, or the path of a cue-model checkpoint (``catpose train-track``'s ``model.pt``,
-            loaded by :func:`catpose.tracking.network.load_cue_model`); None = single-frame + Kalman.
+            frame, or the path of a cue-model checkpoint (``catpose train-track``'s ``model.pt``;
+            with the onnx backend its ONNX export), loaded by
+            :func:`catpose.tracking.network.load_cue_model`; None = single-frame + Kalman.
         device / backend / decode_cfg: passed to :meth:`Predictor.from_checkpoint` for a path.
     """
 
@@ -279,7 +280,8 @@ class Tracker:
         if isinstance(cue_model, (str, Path)):
             from catpose.tracking.network import load_cue_model
 
-            cue_model = load_cue_model(cue_model, device)
+            backend_name = getattr(self.predictor.backend, "name", "torch")  # the estimator's runtime
+            cue_model = load_cue_model(cue_model, device, backend=backend_name)
         if cue_model is not None:
             check_cue_model(cue_model, self.predictor.info)
         self.cue_model = cue_model
