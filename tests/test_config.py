@@ -94,13 +94,13 @@ def test_decode_section_defaults_overrides_and_validation():
 
 
 def test_bundled_checkpoint_without_decode_section_loads_with_defaults():
-    from catpose.cli.demo import bundled_weights
     from catpose.config import DecodeConfig
     from catpose.models.checkpoint import read_checkpoint
+    from catpose.zoo import bundled_models
 
-    weights = bundled_weights()
-    if not weights.is_file():
-        pytest.skip("no bundled weights")
+    weights = bundled_models().get("cpu_cup_mug_shoe")  # trained before configs had a decode section
+    if weights is None:
+        pytest.skip("no bundled cpu_cup_mug_shoe weights")
     data = read_checkpoint(weights)
     assert "decode" not in data["config"]
     assert config_from_dict(data["config"]).decode == DecodeConfig()

@@ -17,7 +17,7 @@ from pathlib import Path
 from catpose.names import closest
 
 #: The model ``--weights default`` and ``Predictor.pretrained()`` load.
-DEFAULT_MODEL = "cpu_cup_mug_shoe"
+DEFAULT_MODEL = "cpu_nine_lite0"
 
 
 def weights_root() -> Path:

@@ -1,9 +1,10 @@
 """``catpose demo --out DIR``: the main job on an embedded default.
 
-1. **Estimator**: renders a few frames of *unseen* synthetic cup and shoe instances (test-split
-   instance seeds the bundled model never saw), runs the bundled estimator
-   (``catpose/assets/weights/cpu_cup_mug_shoe/best.pt``, produced by ``catpose train --config
-   configs/cpu_cup_mug_shoe.yaml``; its config and log lie beside it) with metric scale from each
+1. **Estimator**: renders a few frames of *unseen* synthetic instances of the default model's
+   categories (test-split instance seeds no bundled model saw), runs the default bundled
+   estimator (``catpose.zoo.DEFAULT_MODEL``: ``catpose/assets/weights/cpu_nine_lite0/best.pt``,
+   produced by ``catpose train --config configs/cpu_nine_lite0.yaml``; its config and logs lie
+   beside it) with metric scale from each
    frame's ground plane, writes overlays (ground truth in green, prediction coloured by axis), a
    contact sheet, ``gt.jsonl`` / ``predictions.jsonl``, and prints the Objectron table.
 2. **Evaluator**: scores the bundled evaluation example (``catpose.evaluation.examples``).
@@ -16,8 +17,7 @@ from pathlib import Path
 
 log = logging.getLogger(__name__)
 
-DEMO_CATEGORIES = ("cup", "shoe")
-DEMO_SIZE = (120, 160)  # the bundled model's training frames (W, H)
+DEMO_SIZE = (120, 160)  # rendered frame size (W, H); the predictor letterboxes to the model's input
 
 
 def bundled_weights() -> Path:
@@ -25,6 +25,15 @@ def bundled_weights() -> Path:
     from catpose.zoo import DEFAULT_MODEL, weights_root
 
     return weights_root() / DEFAULT_MODEL / "best.pt"
+
+
+def demo_categories(model_categories) -> tuple[str, ...]:
+    """The categories the demo renders: every Objectron category the model outputs (a sub-class
+    such as mug counts as its parent), in the project's category order."""
+    from catpose.structures import CATEGORIES, SUBCLASSES
+
+    known = {SUBCLASSES.get(c, c) for c in model_categories}
+    return tuple(c for c in CATEGORIES if c in known)
 
 
 def run_estimator_demo(out_dir: Path, videos_per_category: int = 2, frames: int = 4,
@@ -42,10 +51,13 @@ def run_estimator_demo(out_dir: Path, videos_per_category: int = 2, frames: int 
         print(f"(no bundled weights at {weights}: skipping the estimator demo)")
         return 0
     predictor = Predictor.from_checkpoint(weights)
+    cats = demo_categories(predictor.info.categories)
+    if len(cats) > 3:  # a many-category model: one video of each
+        videos_per_category = 1
     try:
         samples = [
             s
-            for cat in DEMO_CATEGORIES
+            for cat in cats
             for v in range(videos_per_category)
             for s in generate_video(cat, instance_seed("test", 90_000 + v), 777 + v, frames, DEMO_SIZE,
                                     sequence_id=f"{cat}/demo/{v}")
@@ -68,7 +80,7 @@ def run_estimator_demo(out_dir: Path, videos_per_category: int = 2, frames: int 
     write_png(out_dir / "contact_sheet.png", contact_sheet(tiles, cols=frames, labels=labels))
     result = run.result
     print(f"Estimator ({weights.parent.name}, bundled) on {len(samples)} frames of unseen synthetic "
-          f"{' and '.join(DEMO_CATEGORIES)} instances:\n")
+          f"{', '.join(cats)} instances:\n")
     print(summary_text(result, "ranked"))
     write_report(result, out_dir, "ranked")
     print(f"\nwrote overlays/, contact_sheet.png, gt.jsonl, predictions.jsonl and the report to {out_dir}\n")
