@@ -182,6 +182,7 @@ def test_bag_out_writes_poses_back(video, tmp_path, kind):
                  "--bag-out", str(bag_out)]) == 0
     preds = _lines(out / "predictions.jsonl")
     assert bag_out.exists() and not bag_out.with_name(bag_out.name + ".tmp").exists()
+    assert not list(bag_out.parent.glob(f".{bag_out.name}.tmp*"))  # no temporary left behind
     before, after = _bag_messages(src), _bag_messages(bag_out)
     for topic, msgs in before.items():  # the input, unchanged
         assert [(t, raw) for t, _, raw, _ in msgs] == [(t, raw) for t, _, raw, _ in after[topic]]

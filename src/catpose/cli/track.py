@@ -184,11 +184,11 @@ class RerunWriter:
 
 
 def _write_jsonl_atomic(path: Path, lines: list[dict]) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    with tmp.open("w", encoding="utf-8") as f:
+    from catpose.io import atomic_open
+
+    with atomic_open(path, "w") as f:
         for d in lines:
             f.write(json.dumps(d, separators=(",", ":")) + "\n")
-    os.replace(tmp, path)
 
 
 def prediction_line(frame, tracked) -> dict:

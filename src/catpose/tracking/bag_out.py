@@ -17,14 +17,16 @@ Every output message carries the image's header (stamp and ``frame_id``) and is 
 image's bag time. Poses are in the camera's optical frame, which is the OpenCV frame (x right,
 y down, z forward) — ROS's ``*_optical_frame`` convention — and in the pose's units: metres when
 a metric cue fixed the scale, else relative units (box height 1; ``ObjectPose.scale_source``).
-The bag is written to ``<out>.tmp`` and renamed when complete, so an interrupted run leaves no
-half-written bag. A bare ``.mcap`` file (no ``metadata.yaml``) is read but cannot be copied: give
+The bag is written under a temporary name beside ``out`` and renamed when complete, so an
+interrupted run leaves no half-written bag. A bare ``.mcap`` file (no ``metadata.yaml``) is read but cannot be copied: give
 its bag folder.
 """
 
 from __future__ import annotations
 
+import os
 import shutil
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -154,15 +156,22 @@ class BagPoseWriter:
 
     # ------------------------------------------------------------------ writing
     def close(self) -> Path:
-        """Write the bag (to ``<out>.tmp``, renamed when complete); returns its path."""
-        tmp = self.out.with_name(self.out.name + ".tmp")
-        _remove(tmp)
+        """Write the bag (to a temporary name beside ``out``, renamed when complete); returns its path."""
+        if self.family == "ros1":  # one file: the project's atomic writer
+            from catpose.io import atomic_path
+
+            with atomic_path(self.out) as tmp:
+                tmp.unlink()  # rosbags' writer creates the file itself
+                self._write_ros1(tmp)
+            return self.out
+        # a bag folder: written into a fresh temporary folder beside it, then renamed
+        parent = Path(tempfile.mkdtemp(prefix=f".{self.out.name}.tmp", dir=self.out.parent))
         try:
-            (self._write_ros1 if self.family == "ros1" else self._write_ros2)(tmp)
-        except BaseException:
-            _remove(tmp)
-            raise
-        tmp.rename(self.out)
+            staged = parent / self.out.name  # rosbags names the storage file after the folder
+            self._write_ros2(staged)
+            os.replace(staged, self.out)
+        finally:
+            shutil.rmtree(parent, ignore_errors=True)
         return self.out
 
     def _write_ros1(self, tmp: Path) -> None:
@@ -272,9 +281,3 @@ def pose_messages(store, item: _Out, seq: int, ros2: bool) -> dict:
         out["detections"] = make("vision_msgs/msg/Detection3DArray", header=header, detections=dets)
     return out
 
-
-def _remove(path: Path) -> None:
-    if path.is_dir():
-        shutil.rmtree(path)
-    elif path.exists():
-        path.unlink()
