@@ -87,15 +87,20 @@ def test_tracker_runs_on_onnxruntime_like_on_torch(tmp_path):
     cue = save_checkpoint(tmp_path / "cue.pt", net, tcfg, kind=CUE_CHECKPOINT_KIND)
     for src, dst in ((BUNDLED, "est.onnx"), (cue, "cue.onnx")):
         assert main(["export", "onnx", "--weights", str(src), "--out", str(tmp_path / dst)]) == 0
-    torch_tr = Tracker(BUNDLED, cue_model=cue)
+    from catpose.tracking.tracker import TrackerConfig
+
+    torch_tr = Tracker(BUNDLED, cue_model=cue)  # point heads evaluated sparsely (the default)
+    dense_tr = Tracker(BUNDLED, TrackerConfig(sparse_heads=False), cue_model=cue)
     onnx_tr = Tracker(tmp_path / "est.onnx", cue_model=tmp_path / "cue.onnx", backend="onnx")
     n = 0
     for f in frames:
         a, b = torch_tr.update(f.image, f.camera), onnx_tr.update(f.image, f.camera)
+        d = dense_tr.update(f.image, f.camera)
         n += len(a)
-        assert [t.track_id for t in a] == [t.track_id for t in b]
-        for ta, tb in zip(a, b, strict=True):
+        assert [t.track_id for t in a] == [t.track_id for t in b] == [t.track_id for t in d]
+        for ta, tb, td in zip(a, b, d, strict=True):
             np.testing.assert_allclose(ta.pose.keypoints_2d, tb.pose.keypoints_2d, atol=0.05)
+            np.testing.assert_allclose(ta.pose.keypoints_2d, td.pose.keypoints_2d, atol=1e-3)
     assert n >= len(frames) - 1  # the cup is tracked
 
 

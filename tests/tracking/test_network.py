@@ -52,6 +52,32 @@ def test_output_shapes_for_each_cue_set(name, fusion, depth, tdepth):
     assert len(net.fuse) == (0 if name == "rgb_only" else (3 if depth == -1 else 1))  # strides 4, 8, 16
 
 
+def test_point_heads_equal_the_dense_maps_at_those_pixels():
+    """run_sparse: the estimator heads as before, the tracking heads only where sampled, with the
+    dense maps' values there (borders included: the head's zero padding is reproduced)."""
+    from catpose.tracking.network import CueNetModel
+
+    torch.manual_seed(0)
+    net = CueNet(TINY, TrackNetConfig(cue_channels=(8, 16), transformer_depth=1, transformer_heads=2))
+    for p in net.parameters():  # non-trivial tracking heads (they start near zero)
+        p.data.add_(0.05 * torch.randn_like(p))
+    model = CueNetModel(net)
+    x, c = torch.randn(1, 3, 64, 96), torch.rand(1, 25, 64, 96)
+    dense = model(x, c)
+    maps, sample = model.run_sparse(x, c)
+    assert set(maps) == set(dense) - set(TRACK_HEADS) and model.point_heads == TRACK_HEADS
+    for k, v in maps.items():
+        torch.testing.assert_close(v, dense[k])
+    for xy in [(0, 0), (23, 15), (0, 15), (23, 0), (7, 9)]:
+        for name in TRACK_HEADS:
+            want = dense[name][0, :, xy[1], xy[0]].double().numpy()
+            got = sample(name, xy)
+            assert got.shape == want.shape and abs(got - want).max() < 1e-5 * (1 + abs(want).max()), (name, xy)
+    assert sample("hm", (0, 0)) is None  # not a point head
+    with pytest.raises(ValueError, match="outside the 24x16 output map"):
+        net.sample_heads(net.forward_sparse(x, c, TRACK_HEADS)[1], TRACK_HEADS, torch.tensor([[24, 0]]))
+
+
 def test_wrong_cue_channels_is_a_clear_error():
     net = CueNet(TINY, TrackNetConfig(cue_channels=(8,), transformer_depth=0))
     with pytest.raises(ValueError, match=r"expected cues of shape \(1, 25, 64, 64\)"):

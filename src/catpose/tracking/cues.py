@@ -208,9 +208,13 @@ def gaussian_heatmaps(
     px = points[..., 0].reshape(b, n, k, 1, 1)
     py = points[..., 1].reshape(b, n, k, 1, 1)
     inv = (1.0 / (2.0 * sigma.float() ** 2)).reshape(b, n, 1, 1, 1)
-    d2 = (xs - px) ** 2 + (ys - py) ** 2  # (B, N, K, H, W)
-    g = torch.exp(-d2 * inv) * valid.reshape(b, n, 1, 1, 1)
-    return g.amax(dim=1)
+    # separable: exp(-(dx² + dy²)/2σ²) = exp(-dx²/2σ²) · exp(-dy²/2σ²), a row times a column, so
+    # the only full-size (B, N, K, H, W) operation is one product (the tracker renders per frame)
+    gx = torch.exp(-((xs - px) ** 2) * inv) * valid.reshape(b, n, 1, 1, 1)  # (B, N, K, 1, W)
+    gy = torch.exp(-((ys - py) ** 2) * inv)  # (B, N, K, H, 1)
+    if n == 1:
+        return (gx * gy)[:, 0]
+    return (gx * gy).amax(dim=1)
 
 
 def keypoint_heatmaps(
@@ -262,14 +266,19 @@ def affinity_fields(
     dy = ys - corners[..., 1].reshape(b, n, NUM_CORNERS, 1, 1)
     ex = e[..., 0].reshape(b, n, NUM_CORNERS, 1, 1)
     ey = e[..., 1].reshape(b, n, NUM_CORNERS, 1, 1)
+    # a corner that writes nothing gets an empty band (half-width -1); the band test is on the
+    # small row / column terms, so each full-size (B, N, 8, H, W) operation is one broadcast
+    half = torch.where(ok.reshape(b, n, NUM_CORNERS, 1, 1), half, torch.full_like(half, -1.0))
     along = dx * ex + dy * ey
-    across = (dx * ey - dy * ex).abs()
+    across = (dx * ey - dy * ex).abs_()
     on = (along >= 0) & (along <= length.reshape(b, n, NUM_CORNERS, 1, 1)) & (across <= half)
-    on = on & ok.reshape(b, n, NUM_CORNERS, 1, 1)
     onf = on.float()
-    count = onf.sum(dim=1).clamp_min(1.0)  # (B, 8, H, W)
-    u = (onf * ex).sum(dim=1) / count
-    v = (onf * ey).sum(dim=1) / count
+    if n == 1:  # no overlaps to average
+        u, v = onf[:, 0] * ex[:, 0], onf[:, 0] * ey[:, 0]
+    else:
+        count = onf.sum(dim=1).clamp_min(1.0)  # (B, 8, H, W)
+        u = (onf * ex).sum(dim=1) / count
+        v = (onf * ey).sum(dim=1) / count
     return torch.stack([u, v], dim=2).reshape(b, 2 * NUM_CORNERS, h, w)
 
 

@@ -21,6 +21,12 @@ The runtime uses ``tracking`` for offset-compensated association, the log-varian
 measurement noise of the keypoint fusion and of the Kalman filter, and falls back to
 :class:`~catpose.tracking.tracker.TrackerConfig`'s defaults for whatever is missing. Without a
 cue model the tracker is "single-frame + Kalman" (CenterPoseTrack's baseline).
+
+Because the optional heads are read only at detection centres, a cue model may also offer
+``run_sparse(image, cues) -> (maps, sampler)``: the estimator's heads as dense maps and
+``sampler(name, (x, y)) -> (C,) array | None`` for the optional ones, evaluated at that output
+pixel only (:class:`catpose.tracking.network.CueNetModel` does; the tracker uses it unless
+``TrackerConfig.sparse_heads`` is False).
 """
 
 from __future__ import annotations

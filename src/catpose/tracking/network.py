@@ -36,6 +36,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
+import numpy as np
 import torch
 from torch import nn
 
@@ -309,11 +310,21 @@ class CueNet(nn.Module):
         return self.estimator_heads + self.track_heads
 
     def forward(self, image: torch.Tensor, cues: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
+        self._check_input(image)
+        x = self.neck(self._encode(image, cues))
+        return {name: self.heads[name](x) for name in self.head_names}
+
+    @staticmethod
+    def _check_input(image: torch.Tensor) -> None:
         if image.ndim != 4 or image.shape[1] != 3:
             raise ValueError(f"CueNet: expected image (B, 3, H, W), got {tuple(image.shape)}")
-        b, _, h, w = image.shape
+        h, w = image.shape[2:]
         if h % 32 or w % 32:
             raise ValueError(f"CueNet: H and W must be multiples of 32, got {tuple(image.shape)}")
+
+    def _encode(self, image: torch.Tensor, cues: torch.Tensor | None) -> list[torch.Tensor]:
+        # RGB encoder + cue encoder, fused, and the bottleneck transformer: the decoder's inputs
+        b, _, h, w = image.shape
         feats = self.backbone(image)
         if self.cue_encoder is not None:
             if cues is None or tuple(cues.shape) != (b, self.num_cue_channels, h, w):
@@ -326,8 +337,49 @@ class CueNet(nn.Module):
             feats = [self.fuse[i](f, cue_maps[i]) if i < self.fusion_levels else f for i, f in enumerate(feats)]
         if self.transformer is not None:
             feats[-1] = self.transformer(feats[-1])
-        x = self.neck(feats)
-        return {name: self.heads[name](x) for name in self.head_names}
+        return feats
+
+    def forward_sparse(
+        self, image: torch.Tensor, cues: torch.Tensor | None, point_heads: tuple[str, ...]
+    ) -> tuple[dict[str, torch.Tensor], torch.Tensor]:
+        """As :meth:`forward`, but the heads in ``point_heads`` are not evaluated densely.
+
+        Returns:
+            the other heads' maps, and the decoder features ``(B, neck_channels, H/4, W/4)`` from
+            which :meth:`sample_heads` evaluates ``point_heads`` at chosen output pixels.
+        """
+        self._check_input(image)
+        x = self.neck(self._encode(image, cues))
+        return {name: self.heads[name](x) for name in self.head_names if name not in point_heads}, x
+
+    def sample_heads(self, features: torch.Tensor, names: tuple[str, ...], xy: torch.Tensor) -> dict[str, torch.Tensor]:
+        """Heads evaluated only at output pixels: ``{name: (K, C)}`` equal to ``forward(...)[name]
+        [0, :, y, x]`` for each row ``(x, y)`` of ``xy`` (K, 2) int, batch element 0.
+
+        A head is a 3x3 conv (zero padding 1) + ReLU + 1x1 conv, so its value at a pixel depends
+        only on the 3x3 neighbourhood of the features there: the K neighbourhoods are cut out of
+        the zero-padded features and run through the head as a batch of 3x3 images, whose centre
+        output pixel is the head's value there.
+        """
+        if features.ndim != 4 or xy.ndim != 2 or xy.shape[1] != 2:
+            raise ValueError(f"CueNet.sample_heads: expected features (B, C, h, w) and xy (K, 2), "
+                             f"got {tuple(features.shape)} and {tuple(xy.shape)}")
+        h, w = features.shape[2:]
+        x, y = xy[:, 0].long(), xy[:, 1].long()
+        if len(xy) and (x.min() < 0 or y.min() < 0 or x.max() >= w or y.max() >= h):
+            raise ValueError(f"CueNet.sample_heads: points outside the {w}x{h} output map")
+        padded = nn.functional.pad(features[:1], (1, 1, 1, 1))[0]  # (C, h + 2, w + 2)
+        d = torch.arange(3, device=features.device)
+        rows = (y[:, None] + d[None, :])[:, :, None]  # (K, 3, 1)
+        cols = (x[:, None] + d[None, :])[:, None, :]  # (K, 1, 3)
+        patches = padded[:, rows, cols].permute(1, 0, 2, 3)  # (K, C, 3, 3)
+        out = {}
+        for name in names:
+            body = self.heads[name].body
+            if len(body) != 3:  # a GroupNorm head normalises over the whole map: no local form
+                raise ValueError(f"CueNet.sample_heads: head {name!r} is not conv-ReLU-conv")
+            out[name] = body(patches)[:, :, 1, 1]  # (K, C_head): the centre sees the whole patch
+        return out
 
     def info(self) -> ModelInfo:
         m = self.model_cfg
@@ -400,6 +452,39 @@ class CueNetModel:
     def __call__(self, image: torch.Tensor, cues: torch.Tensor) -> dict[str, torch.Tensor]:
         with torch.inference_mode():
             return self.net(image.to(self.device), cues.to(self.device))
+
+    @property
+    def point_heads(self) -> tuple[str, ...]:
+        """The heads :meth:`run_sparse` evaluates only where asked (the tracking heads)."""
+        return self.net.track_heads
+
+    def run_sparse(self, image: torch.Tensor, cues: torch.Tensor) -> tuple[dict[str, torch.Tensor], PointSampler]:
+        """The tracker's fast path: the estimator heads as dense maps (as ``__call__``) and a
+        :class:`PointSampler` for :attr:`point_heads`, which the runtime reads only at detection
+        centres (``catpose.tracking.model``): five fewer stride-4 head convolutions per frame."""
+        with torch.inference_mode():
+            maps, feats = self.net.forward_sparse(image.to(self.device), cues.to(self.device), self.point_heads)
+        return maps, PointSampler(self.net, feats, self.point_heads)
+
+
+class PointSampler:
+    """``sampler(name, xy) -> (C,) float64`` value of a point head at output pixel ``xy = (x, y)``
+    of batch element 0 (None for a head it does not have); all its heads at a pixel are computed
+    once (:meth:`CueNet.sample_heads`)."""
+
+    def __init__(self, net: CueNet, features: torch.Tensor, names: tuple[str, ...]) -> None:
+        self.net, self.features, self.names = net, features, tuple(names)
+        self._cache: dict[tuple[int, int], dict[str, torch.Tensor]] = {}
+
+    def __call__(self, name: str, xy) -> np.ndarray | None:
+        if name not in self.names:
+            return None
+        key = (int(xy[0]), int(xy[1]))
+        if key not in self._cache:
+            with torch.inference_mode():
+                pts = torch.tensor([key], device=self.features.device)
+                self._cache[key] = self.net.sample_heads(self.features, self.names, pts)
+        return self._cache[key][name][0].double().cpu().numpy()
 
 
 def load_cue_model(path: str | Path, device: str | torch.device = "cpu", backend: str = "torch"):

@@ -94,6 +94,9 @@ class TrackerConfig:
             16 of displacement + heatmap), and its dims; ``"fused"`` = the 8 inverse-variance fused
             displacement/heatmap keypoints and the ``scale`` head (CenterPoseTrack's, natural with
             a cue model's uncertainty heads). The variances are the fused ones in both cases.
+        sparse_heads: with a cue model that offers ``run_sparse`` (catpose's own), evaluate its
+            tracking and uncertainty heads only at the detections' centres instead of as dense
+            maps (same values, ~15 % less time per frame); False = dense, as the ONNX export.
     """
 
     smoothing: Smoothing = "kalman"
@@ -107,6 +110,7 @@ class TrackerConfig:
     coast_score_decay: float = 0.8
     align_symmetric: bool = True
     measurement: Literal["reprojected", "fused"] = "reprojected"
+    sparse_heads: bool = True
 
     def __post_init__(self) -> None:
         if self.measurement not in ("reprojected", "fused"):
@@ -296,6 +300,7 @@ class Tracker:
         self.book = TrackBook(self.config.association)
         self._tracks: dict[int, _Track] = {}
         self._prev_x: np.ndarray | None = None
+        self._sampler = None  # this frame's point-head sampler (cue model's run_sparse), if any
         self.frame_index = 0
 
     @property
@@ -330,10 +335,13 @@ class Tracker:
                                  object_height, plane)
             due = cfg.redetect_every > 0 and self.frame_index % cfg.redetect_every == 0
             if due:
+                sampler, self._sampler = self._sampler, None  # the estimator's maps are all dense
                 single = self._measure(self.predictor.backend(prep.x), prep.affine, camera,
                                        "single_frame", object_height, plane)
+                self._sampler = sampler
                 meas += self._unexplained(single, meas)
         else:
+            self._sampler = None
             meas = self._measure(self.predictor.backend(prep.x), prep.affine, camera, "single_frame",
                                  object_height, plane)
         for tr in self._tracks.values():
@@ -402,8 +410,13 @@ class Tracker:
         prev = torch.from_numpy(self._prev_x).to(dev)
         cues = render_cues(torch.from_numpy(kp_in[None]).float().to(dev), None, (h_in, w_in),
                            model.cue_config, prev_image=prev)
+        x = torch.from_numpy(prep.x).to(dev)
+        run_sparse = getattr(model, "run_sparse", None) if self.config.sparse_heads else None
         with torch.inference_mode():
-            out = model(torch.from_numpy(prep.x).to(dev), cues)
+            if run_sparse is not None:  # point heads only at the detections' centres
+                out, self._sampler = run_sparse(x, cues)
+            else:
+                out, self._sampler = model(x, cues), None
         return {k: v.float().cpu() for k, v in out.items()}
 
     def _unexplained(self, single: list[Measurement], cue: list[Measurement]) -> list[Measurement]:
@@ -422,7 +435,10 @@ class Tracker:
     def _gather(self, outputs: Mapping[str, torch.Tensor], name: str, xy: np.ndarray, channels: int):
         t = outputs.get(name)
         if t is None:
-            return None
+            v = self._sampler(name, xy) if self._sampler is not None else None
+            if v is not None and v.shape != (channels,):
+                raise ValueError(f"Tracker: head {name!r} has {v.shape[0]} channels, expected {channels}")
+            return v
         if t.shape[1] != channels:
             raise ValueError(f"Tracker: head {name!r} has {t.shape[1]} channels, expected {channels}")
         x, y = int(xy[0]), int(xy[1])
