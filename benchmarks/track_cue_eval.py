@@ -20,10 +20,12 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
 import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+import torch  # noqa: E402
 from track_eval import _override, _table, run_modes  # noqa: E402
 
 from catpose.inference.predictor import Predictor  # noqa: E402
@@ -44,7 +46,11 @@ def main(argv=None) -> int:
     ap.add_argument("--set", action="append", default=[], help="TrackerConfig override a.b=value")
     ap.add_argument("--backend", choices=("torch", "onnx"), default="torch",
                     help="runtime of the estimator and the cue models (onnx: .onnx files from catpose export onnx)")
+    ap.add_argument("--threads", type=int, default=1,
+                    help="torch / onnxruntime threads (default 1, as every frames/s in docs/tracking.md)")
     args = ap.parse_args(argv)
+    torch.set_num_threads(args.threads)
+    os.environ.setdefault("CATPOSE_ORT_THREADS", str(args.threads))
     predictor = Predictor.from_checkpoint(args.weights, backend=args.backend)
     base = _override(TrackerConfig(), args.set).replace(smoothing="kalman")
     trackers: dict[str, Tracker | None] = {}
