@@ -51,3 +51,5 @@ train:
   log_every: 50
 eval:
   every_min: 4
+decode:
+  cross_category_nms: true   # chosen for cpu_nine_lite0 on its val split (src/catpose/assets/weights/cpu_nine_lite0/decode.yaml)

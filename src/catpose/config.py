@@ -239,6 +239,9 @@ class DecodeConfig:
         dims_mode: ``predicted`` = cuboid with the ``scale`` head's relative dims;
             ``lifting`` = MobilePose-style EPnP lifting with the dims left free (no dims head).
         min_points: fewer 2D–3D correspondences than this and the detection gets no pose.
+        cross_category_nms: a centre peak must also be the highest score of every category in its
+            ``nms_kernel`` window (one detection per object even when two categories fire on it;
+            CenterNet's default keeps both).
     """
 
     max_objects: int = 100
@@ -257,8 +260,11 @@ class DecodeConfig:
     pnp_method: PnPMethod = "iterative"
     dims_mode: DimsMode = "predicted"
     min_points: int = 4
+    cross_category_nms: bool = False
 
     def __post_init__(self) -> None:
+        if not isinstance(self.cross_category_nms, bool):
+            raise ValueError(f"DecodeConfig.cross_category_nms: expected true or false, got {self.cross_category_nms!r}")
         _check_choice("strategy", self.strategy, KEYPOINT_STRATEGIES)
         _check_choice("pnp_method", self.pnp_method, PNP_METHODS)
         _check_choice("dims_mode", self.dims_mode, DIMS_MODES)

@@ -76,6 +76,22 @@ def test_decode_multi_category_and_batch():
     assert len(b) == 0 and b.keypoints_disp.shape == (0, 8, 2)
 
 
+def test_cross_category_nms_keeps_the_best_category_per_window():
+    maps = empty_maps(categories=3)
+    put_object(maps, 5, 5, 0.7, KPS, cat=2)
+    maps["hm"][0, 0, 5, 5] = logit(0.5)  # another category at the same pixel
+    maps["hm"][0, 1, 6, 5] = logit(0.4)  # and one next to it
+    put_object(maps, 20, 20, 0.6, KPS, cat=0)  # far away: unaffected
+    maps["hm"][0, 1, 20, 23] = logit(0.45)  # outside the 3x3 window: kept
+    (plain,) = decode(maps, DecodeConfig())
+    assert sorted(plain.categories.tolist()) == [0, 0, 1, 1, 2]
+    (dets,) = decode(maps, DecodeConfig(cross_category_nms=True))
+    np.testing.assert_allclose(dets.scores, [0.7, 0.6, 0.45], atol=1e-6)
+    assert dets.categories.tolist() == [2, 0, 1]
+    with pytest.raises(ValueError, match="cross_category_nms: expected true or false"):
+        DecodeConfig(cross_category_nms="yes")
+
+
 def test_decode_corner_peaks_with_offset_and_threshold():
     maps = empty_maps()
     maps["hm_hp"][0, 2, 7, 9] = logit(0.6)

@@ -167,3 +167,26 @@ def test_predictor_decodes_with_the_config_decode_section():
     assert Predictor(build_model(cfg.model), cfg, decode_cfg=given).decode_cfg == given
     assert Predictor(build_model(cfg.model), cfg.model).decode_cfg == DecodeConfig()
     assert dataclasses.replace(cfg, decode=given).decode.strategy == "displacement"
+
+
+def test_decode_yaml_beside_a_checkpoint_overrides_its_decode_section(tmp_path, tiny_checkpoint):
+    import shutil
+
+    from catpose.zoo import resolve_weights
+
+    ckpt = shutil.copy(tiny_checkpoint, tmp_path / "best.pt")
+    saved = Predictor.from_checkpoint(ckpt).decode_cfg
+    (tmp_path / "decode.yaml").write_text("# chosen on val\ncross_category_nms: true\nhm_threshold: 0.2\n")
+    got = Predictor.from_checkpoint(ckpt).decode_cfg
+    assert got == saved.replace(cross_category_nms=True, hm_threshold=0.2)
+    # command-line style overrides still win
+    assert Predictor.from_checkpoint(ckpt, decode_cfg={"hm_threshold": 0.5}).decode_cfg.hm_threshold == 0.5
+    (tmp_path / "decode.yaml").write_text("cross_nms: true\n")
+    with pytest.raises(ValueError, match=r"decode\.yaml: DecodeConfig: unknown option 'cross_nms'"):
+        Predictor.from_checkpoint(ckpt)
+    (tmp_path / "decode.yaml").write_text("- a list\n")
+    with pytest.raises(ValueError, match=r"decode\.yaml: expected a mapping"):
+        Predictor.from_checkpoint(ckpt)
+    # the bundled default ships the option chosen on its validation split
+    assert (resolve_weights("default").parent / "decode.yaml").is_file()
+    assert Predictor.pretrained().decode_cfg.cross_category_nms

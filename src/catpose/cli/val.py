@@ -82,7 +82,7 @@ def run_val(args: argparse.Namespace) -> int:
     out = check_out_dir(args.out)
     device = check_device(args.device, args.backend)
     base = Predictor.from_checkpoint(args.weights, backend=args.backend, device=device)
-    default = base.decode_cfg  # the checkpoint config's decode section
+    default = _with_overrides(base.decode_cfg, args.decode)  # the checkpoint config's decode section
     variants = _variants(args.strategy or default.strategy, args.dims)
     threshold = default.hm_threshold if args.threshold is None else args.threshold
     frames = _load_frames(args.data, args.max_frames, args.skip_bad)
@@ -119,6 +119,19 @@ def run_val(args: argparse.Namespace) -> int:
     return 0
 
 
+def _with_overrides(cfg, items: list[str]):
+    """``--decode key=value`` items applied to a DecodeConfig (values parsed as YAML scalars)."""
+    import yaml
+
+    changes = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise ValueError(f"--decode: expected KEY=VALUE, got {item!r}")
+        changes[key.strip()] = yaml.safe_load(value)
+    return cfg.replace(**changes) if changes else cfg
+
+
 def ablation_table(results: dict) -> str:
     """Markdown table: AP @ 0.5 3D IoU (ranked) per category and mean, one row per variant."""
     cats: list[str] = []
@@ -153,6 +166,9 @@ def register(subparsers) -> None:
                    help="cuboid dimensions: predicted, lifting (no dimension head), or both [predicted]")
     p.add_argument("--threshold", type=float, default=None,
                    help="centre heatmap threshold [the checkpoint's decode.hm_threshold]")
+    p.add_argument("--decode", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a field of the checkpoint's decode section, e.g. "
+                        "cross_category_nms=true (repeatable; catpose.config.DecodeConfig)")
     p.add_argument("--symmetric", default=None,
                    help="symmetric categories [catpose.structures.SYMMETRIC_CATEGORIES]")
     p.add_argument("--max-frames", type=int, default=0, help="use only the first N frames (0 = all)")

@@ -154,7 +154,8 @@ def decode(outputs: Mapping[str, torch.Tensor], cfg: DecodeConfig | None = None,
            groups: Sequence[int] | None = None) -> list[Detections]:
     """Decode a batch of head maps into one :class:`Detections` per image.
 
-    Steps: sigmoid of ``hm``, 3x3 max-pool NMS, top-K over categories and pixels, keep
+    Steps: sigmoid of ``hm``, 3x3 max-pool NMS (per category, or across categories with
+    ``cfg.cross_category_nms``), top-K over categories and pixels, keep
     ``score > hm_threshold``, gather ``reg``, ``wh``, ``hps``, ``scale`` at the peaks. Corner
     heatmaps (``hm_hp``) get their own NMS and per-channel top-K, plus ``hp_offset``.
 
@@ -185,7 +186,12 @@ def decode(outputs: Mapping[str, torch.Tensor], cfg: DecodeConfig | None = None,
         channel = None
         if groups is not None:
             heat, channel = merge_channel_groups(heat, groups)
-        heat = peak_nms(heat, cfg.nms_kernel)
+        if cfg.cross_category_nms:  # the best category in the window, as well as the best pixel
+            k = cfg.nms_kernel
+            best = F.max_pool2d(heat.amax(dim=1, keepdim=True), k, stride=1, padding=k // 2)
+            heat = peak_nms(heat, k) * (heat >= best).to(heat.dtype)
+        else:
+            heat = peak_nms(heat, cfg.nms_kernel)
         scores, cats, pix = topk_peaks(heat, cfg.max_objects)
         if channel is not None:  # group index → the channel that won at that pixel
             hw = h * w

@@ -140,8 +140,9 @@ class Predictor:
                 to a temporary ONNX file first.
             device: torch device / onnxruntime device (``"cpu"`` or ``"cuda"``).
             decode_cfg: decoding options: None = the checkpoint config's ``decode`` section (the
-                defaults for an ONNX file); a mapping = that section with these fields changed
-                (what command-line options override).
+                defaults for an ONNX file), with the fields of a ``decode.yaml`` beside the
+                checkpoint changed (:func:`beside_decode`); a mapping = that section with these
+                fields changed (what command-line options override).
 
         Raises:
             FileNotFoundError: no such file.
@@ -168,7 +169,7 @@ class Predictor:
             raise
         except Exception as exc:  # anything torch raises on a damaged file
             raise ValueError(f"{path}: not a readable catpose checkpoint ({type(exc).__name__}: {exc})") from None
-        decode = _resolve_decode(decode_cfg, cfg.decode)
+        decode = _resolve_decode(decode_cfg, beside_decode(path, cfg.decode))
         if backend == "torch":
             return cls(model, cfg, device=device, decode_cfg=decode)
         from catpose.inference.onnx import OnnxBackend, export_onnx
@@ -354,6 +355,34 @@ class Predictor:
                 ok = False
             if not ok:
                 raise ValueError(f"Predictor.predict: object_height must be a positive number of metres, got {object_height!r}")
+
+
+DECODE_FILE = "decode.yaml"
+
+
+def beside_decode(path: Path, saved: DecodeConfig) -> DecodeConfig:
+    """``saved`` with the fields of ``decode.yaml`` beside the checkpoint ``path`` changed.
+
+    Decoding options chosen after training (on a validation split), without rewriting the
+    weights file: e.g. the bundled ``cpu_nine_lite0/decode.yaml`` sets ``cross_category_nms``.
+
+    Raises:
+        ValueError: the file is not a YAML mapping of DecodeConfig fields (names the file).
+    """
+    import yaml
+
+    file = Path(path).parent / DECODE_FILE
+    if not file.is_file():
+        return saved
+    try:
+        values = yaml.safe_load(file.read_text(encoding="utf-8"))
+        if not isinstance(values, Mapping):
+            raise ValueError(f"expected a mapping of decode options, got {type(values).__name__}")
+        cfg = saved.replace(**values)
+    except (ValueError, yaml.YAMLError) as exc:
+        raise ValueError(f"{file}: {exc}") from None
+    log.info("decode options from %s: %s", file, dict(values))
+    return cfg
 
 
 def _resolve_decode(given: DecodeConfig | Mapping[str, Any] | None, saved: DecodeConfig) -> DecodeConfig:
