@@ -67,3 +67,15 @@ def test_val_bad_arguments(tiny_ckpt, shard, tmp_path, capsys):
     assert "no such file or folder" in capsys.readouterr().err
     assert main(["val", "--weights", str(tmp_path / "missing.pt"), "--data", str(shard),
                  "--out", str(tmp_path)]) == 2
+
+
+def test_val_decode_overrides(tiny_ckpt, shard, tmp_path, capsys):
+    args = ["val", "--weights", str(tiny_ckpt), "--data", str(shard)]
+    assert main([*args, "--out", str(tmp_path / "a"), "--decode", "cross_category_nms=true",
+                 "--decode", "hm_threshold=0.2"]) == 0
+    capsys.readouterr()
+    assert main([*args, "--out", str(tmp_path / "b"), "--decode", "cross_nms=true"]) == 2
+    assert "did you mean 'cross_category_nms'" in capsys.readouterr().err
+    assert main([*args, "--out", str(tmp_path / "c"), "--decode", "cross_category_nms"]) == 2
+    assert "expected KEY=VALUE" in capsys.readouterr().err
+    assert not (tmp_path / "b").exists() and not (tmp_path / "c").exists()
