@@ -123,3 +123,34 @@ def test_default_variance_scales_with_size_and_bad_input():
         CornerKalman(np.zeros((9, 2)), np.ones((8, 2)), cfg)
     with pytest.raises(ValueError, match="accel_sigma_px"):
         KalmanConfig(accel_sigma_px=-1)
+
+
+def _turn(cfg, steps=40, turn=20, noise=1.0, seed=1):
+    """Constant velocity, then at frame ``turn`` a sudden new velocity; errors per frame."""
+    rng = np.random.default_rng(seed)
+    truth, p = [], BASE + 100.0
+    for t in range(steps):
+        p = p + (np.array([2.0, 0.0]) if t < turn else np.array([-4.0, 3.0]))
+        truth.append(p)
+    var = np.full((8, 2), noise**2)
+    f = CornerKalman(truth[0] + rng.normal(0, noise, BASE.shape), var, cfg)
+    err = [0.0]
+    for t in range(1, steps):
+        f.predict()
+        f.update(truth[t] + rng.normal(0, noise, BASE.shape), var)
+        err.append(np.linalg.norm(f.positions - truth[t], axis=1).mean())
+    return np.array(err)
+
+
+def test_fading_memory_follows_a_manoeuvre_and_keeps_smoothing_otherwise():
+    plain = KalmanConfig(accel_sigma_px=0.05, accel_sigma_rel=0.0)
+    fading = KalmanConfig(accel_sigma_px=0.05, accel_sigma_rel=0.0, fading_nis=3.0)
+    a, b = _turn(plain), _turn(fading)
+    after = slice(21, 28)  # the frames right after the turn
+    assert b[after].mean() < 0.6 * a[after].mean()
+    # on the steady part both filters smooth alike (the test rarely fires)
+    assert abs(b[8:20].mean() - a[8:20].mean()) < 0.3 * a[8:20].mean() + 0.05
+    _, err_f, err_m, _ = _track(cfg=fading)
+    assert err_f[40:].mean() < 0.5 * err_m[40:].mean()
+    with pytest.raises(ValueError, match="fading_nis"):
+        KalmanConfig(fading_nis=-1)

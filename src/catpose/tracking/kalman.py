@@ -46,6 +46,11 @@ class KalmanConfig:
         scale_process_var: variance added to the fused relative scale per frame (lets the scale
             follow slow changes; 0 = a pure running inverse-variance mean).
         scale_meas_var: variance of one frame's relative-scale measurement when the model gives none.
+        fading_nis: adaptive (fading-memory) filtering: when a measurement's mean normalised
+            innovation squared ``mean(ν² / S)`` over the corner coordinates exceeds this value
+            (its expectation is 1 for a consistent filter), the predicted covariance is inflated
+            by ``λ = NIS / fading_nis`` before the update, so the filter follows a manoeuvre
+            (a turn of the camera) instead of lagging behind it; 0 = off (a plain Kalman filter).
     """
 
     accel_sigma_px: float = 0.1
@@ -56,6 +61,7 @@ class KalmanConfig:
     meas_sigma_min_px: float = 0.5
     scale_process_var: float = 0.01
     scale_meas_var: float = 0.01
+    fading_nis: float = 0.0
 
     def __post_init__(self) -> None:
         for name, value in self.__dict__.items():
@@ -164,8 +170,13 @@ class CornerKalman:
             return
         P = self.P[use]
         S = P[:, 0, 0] + r[use]
-        K = P[:, :, 0] / S[:, None]  # (M, 2)
         innov = z[use] - self.x[use, 0]
+        if self.cfg.fading_nis > 0:
+            nis = float(np.mean(innov * innov / S))
+            if nis > self.cfg.fading_nis:  # a manoeuvre: trust the prediction less
+                P = P * (nis / self.cfg.fading_nis)
+                S = P[:, 0, 0] + r[use]
+        K = P[:, :, 0] / S[:, None]  # (M, 2)
         self.x[use] += K * innov[:, None]
         # P ← (I − K H) P, written so that it stays symmetric
         self.P[use] = P - K[:, :, None] * P[:, None, 0, :]
