@@ -23,7 +23,10 @@
 # Environment (defaults): MINUTES per variant (30), PARALLEL trainings at once, one thread each
 # (2), VARIANTS (all), DATA (data/trk/sequences/test), PHOTOREAL (data/photoreal_trk: the cup and
 # shoe videos of data/photoreal/sequences/test, copied there when missing), WEIGHTS (the bundled
-# estimator), OUT (runs/track_ablations). Resumable: a variant with model.pt is not retrained, one
+# estimator), OUT (runs/track_ablations), PREFIX of the run folders (abl: runs/abl_<name>; give
+# each budget its own, e.g. PREFIX=abl8 for MINUTES=8), STEPS (0: a variant stops at MINUTES of
+# training; N: at N steps, or MINUTES if that comes first — equal steps for every variant when the
+# machine's load changes between them). Resumable: a variant with model.pt is not retrained, one
 # with last.pt continues; the data for training (data/trk) comes from the command in
 # configs/track_cpu.yaml.
 set -euo pipefail
@@ -37,6 +40,8 @@ DATA=${DATA:-data/trk/sequences/test}
 PHOTOREAL=${PHOTOREAL:-data/photoreal_trk}
 WEIGHTS=${WEIGHTS:-src/catpose/assets/weights/cpu_cup_mug_shoe/best.pt}
 OUT=${OUT:-runs/track_ablations}
+PREFIX=${PREFIX:-abl}
+STEPS=${STEPS:-0}
 ALL="rgb_only prev_image heatmaps seed seed_prev_image fusion1 transformer0 transformer2 estimator_share centerposetrack"
 VARIANTS=${VARIANTS:-$ALL}
 
@@ -59,13 +64,13 @@ overrides() {
 for v in $VARIANTS; do overrides "$v" > /dev/null; done  # unknown names fail before any work
 
 train_one() {
-  local v=$1 run=runs/abl_$1 resume=()
+  local v=$1 run=runs/${PREFIX}_$1 resume=()
   if [ -f "$run/model.pt" ]; then echo "== $v: trained ($run/model.pt)"; return 0; fi
   [ -f "$run/last.pt" ] && resume=(--resume)
   echo "== $v: training $MINUTES min -> $run (log $run.log)"
   # shellcheck disable=SC2046  # the overrides are separate words
   OMP_NUM_THREADS=1 "$CATPOSE" train-track --config configs/track_cpu.yaml "${resume[@]}" --no-progress \
-    name="abl_$v" train.num_threads=1 train.time_budget_min="$MINUTES" $(overrides "$v") > "$run.log" 2>&1
+    name="${PREFIX}_$v" train.num_threads=1 train.time_budget_min="$MINUTES" train.max_steps="$STEPS" $(overrides "$v") > "$run.log" 2>&1
 }
 
 if [ -z "${EVAL_ONLY:-}" ]; then
@@ -84,14 +89,14 @@ if [ ! -d "$PHOTOREAL" ] && [ -d data/photoreal/sequences/test/cup ]; then
 fi
 cues=()
 for v in $VARIANTS; do
-  [ -f "runs/abl_$v/model.pt" ] && cues+=(--cue "$v=runs/abl_$v/model.pt")
+  [ -f "runs/${PREFIX}_$v/model.pt" ] && cues+=(--cue "$v=runs/${PREFIX}_$v/model.pt")
 done
-[ ${#cues[@]} -gt 0 ] || { echo "track_ablations.sh: no trained variant in runs/abl_*" >&2; exit 1; }
+[ ${#cues[@]} -gt 0 ] || { echo "track_ablations.sh: no trained variant in runs/${PREFIX}_*" >&2; exit 1; }
 mkdir -p "$OUT"
 for pair in "synthetic=$DATA" "photoreal=$PHOTOREAL"; do
   name=${pair%%=*} set=${pair#*=}
   [ -d "$set" ] || { echo "== skip $name: $set is missing"; continue; }
   echo "== evaluate on $set"
-  "$PY" benchmarks/track_cue_eval.py --data "$set" --weights "$WEIGHTS" "${cues[@]}" --out "$OUT/$name" \
+  "$PY" benchmarks/track_cue_eval.py --data "$set" --weights "$WEIGHTS" "${cues[@]}" --raw --out "$OUT/$name" \
     | tee "$OUT/$name.md"
 done
