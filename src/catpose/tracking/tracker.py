@@ -34,7 +34,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
@@ -96,7 +96,8 @@ class TrackerConfig:
             a cue model's uncertainty heads). The variances are the fused ones in both cases.
         sparse_heads: with a cue model that offers ``run_sparse`` (catpose's own), evaluate its
             tracking and uncertainty heads only at the detections' centres instead of as dense
-            maps (same values, ~15 % less time per frame); False = dense, as the ONNX export.
+            maps (same values, five fewer stride-4 head convolutions per frame); False = dense,
+            as the ONNX export.
     """
 
     smoothing: Smoothing = "kalman"
@@ -300,7 +301,6 @@ class Tracker:
         self.book = TrackBook(self.config.association)
         self._tracks: dict[int, _Track] = {}
         self._prev_x: np.ndarray | None = None
-        self._sampler = None  # this frame's point-head sampler (cue model's run_sparse), if any
         self.frame_index = 0
 
     @property
@@ -331,17 +331,14 @@ class Tracker:
         prep = self.predictor.preprocess(image_rgb, camera)
         use_cue = self.cue_model is not None and bool(self._tracks) and self._prev_x is not None
         if use_cue:
-            meas = self._measure(self._run_cue_model(prep), prep.affine, camera, "cue_model",
-                                 object_height, plane)
+            outputs, sampler = self._run_cue_model(prep)
+            meas = self._measure(outputs, prep.affine, camera, "cue_model", object_height, plane, sampler)
             due = cfg.redetect_every > 0 and self.frame_index % cfg.redetect_every == 0
             if due:
-                sampler, self._sampler = self._sampler, None  # the estimator's maps are all dense
                 single = self._measure(self.predictor.backend(prep.x), prep.affine, camera,
                                        "single_frame", object_height, plane)
-                self._sampler = sampler
                 meas += self._unexplained(single, meas)
         else:
-            self._sampler = None
             meas = self._measure(self.predictor.backend(prep.x), prep.affine, camera, "single_frame",
                                  object_height, plane)
         for tr in self._tracks.values():
@@ -398,7 +395,9 @@ class Tracker:
                 f"{w}x{h}; use camera.resized({w}, {h}) if the image was resized"
             )
 
-    def _run_cue_model(self, prep) -> dict[str, torch.Tensor]:
+    def _run_cue_model(self, prep) -> tuple[dict[str, torch.Tensor], Callable | None]:
+        """The cue model's head maps and, when it evaluates point heads sparsely (``run_sparse``),
+        the sampler of those heads (else None)."""
         model = self.cue_model
         assert model is not None
         w_in, h_in = self.predictor.info.input_size
@@ -414,10 +413,10 @@ class Tracker:
         run_sparse = getattr(model, "run_sparse", None) if self.config.sparse_heads else None
         with torch.inference_mode():
             if run_sparse is not None:  # point heads only at the detections' centres
-                out, self._sampler = run_sparse(x, cues)
+                out, sampler = run_sparse(x, cues)
             else:
-                out, self._sampler = model(x, cues), None
-        return {k: v.float().cpu() for k, v in out.items()}
+                out, sampler = model(x, cues), None
+        return {k: v.float().cpu() for k, v in out.items()}, sampler
 
     def _unexplained(self, single: list[Measurement], cue: list[Measurement]) -> list[Measurement]:
         """Single-frame detections not near any cue-model detection of their category."""
@@ -432,10 +431,11 @@ class Tracker:
                 keep.append(m)
         return keep
 
-    def _gather(self, outputs: Mapping[str, torch.Tensor], name: str, xy: np.ndarray, channels: int):
+    def _gather(self, outputs: Mapping[str, torch.Tensor], name: str, xy: np.ndarray, channels: int,
+                sampler: Callable | None):
         t = outputs.get(name)
         if t is None:
-            v = self._sampler(name, xy) if self._sampler is not None else None
+            v = sampler(name, xy) if sampler is not None else None
             if v is not None and v.shape != (channels,):
                 raise ValueError(f"Tracker: head {name!r} has {v.shape[0]} channels, expected {channels}")
             return v
@@ -444,7 +444,8 @@ class Tracker:
         x, y = int(xy[0]), int(xy[1])
         return t[0, :, y, x].double().numpy()
 
-    def _measure(self, outputs, affine, camera, source, object_height, plane) -> list[Measurement]:
+    def _measure(self, outputs, affine, camera, source, object_height, plane,
+                 sampler: Callable | None = None) -> list[Measurement]:
         cfg = self.config
         pred = self.predictor
         dcfg = pred.decode_cfg
@@ -467,12 +468,12 @@ class Tracker:
                 hm = np.full((8, 2), np.nan)
             s = corners_size(disp)
             xy = dets.centers_int[i]
-            lv = self._gather(outputs, "hps_logvar", xy, 16)
+            lv = self._gather(outputs, "hps_logvar", xy, 16, sampler)
             if lv is not None:
                 var_d = np.exp(lv).reshape(8, 2) * px_per_out**2
             else:
                 var_d = np.full((8, 2), max(cfg.disp_sigma_rel * s, cfg.sigma_min_px) ** 2)
-            lv = self._gather(outputs, "hm_hp_logvar", xy, 16)
+            lv = self._gather(outputs, "hm_hp_logvar", xy, 16, sampler)
             if lv is not None:
                 var_h = np.exp(lv).reshape(8, 2) * px_per_out**2
             else:
@@ -482,9 +483,9 @@ class Tracker:
                 dims = sanitize_dims(dets.dims[i])
             else:
                 dims = np.ones(3)
-            lv = self._gather(outputs, "scale_logvar", xy, 3)
+            lv = self._gather(outputs, "scale_logvar", xy, 3, sampler)
             dims_var = np.exp(lv) if lv is not None else np.full(3, cfg.kalman.scale_meas_var)
-            off = self._gather(outputs, "tracking", xy, 2)
+            off = self._gather(outputs, "tracking", xy, 2, sampler)
             offset = None if off is None else off @ lin.T * stride
             channel = int(dets.categories[i])
             cls = pred.info.categories[channel]
