@@ -13,6 +13,16 @@ Usage:
         --cue seed=runs/track_seed/model.pt --cue centerposetrack=runs/track_centerposetrack/model.pt \\
         --out runs/track_cue_eval
 
+With ``--sweep KEY=V1,V2,...`` every cue model also runs once per value (mode
+``cue:NAME[KEY=V]``, Kalman smoothing), and with ``--variant LABEL:KEY=V,KEY=V`` once per set of
+overrides (mode ``cue:NAME[LABEL]``), all interleaved in the same run — for choosing a tracker
+setting on a val split:
+
+    python benchmarks/track_cue_eval.py --data data/trk/sequences/val --weights ... \
+        --cue seed110=runs/track_seed_long/model.pt --no-single-frame \
+        --sweep kalman.accel_sigma_rel=0.01,0.03,0.1,0.3 \
+        --variant loose:kalman.accel_sigma_rel=0.1,kalman.scale_process_var=1 --out runs/sweep_val
+
 Writes OUT/{gt,MODE}.jsonl, OUT/results.json and prints a markdown table.
 """
 
@@ -44,6 +54,11 @@ def main(argv=None) -> int:
     ap.add_argument("--no-single-frame", action="store_true",
                     help="skip the single_frame, sf_ids (its poses with track ids) and sf_kalman modes")
     ap.add_argument("--set", action="append", default=[], help="TrackerConfig override a.b=value")
+    ap.add_argument("--sweep", default=None, metavar="KEY=V1,V2,...",
+                    help="also run every cue model (Kalman) once per value of one TrackerConfig key")
+    ap.add_argument("--variant", action="append", default=[], metavar="LABEL:KEY=V[,KEY=V...]",
+                    help="also run every cue model with these TrackerConfig overrides (repeatable; "
+                         "smoothing=none is allowed)")
     ap.add_argument("--backend", choices=("torch", "onnx"), default="torch",
                     help="runtime of the estimator and the cue models (onnx: .onnx files from catpose export onnx)")
     ap.add_argument("--threads", type=int, default=1,
@@ -53,6 +68,28 @@ def main(argv=None) -> int:
     os.environ.setdefault("CATPOSE_ORT_THREADS", str(args.threads))
     predictor = Predictor.from_checkpoint(args.weights, backend=args.backend)
     base = _override(TrackerConfig(), args.set).replace(smoothing="kalman")
+    sweep: list[tuple[str, TrackerConfig]] = []
+    if args.sweep:
+        key, sep, values = args.sweep.partition("=")
+        vals = [v for v in values.split(",") if v]
+        if not sep or not key or not vals:
+            print(f"--sweep: expected KEY=V1,V2,..., got {args.sweep!r}", file=sys.stderr)
+            return 2
+        try:
+            sweep = [(f"{key.rsplit('.', 1)[-1]}={v}", _override(base, [f"{key}={v}"])) for v in vals]
+        except (AttributeError, TypeError, ValueError) as exc:
+            print(f"--sweep {args.sweep}: {exc}", file=sys.stderr)
+            return 2
+    for item in args.variant:
+        label, sep, sets = item.partition(":")
+        if not sep or not label or not sets:
+            print(f"--variant: expected LABEL:KEY=V[,KEY=V...], got {item!r}", file=sys.stderr)
+            return 2
+        try:
+            sweep.append((label, _override(base, sets.split(","))))
+        except (AttributeError, TypeError, ValueError) as exc:
+            print(f"--variant {item}: {exc}", file=sys.stderr)
+            return 2
     trackers: dict[str, Tracker | None] = {}
     if not args.no_single_frame:
         trackers = {"single_frame": None, "sf_ids": Tracker(predictor, base.replace(smoothing="none")),
@@ -67,11 +104,14 @@ def main(argv=None) -> int:
             trackers[f"cue:{name}"] = Tracker(predictor, base, cue_model=cue_model)
             if args.raw:
                 trackers[f"cue_raw:{name}"] = Tracker(predictor, base.replace(smoothing="none"), cue_model=cue_model)
+            for label, cfg in sweep:
+                trackers[f"cue:{name}[{label}]"] = Tracker(predictor, cfg, cue_model=cue_model)
         except (FileNotFoundError, ValueError) as exc:
             print(f"--cue {item}: {exc}", file=sys.stderr)
             return 2
     results = run_modes(predictor, trackers, args.data, args.out, args.max_sequences,
-                        {"config": dataclasses.asdict(base), "cue_models": args.cue})
+                        {"config": dataclasses.asdict(base), "cue_models": args.cue,
+                         "sweep": args.sweep})
     print(_table(results))
     return 0
 

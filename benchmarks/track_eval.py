@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import re
 import sys
 import time
 from pathlib import Path
@@ -136,7 +137,7 @@ def run_modes(predictor: Predictor, trackers: dict, data: Path, out: Path, max_s
     gt_tracked = read_tracked(out / "gt.jsonl", "gt")
     results = {"frames": frames, "sequences": len(names), **(info or {}), "modes": {}}
     for m in modes:
-        fname = m.replace(":", "_")
+        fname = re.sub(r"[^A-Za-z0-9_.=-]+", "_", m).strip("_")
         _write(out / f"{fname}.jsonl", lines[m])
         ev = evaluate_records(gt_recs, [FrameRecord.from_json(d, "pred") for d in lines[m]])
         h = ev.headline("ranked")

@@ -89,9 +89,13 @@ def test_tracker_runs_on_onnxruntime_like_on_torch(tmp_path):
         assert main(["export", "onnx", "--weights", str(src), "--out", str(tmp_path / dst)]) == 0
     from catpose.tracking.tracker import TrackerConfig
 
-    torch_tr = Tracker(BUNDLED, cue_model=cue)  # point heads evaluated sparsely (the default)
-    dense_tr = Tracker(BUNDLED, TrackerConfig(sparse_heads=False), cue_model=cue)
-    onnx_tr = Tracker(tmp_path / "est.onnx", cue_model=tmp_path / "cue.onnx", backend="onnx")
+    # re-detection every 2nd frame: the torch tracker's estimator reuses the cue network's encoder
+    # maps there (share_backbone), the dense one runs its own, the ONNX one cannot share
+    tc = TrackerConfig(redetect_every=2)
+    torch_tr = Tracker(BUNDLED, tc, cue_model=cue)  # point heads evaluated sparsely (the default)
+    dense_tr = Tracker(BUNDLED, tc.replace(sparse_heads=False, share_backbone=False), cue_model=cue)
+    onnx_tr = Tracker(tmp_path / "est.onnx", tc, cue_model=tmp_path / "cue.onnx", backend="onnx")
+    assert torch_tr._estimator_net is not None and dense_tr._estimator_net is None and onnx_tr._estimator_net is None
     n = 0
     for f in frames:
         a, b = torch_tr.update(f.image, f.camera), onnx_tr.update(f.image, f.camera)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 
@@ -53,9 +54,11 @@ def test_output_shapes_for_each_cue_set(name, fusion, depth, tdepth):
 
 
 def test_point_heads_equal_the_dense_maps_at_those_pixels():
-    """run_sparse: the estimator heads as before, the tracking heads only where sampled, with the
-    dense maps' values there (borders included: the head's zero padding is reproduced)."""
-    from catpose.tracking.network import CueNetModel
+    """run_sparse: the dense heads as before, the tracking heads and the centre-peak estimator
+    heads only where sampled, with the dense maps' values there (borders included: the head's
+    zero padding is reproduced); decoding with them gives the dense maps' detections."""
+    from catpose.inference.decode import decode
+    from catpose.tracking.network import CENTRE_PEAK_HEADS, CueNetModel
 
     torch.manual_seed(0)
     net = CueNet(TINY, TrackNetConfig(cue_channels=(8, 16), transformer_depth=1, transformer_heads=2))
@@ -65,17 +68,62 @@ def test_point_heads_equal_the_dense_maps_at_those_pixels():
     x, c = torch.randn(1, 3, 64, 96), torch.rand(1, 25, 64, 96)
     dense = model(x, c)
     maps, sample = model.run_sparse(x, c)
-    assert set(maps) == set(dense) - set(TRACK_HEADS) and model.point_heads == TRACK_HEADS
+    point = tuple(h for h in CENTRE_PEAK_HEADS if h in net.estimator_heads) + TRACK_HEADS
+    assert model.point_heads == point and {"reg", "hps", "scale"} <= set(point)
+    assert set(maps) == set(dense) - set(point) and {"hm", "hm_hp"} <= set(maps)
     for k, v in maps.items():
         torch.testing.assert_close(v, dense[k])
-    for xy in [(0, 0), (23, 15), (0, 15), (23, 0), (7, 9)]:
-        for name in TRACK_HEADS:
+    pts = [(0, 0), (23, 15), (0, 15), (23, 0), (7, 9)]
+    for xy in pts:
+        for name in point:
             want = dense[name][0, :, xy[1], xy[0]].double().numpy()
             got = sample(name, xy)
             assert got.shape == want.shape and abs(got - want).max() < 1e-5 * (1 + abs(want).max()), (name, xy)
-    assert sample("hm", (0, 0)) is None  # not a point head
+    batch = sample.at("hps", torch.tensor(pts))
+    want = torch.stack([dense["hps"][0, :, y, x] for x, y in pts])
+    torch.testing.assert_close(batch, want, atol=1e-5, rtol=1e-5)
+    assert sample("hm", (0, 0)) is None and sample.at("hm", torch.tensor(pts)) is None  # not point heads
+    maps = {**maps, "hm": maps["hm"] + 4.0 * (torch.rand_like(maps["hm"]) > 0.97)}  # some peaks
+    dense = {**dense, "hm": maps["hm"]}
+    a, b = decode(dense)[0], decode(maps, point_heads=sample.at)[0]
+    assert len(a) >= 3 and len(a) == len(b)
+    for f in ("scores", "centers", "sizes", "keypoints_disp", "dims"):
+        np.testing.assert_allclose(getattr(b, f), getattr(a, f), atol=1e-5, err_msg=f)
+    with pytest.raises(ValueError, match="needs a batch of one image"):
+        decode({k: v.expand(2, -1, -1, -1) for k, v in maps.items()}, point_heads=sample.at)
+    with pytest.raises(ValueError, match="no 'hps' head"):
+        decode({k: v for k, v in maps.items()}, point_heads=lambda name, xy: None)
     with pytest.raises(ValueError, match="outside the 24x16 output map"):
         net.sample_heads(net.forward_sparse(x, c, TRACK_HEADS)[1], TRACK_HEADS, torch.tensor([[24, 0]]))
+
+
+def test_estimator_reuses_the_cue_networks_encoder_maps_only_when_they_are_its_own():
+    """share_backbone: a cue network warm-started from the estimator (frozen encoder) hands its
+    encoder maps to the estimator, whose outputs from them equal its own forward pass; one changed
+    encoder weight and the tracker does not share."""
+    from catpose.inference.predictor import Predictor
+    from catpose.tracking.network import CueNetModel
+    from catpose.tracking.tracker import _shared_backbone_estimator
+
+    est, cfg, _ = load_checkpoint(BUNDLED)
+    model_cfg = dataclasses.replace(cfg.model, pretrained=False)
+    net = CueNet(model_cfg, TrackNetConfig(transformer_depth=1))
+    warm_start(net, BUNDLED)
+    model, pred = CueNetModel(net), Predictor.from_checkpoint(BUNDLED)
+    h, w = model_cfg.input_size
+    x, c = torch.randn(1, 3, h, w), torch.rand(1, 25, h, w)
+    _, sampler = model.run_sparse(x, c)
+    shared = _shared_backbone_estimator(pred, model)
+    assert shared is pred.backend.model
+    with torch.inference_mode():
+        got = shared.forward_from_backbone(sampler.backbone_features)
+    want = pred.backend(x.numpy())
+    assert set(got) == set(want)
+    for k in want:
+        torch.testing.assert_close(got[k], want[k], atol=1e-5, rtol=1e-5)
+    with torch.no_grad():
+        next(net.backbone.parameters()).view(-1)[0] += 1e-3
+    assert _shared_backbone_estimator(pred, model) is None
 
 
 def test_wrong_cue_channels_is_a_clear_error():

@@ -13,7 +13,7 @@ required; ``reg`` (B, 2), ``wh`` (B, 2), ``hm_hp`` (B, 8) logits, ``hp_offset`` 
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -150,8 +150,13 @@ def merge_channel_groups(heat: torch.Tensor, groups: Sequence[int]) -> tuple[tor
     return torch.stack(merged, 1), torch.stack(channel, 1)
 
 
+PointHeads = Callable[[str, torch.Tensor], "torch.Tensor | None"]
+"""``point_heads(name, xy) -> (K, D)``: head ``name`` evaluated only at the output pixels ``xy``
+(K, 2) long ``(x, y)`` of the single image of a batch, or None for a head it does not have."""
+
+
 def decode(outputs: Mapping[str, torch.Tensor], cfg: DecodeConfig | None = None,
-           groups: Sequence[int] | None = None) -> list[Detections]:
+           groups: Sequence[int] | None = None, point_heads: PointHeads | None = None) -> list[Detections]:
     """Decode a batch of head maps into one :class:`Detections` per image.
 
     Steps: sigmoid of ``hm``, 3x3 max-pool NMS (per category, or across categories with
@@ -166,6 +171,10 @@ def decode(outputs: Mapping[str, torch.Tensor], cfg: DecodeConfig | None = None,
             category) share NMS and top-K, so one object gives one detection, labelled with
             the channel of the highest score (:func:`merge_channel_groups`). None: every
             channel on its own.
+        point_heads: for a batch of one image, where the centre-peak heads (``reg``, ``wh``,
+            ``hps``, ``scale``) are absent from ``outputs``: evaluates them at the detections'
+            peaks only (:data:`PointHeads`; e.g. the tracker's cue network). Same detections as
+            with the dense maps.
 
     Returns:
         B :class:`Detections`, in output-map pixels.
@@ -173,14 +182,14 @@ def decode(outputs: Mapping[str, torch.Tensor], cfg: DecodeConfig | None = None,
     cfg = cfg or DecodeConfig()
     with torch.no_grad():
         hm = _require(outputs, "hm")
-        hps = _require(outputs, "hps")
         b, _, h, w = hm.shape
+        if point_heads is not None and b != 1:
+            raise ValueError(f"decode: point_heads needs a batch of one image, got {b}")
+        if point_heads is None or "hps" in outputs:
+            _require(outputs, "hps")
         for name, t in outputs.items():
             if t is not None and tuple(t.shape[-2:]) != (h, w):
                 raise ValueError(f"decode: head {name!r} is {tuple(t.shape)}, expected maps of {h}x{w}")
-        reg = _optional(outputs, "reg")
-        wh = _optional(outputs, "wh")
-        scale = _optional(outputs, "scale")
 
         heat = torch.sigmoid(hm)
         channel = None
@@ -199,13 +208,32 @@ def decode(outputs: Mapping[str, torch.Tensor], cfg: DecodeConfig | None = None,
         xs = (pix % w).float()
         ys = (pix // w).float()
         centers_int = torch.stack([xs, ys], dim=-1)  # (B, K, 2)
-        centers = centers_int + gather_features(reg, pix) if reg is not None else centers_int
-        kps = centers_int[:, :, None, :] + gather_features(hps, pix).reshape(b, -1, NUM_CORNERS, 2)
-        if wh is not None:
-            sizes = gather_features(wh, pix).clamp(min=0.0)
+        kept = (scores[0] > cfg.hm_threshold).nonzero().flatten() if point_heads is not None else None
+
+        def at_peaks(name: str) -> torch.Tensor | None:  # (B, K, D) head values at the peaks
+            if name in outputs or point_heads is None:
+                t = _optional(outputs, name)
+                return None if t is None else gather_features(t, pix)
+            v = point_heads(name, centers_int[0, kept].long())  # only where a detection is kept
+            if v is None:
+                return None
+            v = torch.as_tensor(v).float()
+            d = HEADS[name].channels
+            if v.ndim != 2 or v.shape != (len(kept), d):
+                raise ValueError(f"decode: point head {name!r}: expected shape {(len(kept), d)}, got {tuple(v.shape)}")
+            full = v.new_zeros(1, pix.shape[1], d)
+            full[0, kept] = v
+            return full
+
+        reg, hps_at, wh_at, dims = at_peaks("reg"), at_peaks("hps"), at_peaks("wh"), at_peaks("scale")
+        if hps_at is None:
+            _require(outputs, "hps")  # the clear error
+        centers = centers_int + reg if reg is not None else centers_int
+        kps = centers_int[:, :, None, :] + hps_at.reshape(b, -1, NUM_CORNERS, 2)
+        if wh_at is not None:
+            sizes = wh_at.clamp(min=0.0)
         else:
             sizes = kps.amax(dim=2) - kps.amin(dim=2)
-        dims = gather_features(scale, pix) if scale is not None else None
         peaks = _corner_peaks(outputs, cfg)
 
     results = []

@@ -47,16 +47,25 @@ class CenterPoseNet(nn.Module):
             out = head_channels(name, len(self.categories))
             self.heads[name] = Head(HEADS[name], c, out, cfg.head_conv, group_norm=cfg.gru)
 
-    def features(self, x: torch.Tensor) -> torch.Tensor:
-        """x: (B, 3, H, W) → neck map (B, neck_channels, H/4, W/4)."""
+    @staticmethod
+    def _checked(x: torch.Tensor) -> torch.Tensor:
         if x.ndim != 4 or x.shape[1] != 3:
             raise ValueError(f"CenterPoseNet: expected input (B, 3, H, W), got {tuple(x.shape)}")
         if x.shape[2] % 32 or x.shape[3] % 32:
             raise ValueError(f"CenterPoseNet: H and W must be multiples of 32, got {tuple(x.shape)}")
-        return self.neck(self.backbone(x))
+        return x
+
+    def features(self, x: torch.Tensor) -> torch.Tensor:
+        """x: (B, 3, H, W) → neck map (B, neck_channels, H/4, W/4)."""
+        return self.neck(self.backbone(self._checked(x)))
 
     def forward(self, x: torch.Tensor) -> dict[str, torch.Tensor]:
-        feat = self.features(x)
+        return self.forward_from_backbone(self.backbone(self._checked(x)))
+
+    def forward_from_backbone(self, feats: list[torch.Tensor]) -> dict[str, torch.Tensor]:
+        """The outputs of :meth:`forward` from the backbone's feature maps (finest first), e.g.
+        those another network with the same frozen backbone computed on the same input."""
+        feat = self.neck(list(feats))
         states = self.gru(feat) if self.gru is not None else None
         out = {}
         for name in self.head_names:

@@ -22,10 +22,13 @@ measurement noise of the keypoint fusion and of the Kalman filter, and falls bac
 :class:`~catpose.tracking.tracker.TrackerConfig`'s defaults for whatever is missing. Without a
 cue model the tracker is "single-frame + Kalman" (CenterPoseTrack's baseline).
 
-Because the optional heads are read only at detection centres, a cue model may also offer
-``run_sparse(image, cues) -> (maps, sampler)``: the estimator's heads as dense maps and
-``sampler(name, (x, y)) -> (C,) array | None`` for the optional ones, evaluated at that output
-pixel only (:class:`catpose.tracking.network.CueNetModel` does; the tracker uses it unless
+Because the optional heads, and the estimator heads ``reg``, ``wh``, ``hps``, ``scale``, are
+read only at detection centres, a cue model may also offer ``run_sparse(image, cues) -> (maps,
+sampler)``: the other heads as dense maps, ``sampler(name, (x, y)) -> (C,) array | None`` for
+the sparse ones at one output pixel, and ``sampler.at(name, xy (K, 2)) -> (K, C)`` at several
+(what :func:`catpose.inference.decode.decode` takes as ``point_heads``); optionally
+``sampler.backbone_features``, the RGB encoder's maps
+(:class:`catpose.tracking.network.CueNetModel` does all of it; the tracker uses it unless
 ``TrackerConfig.sparse_heads`` is False).
 """
 

@@ -311,7 +311,7 @@ class CueNet(nn.Module):
 
     def forward(self, image: torch.Tensor, cues: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
         self._check_input(image)
-        x = self.neck(self._encode(image, cues))
+        x = self.neck(self._encode(image, cues)[0])
         return {name: self.heads[name](x) for name in self.head_names}
 
     @staticmethod
@@ -322,10 +322,12 @@ class CueNet(nn.Module):
         if h % 32 or w % 32:
             raise ValueError(f"CueNet: H and W must be multiples of 32, got {tuple(image.shape)}")
 
-    def _encode(self, image: torch.Tensor, cues: torch.Tensor | None) -> list[torch.Tensor]:
-        # RGB encoder + cue encoder, fused, and the bottleneck transformer: the decoder's inputs
+    def _encode(self, image: torch.Tensor, cues: torch.Tensor | None) -> tuple[list[torch.Tensor], list[torch.Tensor]]:
+        # RGB encoder + cue encoder, fused, and the bottleneck transformer: the decoder's inputs;
+        # and the RGB encoder's own maps (untouched)
         b, _, h, w = image.shape
-        feats = self.backbone(image)
+        rgb = list(self.backbone(image))
+        feats = list(rgb)
         if self.cue_encoder is not None:
             if cues is None or tuple(cues.shape) != (b, self.num_cue_channels, h, w):
                 got = None if cues is None else tuple(cues.shape)
@@ -337,20 +339,22 @@ class CueNet(nn.Module):
             feats = [self.fuse[i](f, cue_maps[i]) if i < self.fusion_levels else f for i, f in enumerate(feats)]
         if self.transformer is not None:
             feats[-1] = self.transformer(feats[-1])
-        return feats
+        return feats, rgb
 
     def forward_sparse(
         self, image: torch.Tensor, cues: torch.Tensor | None, point_heads: tuple[str, ...]
-    ) -> tuple[dict[str, torch.Tensor], torch.Tensor]:
+    ) -> tuple[dict[str, torch.Tensor], torch.Tensor, list[torch.Tensor]]:
         """As :meth:`forward`, but the heads in ``point_heads`` are not evaluated densely.
 
         Returns:
-            the other heads' maps, and the decoder features ``(B, neck_channels, H/4, W/4)`` from
-            which :meth:`sample_heads` evaluates ``point_heads`` at chosen output pixels.
+            the other heads' maps; the decoder features ``(B, neck_channels, H/4, W/4)`` from
+            which :meth:`sample_heads` evaluates ``point_heads`` at chosen output pixels; and the
+            RGB encoder's maps (finest first, before fusion with the cues).
         """
         self._check_input(image)
-        x = self.neck(self._encode(image, cues))
-        return {name: self.heads[name](x) for name in self.head_names if name not in point_heads}, x
+        feats, rgb = self._encode(image, cues)
+        x = self.neck(feats)
+        return {name: self.heads[name](x) for name in self.head_names if name not in point_heads}, x, rgb
 
     def sample_heads(self, features: torch.Tensor, names: tuple[str, ...], xy: torch.Tensor) -> dict[str, torch.Tensor]:
         """Heads evaluated only at output pixels: ``{name: (K, C)}`` equal to ``forward(...)[name]
@@ -358,8 +362,8 @@ class CueNet(nn.Module):
 
         A head is a 3x3 conv (zero padding 1) + ReLU + 1x1 conv, so its value at a pixel depends
         only on the 3x3 neighbourhood of the features there: the K neighbourhoods are cut out of
-        the zero-padded features and run through the head as a batch of 3x3 images, whose centre
-        output pixel is the head's value there.
+        the zero-padded features and run through the head as a batch of 3x3 images, the 3x3 conv
+        without padding (one output pixel each: the head's value there).
         """
         if features.ndim != 4 or xy.ndim != 2 or xy.shape[1] != 2:
             raise ValueError(f"CueNet.sample_heads: expected features (B, C, h, w) and xy (K, 2), "
@@ -376,9 +380,13 @@ class CueNet(nn.Module):
         out = {}
         for name in names:
             body = self.heads[name].body
-            if len(body) != 3:  # a GroupNorm head normalises over the whole map: no local form
-                raise ValueError(f"CueNet.sample_heads: head {name!r} is not conv-ReLU-conv")
-            out[name] = body(patches)[:, :, 1, 1]  # (K, C_head): the centre sees the whole patch
+            conv = body[0] if len(body) == 3 else None
+            if not (isinstance(conv, nn.Conv2d) and conv.kernel_size == (3, 3) and conv.padding == (1, 1)
+                    and conv.stride == (1, 1) and conv.dilation == (1, 1) and conv.groups == 1):
+                # e.g. a GroupNorm head normalises over the whole map: no local form
+                raise ValueError(f"CueNet.sample_heads: head {name!r} is not conv3x3-ReLU-conv")
+            mid = nn.functional.conv2d(patches, conv.weight, conv.bias)  # (K, C, 1, 1)
+            out[name] = body[2](body[1](mid))[:, :, 0, 0]  # (K, C_head)
         return out
 
     def info(self) -> ModelInfo:
@@ -434,6 +442,11 @@ def warm_start(net: CueNet, path: str | Path) -> WarmStartReport:
     return WarmStartReport(tuple(loaded), tuple(skipped))
 
 
+CENTRE_PEAK_HEADS = ("reg", "wh", "hps", "scale")
+"""Estimator heads that decoding reads only at centre peaks (``hm``, ``hm_hp``, ``hp_offset``
+are searched or read at corner peaks, so they stay dense)."""
+
+
 class CueNetModel:
     """A trained :class:`CueNet` as a :class:`~catpose.tracking.model.CueModel` (eval mode).
 
@@ -455,26 +468,45 @@ class CueNetModel:
 
     @property
     def point_heads(self) -> tuple[str, ...]:
-        """The heads :meth:`run_sparse` evaluates only where asked (the tracking heads)."""
-        return self.net.track_heads
+        """The heads :meth:`run_sparse` evaluates only where asked: the tracking heads and the
+        estimator heads read only at centre peaks (``reg``, ``wh``, ``hps``, ``scale``)."""
+        return tuple(h for h in CENTRE_PEAK_HEADS if h in self.net.estimator_heads) + self.net.track_heads
 
     def run_sparse(self, image: torch.Tensor, cues: torch.Tensor) -> tuple[dict[str, torch.Tensor], PointSampler]:
-        """The tracker's fast path: the estimator heads as dense maps (as ``__call__``) and a
-        :class:`PointSampler` for :attr:`point_heads`, which the runtime reads only at detection
-        centres (``catpose.tracking.model``): five fewer stride-4 head convolutions per frame."""
+        """The tracker's fast path: the dense heads (``hm``, ``hm_hp``, ``hp_offset``) as maps
+        and a :class:`PointSampler` for :attr:`point_heads`, which the runtime reads only at
+        detection centres (``catpose.tracking.model``; :func:`catpose.inference.decode.decode`
+        with ``point_heads``): nine fewer stride-4 head convolutions per frame."""
         with torch.inference_mode():
-            maps, feats = self.net.forward_sparse(image.to(self.device), cues.to(self.device), self.point_heads)
-        return maps, PointSampler(self.net, feats, self.point_heads)
+            maps, feats, rgb = self.net.forward_sparse(image.to(self.device), cues.to(self.device),
+                                                       self.point_heads)
+        return maps, PointSampler(self.net, feats, self.point_heads, rgb)
 
 
 class PointSampler:
     """``sampler(name, xy) -> (C,) float64`` value of a point head at output pixel ``xy = (x, y)``
     of batch element 0 (None for a head it does not have); all its heads at a pixel are computed
-    once (:meth:`CueNet.sample_heads`)."""
+    once (:meth:`CueNet.sample_heads`).
 
-    def __init__(self, net: CueNet, features: torch.Tensor, names: tuple[str, ...]) -> None:
+    Attributes:
+        backbone_features: the RGB encoder's maps of this frame (finest first), which a
+            single-frame estimator with the same frozen encoder can reuse on the same input
+            (:meth:`catpose.models.CenterPoseNet.forward_from_backbone`); None if not kept.
+    """
+
+    def __init__(self, net: CueNet, features: torch.Tensor, names: tuple[str, ...],
+                 backbone_features: list[torch.Tensor] | None = None) -> None:
         self.net, self.features, self.names = net, features, tuple(names)
+        self.backbone_features = backbone_features
         self._cache: dict[tuple[int, int], dict[str, torch.Tensor]] = {}
+
+    def at(self, name: str, xy: torch.Tensor) -> torch.Tensor | None:
+        """Head ``name`` at the output pixels ``xy`` (K, 2) long: (K, C) (None if not a point
+        head) — the batch form, :data:`catpose.inference.decode.PointHeads`."""
+        if name not in self.names:
+            return None
+        with torch.inference_mode():
+            return self.net.sample_heads(self.features, (name,), xy.to(self.features.device))[name].float().cpu()
 
     def __call__(self, name: str, xy) -> np.ndarray | None:
         if name not in self.names:

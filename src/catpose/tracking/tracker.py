@@ -98,6 +98,11 @@ class TrackerConfig:
             tracking and uncertainty heads only at the detections' centres instead of as dense
             maps (same values, five fewer stride-4 head convolutions per frame); False = dense,
             as the ONNX export.
+        share_backbone: on re-detection frames, when the cue network's RGB encoder has exactly
+            the single-frame estimator's weights (a frozen warm start, checked tensor by tensor
+            when the tracker is made) and both run in PyTorch, the estimator reuses the encoder
+            maps the cue network just computed on the same input instead of running its own
+            (same outputs, one backbone pass fewer per re-detection).
     """
 
     smoothing: Smoothing = "kalman"
@@ -112,6 +117,7 @@ class TrackerConfig:
     align_symmetric: bool = True
     measurement: Literal["reprojected", "fused"] = "reprojected"
     sparse_heads: bool = True
+    share_backbone: bool = True
 
     def __post_init__(self) -> None:
         if self.measurement not in ("reprojected", "fused"):
@@ -247,6 +253,24 @@ def _take(dets: Detections, i: int) -> Detections:
     )
 
 
+def _shared_backbone_estimator(predictor: Predictor, cue_model) -> torch.nn.Module | None:
+    """The estimator's network if it can reuse the cue network's RGB-encoder maps: both PyTorch
+    modules on one device, with backbones of identical keys, shapes and values; else None."""
+    est = getattr(predictor.backend, "model", None)
+    net = getattr(cue_model, "net", None)
+    if not (isinstance(est, torch.nn.Module) and hasattr(est, "forward_from_backbone")
+            and isinstance(net, torch.nn.Module) and hasattr(net, "backbone") and hasattr(est, "backbone")):
+        return None
+    a, b = est.backbone.state_dict(), net.backbone.state_dict()
+    if a.keys() != b.keys():
+        return None
+    for k, v in a.items():
+        w = b[k]
+        if v.shape != w.shape or v.dtype != w.dtype or v.device != w.device or not torch.equal(v, w):
+            return None
+    return est
+
+
 def _box_center(corners: np.ndarray) -> np.ndarray:
     return (np.nanmax(corners, axis=0) + np.nanmin(corners, axis=0)) / 2.0
 
@@ -290,6 +314,7 @@ class Tracker:
         if cue_model is not None:
             check_cue_model(cue_model, self.predictor.info)
         self.cue_model = cue_model
+        self._estimator_net = _shared_backbone_estimator(self.predictor, cue_model) if self.config.share_backbone else None
         if self.config.smoothing == "kalman" and self.predictor.decode_cfg.dims_mode != "predicted":
             raise ValueError("Tracker: smoothing='kalman' needs a model with the 'scale' (relative dims) head")
         self._cue_device = torch.device(device)
@@ -335,7 +360,7 @@ class Tracker:
             meas = self._measure(outputs, prep.affine, camera, "cue_model", object_height, plane, sampler)
             due = cfg.redetect_every > 0 and self.frame_index % cfg.redetect_every == 0
             if due:
-                single = self._measure(self.predictor.backend(prep.x), prep.affine, camera,
+                single = self._measure(self._single_frame_outputs(prep, sampler), prep.affine, camera,
                                        "single_frame", object_height, plane)
                 meas += self._unexplained(single, meas)
         else:
@@ -418,6 +443,16 @@ class Tracker:
                 out, sampler = model(x, cues), None
         return {k: v.float().cpu() for k, v in out.items()}, sampler
 
+    def _single_frame_outputs(self, prep, sampler) -> dict[str, torch.Tensor]:
+        """The single-frame estimator's head maps on this frame; from the cue network's encoder
+        maps when they can be shared (``TrackerConfig.share_backbone``)."""
+        feats = getattr(sampler, "backbone_features", None)
+        if self._estimator_net is not None and feats is not None:
+            with torch.inference_mode():
+                out = self._estimator_net.forward_from_backbone(feats)
+            return {k: v.float().cpu() for k, v in out.items()}
+        return self.predictor.backend(prep.x)
+
     def _unexplained(self, single: list[Measurement], cue: list[Measurement]) -> list[Measurement]:
         """Single-frame detections not near any cue-model detection of their category."""
         keep = []
@@ -449,7 +484,8 @@ class Tracker:
         cfg = self.config
         pred = self.predictor
         dcfg = pred.decode_cfg
-        dets = decode(outputs, dcfg, pred.info.channel_groups)[0]
+        dets = decode(outputs, dcfg, pred.info.channel_groups,
+                      point_heads=getattr(sampler, "at", None))[0]
         stride = pred.info.output_stride  # the model info is the one source of the stride
         inv = np.linalg.inv(np.vstack([np.asarray(affine, dtype=np.float64), [0.0, 0.0, 1.0]]))
         lin = inv[:2, :2]
