@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -28,3 +29,35 @@ def test_script_refuses_bad_settings(script, env, message, tmp_path):
                        env={**os.environ, **env, "CATPOSE": str(tmp_path / "no-catpose")})
     assert r.returncode == 2 and message in r.stderr
     assert not list(tmp_path.iterdir())  # nothing was run or written
+
+
+def _results(path: Path, frames: int, sf: float, sf_jit: float, modes: dict) -> None:
+    import json
+
+    m = {"single_frame": {"ap_iou3d_0.5": {"mean": sf}},
+         "sf_ids": {"ap_iou3d_0.5": {"mean": sf}, "temporal": {"jitter_rot_deg": sf_jit}}}
+    for name, (ap, jit) in modes.items():
+        m[name] = {"ap_iou3d_0.5": {"mean": ap}, "temporal": {"jitter_rot_deg": jit}}
+    path.mkdir(parents=True)
+    (path / "results.json").write_text(json.dumps({"frames": frames, "modes": m}))
+
+
+def test_track_choose_takes_the_best_worst_case_gain_among_halved_jitter(tmp_path):
+    """scripts/track_choose.py: eligible = jitter ≤ half of single-frame's on both pools; chosen =
+    the largest min(ΔAP) (ties within 0.005 → lower jitter); modes of several runs pooled."""
+    root = Path(__file__).resolve().parents[1]
+    # a: best on synthetic, loses on photoreal; b: good on both; c: best on both but jittery
+    _results(tmp_path / "r1/syn", 100, 0.5, 8.0, {"cue:a": (0.9, 2.0), "cue:b": (0.6, 2.0)})
+    _results(tmp_path / "r1/photo", 50, 0.4, 6.0, {"cue:a": (0.3, 2.0), "cue:b": (0.5, 2.0)})
+    _results(tmp_path / "r2/syn", 100, 0.5, 8.0, {"cue:c": (0.95, 5.0), "cue:d": (0.602, 1.0)})
+    _results(tmp_path / "r2/photo", 50, 0.4, 6.0, {"cue:c": (0.9, 2.0), "cue:d": (0.503, 1.0)})
+    r = subprocess.run([sys.executable, str(root / "scripts/track_choose.py"), str(tmp_path / "r1"), str(tmp_path / "r2")],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert "chosen: cue:d" in r.stdout  # within 0.005 of b's +0.1 and smoother
+    assert "| cue:c | +0.450 | +0.500 | +0.450 | 0.62, 0.33 | no |" in r.stdout
+    _results(tmp_path / "r3/syn", 99, 0.5, 8.0, {"cue:e": (0.9, 1.0)})
+    _results(tmp_path / "r3/photo", 50, 0.4, 6.0, {"cue:e": (0.9, 1.0)})
+    r = subprocess.run([sys.executable, str(root / "scripts/track_choose.py"), str(tmp_path / "r1"), str(tmp_path / "r3")],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode != 0 and "not on the same frames" in r.stderr
