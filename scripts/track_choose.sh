@@ -9,7 +9,7 @@
 #   EXTRA="--variant loose:kalman.accel_sigma_rel=0.1,kalman.scale_process_var=1.0" scripts/track_choose.sh ...
 #
 # Environment: OUT (runs/track_choose); SYN_SOURCES / PHOTO_SOURCES: the folders pooled (by
-# symlinks, into data/trk_valpool and data/photoreal_valpool) — defaults: the synthetic val split
+# symlinks, into OUT/pool_syn and OUT/pool_photo) — defaults: the synthetic val split
 # of data/trk plus data/trk_val2, and the photoreal renders data/photoreal_val{,2,3} (commands in
 # docs/tracking.md); WEIGHTS (the bundled cup/shoe estimator).
 set -euo pipefail
@@ -21,25 +21,13 @@ PHOTO_SOURCES=${PHOTO_SOURCES:-"data/photoreal_val/sequences/test data/photoreal
 WEIGHTS=${WEIGHTS:-src/catpose/assets/weights/cpu_cup_mug_shoe/best.pt}
 EXTRA=${EXTRA:-}
 
-pool() {  # pool DEST SRC... : DEST/<category>/<n>_<file> -> each SRC/<category>/<file>
-    local dest=$1 n=0; shift
-    rm -rf "$dest"
-    for src in "$@"; do
-        [ -d "$src" ] || { echo "track_choose: $src missing (its command is in docs/tracking.md)" >&2; exit 2; }
-        for c in "$src"/*/; do
-            c=$(basename "$c"); mkdir -p "$dest/$c"
-            for f in "$src/$c"/*; do ln -s "$(realpath "$f")" "$dest/$c/${n}_$(basename "$f")"; done
-        done
-        n=$((n + 1))
-    done
-}
 # shellcheck disable=SC2086
-pool data/trk_valpool $SYN_SOURCES
+scripts/pool_videos.sh "$OUT/pool_syn" $SYN_SOURCES
 # shellcheck disable=SC2086
-pool data/photoreal_valpool $PHOTO_SOURCES
+scripts/pool_videos.sh "$OUT/pool_photo" $PHOTO_SOURCES
 cues=()
 for item in "$@"; do cues+=(--cue "$item"); done
-for split in syn:data/trk_valpool photo:data/photoreal_valpool; do
+for split in syn:$OUT/pool_syn photo:$OUT/pool_photo; do
     name=${split%%:*}; data=${split#*:}
     # shellcheck disable=SC2086
     "$PY" benchmarks/track_cue_eval.py --data "$data" --weights "$WEIGHTS" "${cues[@]}" --raw \

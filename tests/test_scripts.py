@@ -61,3 +61,20 @@ def test_track_choose_takes_the_best_worst_case_gain_among_halved_jitter(tmp_pat
     r = subprocess.run([sys.executable, str(root / "scripts/track_choose.py"), str(tmp_path / "r1"), str(tmp_path / "r3")],
                        capture_output=True, text=True, timeout=60)
     assert r.returncode != 0 and "not on the same frames" in r.stderr
+
+
+def test_pool_videos_links_every_shard_once_and_refuses_a_missing_folder(tmp_path):
+    root = Path(__file__).resolve().parents[1]
+    for k, names in enumerate((["a", "b"], ["a"])):
+        for n in names:
+            (tmp_path / f"s{k}" / "cup").mkdir(parents=True, exist_ok=True)
+            (tmp_path / f"s{k}" / "cup" / n).write_text(f"{k}{n}")
+    script = str(root / "scripts/pool_videos.sh")
+    r = subprocess.run(["bash", script, str(tmp_path / "pool"), str(tmp_path / "s0"), str(tmp_path / "s1")],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    got = {p.name: p.read_text() for p in (tmp_path / "pool" / "cup").iterdir()}
+    assert got == {"0_a": "0a", "0_b": "0b", "1_a": "1a"}
+    r = subprocess.run(["bash", script, str(tmp_path / "pool2"), str(tmp_path / "s0"), str(tmp_path / "nope")],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "no such folder" in r.stderr and not (tmp_path / "pool2").exists()
