@@ -43,6 +43,30 @@ from catpose.tracking.network import load_cue_model  # noqa: E402
 from catpose.tracking.tracker import Tracker, TrackerConfig  # noqa: E402
 
 
+def tracker_variants(base: TrackerConfig, sweep: str | None, variants: list[str]) -> list[tuple[str, TrackerConfig]]:
+    """(label, config) per ``--sweep KEY=V1,V2`` value and per ``--variant LABEL:KEY=V,KEY=V``;
+    ValueError naming the option for a malformed one."""
+    items: list[tuple[str, str, list[str]]] = []  # (option, label, overrides)
+    if sweep:
+        key, sep, values = sweep.partition("=")
+        vals = [v for v in values.split(",") if v]
+        if not sep or not key or not vals:
+            raise ValueError(f"--sweep: expected KEY=V1,V2,..., got {sweep!r}")
+        items += [(f"--sweep {sweep}", f"{key.rsplit('.', 1)[-1]}={v}", [f"{key}={v}"]) for v in vals]
+    for item in variants:
+        label, sep, sets = item.partition(":")
+        if not sep or not label or not sets:
+            raise ValueError(f"--variant: expected LABEL:KEY=V[,KEY=V...], got {item!r}")
+        items.append((f"--variant {item}", label, sets.split(",")))
+    out = []
+    for option, label, sets in items:
+        try:
+            out.append((label, _override(base, sets)))
+        except (AttributeError, TypeError, ValueError) as exc:
+            raise ValueError(f"{option}: {exc}") from None
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--data", type=Path, required=True, help="Objectron data (sequences or shards)")
@@ -68,28 +92,11 @@ def main(argv=None) -> int:
     os.environ.setdefault("CATPOSE_ORT_THREADS", str(args.threads))
     predictor = Predictor.from_checkpoint(args.weights, backend=args.backend)
     base = _override(TrackerConfig(), args.set).replace(smoothing="kalman")
-    sweep: list[tuple[str, TrackerConfig]] = []
-    if args.sweep:
-        key, sep, values = args.sweep.partition("=")
-        vals = [v for v in values.split(",") if v]
-        if not sep or not key or not vals:
-            print(f"--sweep: expected KEY=V1,V2,..., got {args.sweep!r}", file=sys.stderr)
-            return 2
-        try:
-            sweep = [(f"{key.rsplit('.', 1)[-1]}={v}", _override(base, [f"{key}={v}"])) for v in vals]
-        except (AttributeError, TypeError, ValueError) as exc:
-            print(f"--sweep {args.sweep}: {exc}", file=sys.stderr)
-            return 2
-    for item in args.variant:
-        label, sep, sets = item.partition(":")
-        if not sep or not label or not sets:
-            print(f"--variant: expected LABEL:KEY=V[,KEY=V...], got {item!r}", file=sys.stderr)
-            return 2
-        try:
-            sweep.append((label, _override(base, sets.split(","))))
-        except (AttributeError, TypeError, ValueError) as exc:
-            print(f"--variant {item}: {exc}", file=sys.stderr)
-            return 2
+    try:
+        sweep = tracker_variants(base, args.sweep, args.variant)
+    except ValueError as exc:
+        print(exc, file=sys.stderr)
+        return 2
     trackers: dict[str, Tracker | None] = {}
     if not args.no_single_frame:
         trackers = {"single_frame": None, "sf_ids": Tracker(predictor, base.replace(smoothing="none")),
