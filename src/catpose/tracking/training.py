@@ -64,6 +64,7 @@ from catpose.config import (
 from catpose.data.targets import build_targets
 from catpose.data.transforms import Augmenter, image_to_tensor
 from catpose.engine.losses import centerpose_loss, gather_feat, select_variants
+from catpose.engine.run_folder import worker_ignores_sigterm
 from catpose.structures import Sample
 from catpose.tracking.cues import (
     NUM_CORNERS,
@@ -729,7 +730,8 @@ def train_track(cfg: TrackExperimentConfig, resume: bool = False, progress: bool
     run_dir = cfg.run_dir
     s, dataset, val_ds = _setup(cfg, resume, device)
     loader = DataLoader(dataset, batch_size=t.batch_size, shuffle=True, num_workers=cfg.data.workers,
-                        drop_last=True, persistent_workers=cfg.data.workers > 0)
+                        drop_last=True, persistent_workers=cfg.data.workers > 0,
+                        worker_init_fn=worker_ignores_sigterm if cfg.data.workers > 0 else None)
     size = (cfg.model.input_size[1], cfg.model.input_size[0])
     csv_log = CsvLog(run_dir / "train_log.csv")
 
