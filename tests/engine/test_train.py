@@ -82,16 +82,10 @@ def test_cli_train_errors_and_print(tmp_path, capsys):
 
 def test_sigterm_to_the_process_group_stops_gracefully(tmp_path):
     """A kill of the whole group (DataLoader worker included) finishes the step and checkpoints."""
-    import os
-    import signal
-    import subprocess
-    import sys
-    import time
-    from pathlib import Path
-
     from catpose.config import config_to_dict
     from catpose.data.fixtures import make_fixture_samples
     from catpose.data.objectron_records import write_example_shard
+    from tests.procs import sigterm_group_after
 
     write_example_shard(tmp_path / "train.tfrecord", make_fixture_samples(8, 1, size=(72, 96)))
     cfg = _cfg(tmp_path, max_steps=100000, num_threads=1, checkpoint_every_min=0)
@@ -99,19 +93,8 @@ def test_sigterm_to_the_process_group_stops_gracefully(tmp_path):
     d["data"].update(train=[str(tmp_path / "train.tfrecord")], workers=1)
     cfg = config_from_dict(d)
     save_config(cfg, tmp_path / "c.yaml")
-    exe = Path(sys.executable).parent / "catpose"
-    proc = subprocess.Popen([str(exe), "train", "--config", str(tmp_path / "c.yaml")],
-                            start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    log = tmp_path / "t" / "train_log.csv"
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and proc.poll() is None:
-        if log.exists() and len(log.read_text().splitlines()) >= 3:
-            break
-        time.sleep(0.2)
-    assert proc.poll() is None, proc.stderr.read().decode()[-2000:]
-    os.killpg(proc.pid, signal.SIGTERM)
-    _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 0, err.decode()[-2000:]
+    rc, err = sigterm_group_after(["train", "--config", str(tmp_path / "c.yaml")], tmp_path / "t" / "train_log.csv")
+    assert rc == 0, err
     _, _, extra = load_checkpoint(tmp_path / "t" / "last.pt")
     assert extra["step"] >= 2
 

@@ -261,16 +261,10 @@ def test_estimator_priors_come_from_its_detections():
 def test_sigterm_to_the_process_group_stops_cue_training_gracefully(tmp_path):
     """A kill of the whole group (DataLoader worker included, as ``pkill -f`` does) finishes the
     step and writes last.pt and model.pt, instead of failing on the dead worker."""
-    import os
-    import signal
-    import subprocess
-    import sys
-    import time
-    from pathlib import Path
-
     import yaml
 
     from catpose.data.objectron_records import write_sequence_shard
+    from tests.procs import sigterm_group_after
 
     for k in range(2):
         write_sequence_shard(tmp_path / "v" / f"cup-{k}", [make_fixture_sequence(6, 1, seed=k, size=(64, 64))])
@@ -281,17 +275,6 @@ def test_sigterm_to_the_process_group_stops_cue_training_gracefully(tmp_path):
          "train": {"batch_size": 2, "max_steps": 100000, "num_threads": 1, "run_root": str(tmp_path),
                    "log_every": 1, "checkpoint_every_min": 0.0}}
     (tmp_path / "c.yaml").write_text(yaml.safe_dump(d))
-    exe = Path(sys.executable).parent / "catpose"
-    proc = subprocess.Popen([str(exe), "train-track", "--config", str(tmp_path / "c.yaml")],
-                            start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    log = tmp_path / "t" / "train_log.csv"
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and proc.poll() is None:
-        if log.exists() and len(log.read_text().splitlines()) >= 3:
-            break
-        time.sleep(0.2)
-    assert proc.poll() is None, proc.stderr.read().decode()[-2000:]
-    os.killpg(proc.pid, signal.SIGTERM)
-    _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 0, err.decode()[-2000:]
+    rc, err = sigterm_group_after(["train-track", "--config", str(tmp_path / "c.yaml")], tmp_path / "t" / "train_log.csv")
+    assert rc == 0, err
     assert (tmp_path / "t" / "last.pt").exists() and (tmp_path / "t" / "model.pt").exists()
