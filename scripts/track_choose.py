@@ -2,7 +2,8 @@
 
 Each OUT folder (``scripts/track_choose.sh``) holds ``syn/results.json`` and
 ``photo/results.json`` of ``benchmarks/track_cue_eval.py`` on the same two val pools; modes of
-several folders are pooled (AP and jitter do not depend on the run; single-frame from the first).
+several folders are pooled (AP and jitter do not depend on the run; single-frame from the first,
+so later folders may come from runs with ``--no-single-frame``).
 For every tracker mode: ΔAP = its mean AP@0.5 3D IoU − the single-frame estimator's, and its
 rotation jitter / single-frame's (with ids). Eligible: jitter at most half of single-frame's on
 both pools. Chosen: the largest min(ΔAP_synthetic, ΔAP_photoreal); within 0.005 of it, the lower
@@ -18,10 +19,15 @@ import sys
 from pathlib import Path
 
 
-def rows(path: str) -> tuple[dict, float, float]:
+def rows(path: str, sf: tuple[float, float] | None = None) -> tuple[dict, float, float]:
+    """ΔAP and jitter ratio per cue mode of one results file, against its own single-frame
+    rows, or against ``sf`` = (AP, jitter) from another run on the same frames."""
     modes = json.load(open(path))["modes"]
-    sf_ap = modes["single_frame"]["ap_iou3d_0.5"]["mean"]
-    sf_jit = modes["sf_ids"]["temporal"]["jitter_rot_deg"]
+    if sf is None:
+        if "single_frame" not in modes:
+            raise SystemExit(f"track_choose: {path} has no single-frame rows (the first folder needs them)")
+        sf = modes["single_frame"]["ap_iou3d_0.5"]["mean"], modes["sf_ids"]["temporal"]["jitter_rot_deg"]
+    sf_ap, sf_jit = sf
     out = {}
     for m, v in modes.items():
         if m.startswith("cue"):
@@ -32,7 +38,7 @@ def rows(path: str) -> tuple[dict, float, float]:
 def pooled(outs: list[str], split: str) -> tuple[dict, float, float]:
     merged, first = {}, None
     for out in outs:
-        r = rows(str(Path(out) / split / "results.json"))
+        r = rows(str(Path(out) / split / "results.json"), None if first is None else first[1:])
         if first is None:
             first = r
         elif json.load(open(Path(out) / split / "results.json"))["frames"] != json.load(

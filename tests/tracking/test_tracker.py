@@ -190,6 +190,24 @@ def test_cue_model_runs_after_first_frame_with_rendered_cues(cue_set):
     assert ids == {1, 2}  # re-detection frames do not duplicate tracks
 
 
+def test_reanchor_replaces_cue_detections_by_the_single_frame_ones_on_redetection_frames():
+    """reanchor: on re-detection frames (4, 8) the tracks' measurements are the single-frame
+    estimator's (same ids, no duplicates); elsewhere the cue model's; off by default."""
+    backend = OracleBackend()
+    pred = Predictor(None, ModelInfo.from_config(backend.cfg), backend=backend)
+    model = OracleCueModel(backend, CueConfig())
+    assert not TrackerConfig().reanchor
+    tracker = Tracker(pred, TrackerConfig(redetect_every=4, reanchor=True), cue_model=model)
+    frames = _run(tracker, backend, 9)
+    for i, res in enumerate(frames):
+        want = "single_frame" if i % 4 == 0 else "cue_model"
+        assert [r.source for r in res] == [want] * 2, i
+    assert {r.track_id for res in frames for r in res} == {1, 2}
+    plain = _run(Tracker(pred, TrackerConfig(redetect_every=4), cue_model=OracleCueModel(backend, CueConfig())),
+                 backend, 9)
+    assert [r.source for r in plain[4]] == ["cue_model"] * 2
+
+
 def test_cue_model_must_match_the_estimator():
     backend = OracleBackend()
     pred = Predictor(None, ModelInfo.from_config(backend.cfg), backend=backend)

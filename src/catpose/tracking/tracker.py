@@ -98,6 +98,11 @@ class TrackerConfig:
             tracking and uncertainty heads only at the detections' centres instead of as dense
             maps (same values, five fewer stride-4 head convolutions per frame); False = dense,
             as the ONNX export.
+        reanchor: on re-detection frames, a cue-model detection with a single-frame detection of
+            its category within the association gate is replaced by that single-frame detection
+            (keeping the cue model's ``tracking`` offset), so a track that the cue network let
+            drift is pulled back to the estimator's own estimate every ``redetect_every`` frames;
+            False = the cue-model detection stands (single-frame ones only add new objects).
         share_backbone: on re-detection frames, when the cue network's RGB encoder has exactly
             the single-frame estimator's weights (a frozen warm start, checked tensor by tensor
             when the tracker is made) and both run in PyTorch, the estimator reuses the encoder
@@ -118,6 +123,7 @@ class TrackerConfig:
     measurement: Literal["reprojected", "fused"] = "reprojected"
     sparse_heads: bool = True
     share_backbone: bool = True
+    reanchor: bool = False
 
     def __post_init__(self) -> None:
         if self.measurement not in ("reprojected", "fused"):
@@ -362,6 +368,8 @@ class Tracker:
             if due:
                 single = self._measure(self._single_frame_outputs(prep, sampler), prep.affine, camera,
                                        "single_frame", object_height, plane)
+                if cfg.reanchor:
+                    meas = self._reanchored(meas, single)
                 meas += self._unexplained(single, meas)
         else:
             meas = self._measure(self.predictor.backend(prep.x), prep.affine, camera, "single_frame",
@@ -453,18 +461,25 @@ class Tracker:
             return {k: v.float().cpu() for k, v in out.items()}
         return self.predictor.backend(prep.x)
 
+    def _near(self, a: Measurement, b: Measurement) -> bool:
+        gate = self.config.association.gate
+        return a.category == b.category and np.linalg.norm(a.center - b.center) <= gate * max(a.size, b.size)
+
+    def _reanchored(self, cue: list[Measurement], single: list[Measurement]) -> list[Measurement]:
+        """``TrackerConfig.reanchor``: each cue-model detection replaced by the nearest single-frame
+        detection of its category within the gate (with the cue model's offset), if any."""
+        out = []
+        for m in cue:
+            near = [s for s in single if self._near(s, m)]
+            if near:
+                s = min(near, key=lambda s: float(np.linalg.norm(s.center - m.center)))
+                m = dataclasses.replace(s, offset=m.offset)
+            out.append(m)
+        return out
+
     def _unexplained(self, single: list[Measurement], cue: list[Measurement]) -> list[Measurement]:
         """Single-frame detections not near any cue-model detection of their category."""
-        keep = []
-        gate = self.config.association.gate
-        for m in single:
-            near = any(
-                c.category == m.category and np.linalg.norm(c.center - m.center) <= gate * max(c.size, m.size)
-                for c in cue
-            )
-            if not near:
-                keep.append(m)
-        return keep
+        return [m for m in single if not any(self._near(c, m) for c in cue)]
 
     def _gather(self, outputs: Mapping[str, torch.Tensor], name: str, xy: np.ndarray, channels: int,
                 sampler: Callable | None):
