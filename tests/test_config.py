@@ -51,6 +51,8 @@ def test_overrides_and_types():
         ({}, ["train.optimizer=lamb"], "optimizer"),
         ({}, ["model.gru=maybe"], "true/false"),
         ({}, ["noequals"], "key.path=value"),
+        ({}, ["data.blur=1.5"], "data.blur: expected a probability"),
+        ({}, ["data.noise=-0.1"], "data.noise: expected a noise std"),
     ],
 )
 def test_bad_configs_are_rejected(data, overrides, match):

@@ -51,6 +51,10 @@ class DataConfig:
         shift: random crop-centre shift as a fraction of the frame size.
         color_jitter: brightness / contrast / saturation jitter amplitude (±).
         pca_lighting: std of AlexNet-style PCA lighting noise (0 disables).
+        blur: probability of a Gaussian blur of the (letterboxed) training image, σ uniform in
+            [0.4, 1.5] px (defocus / motion softness of a phone camera; 0 disables).
+        noise: largest std of additive Gaussian sensor noise, as a fraction of the 0–255 range;
+            each image draws its std uniformly in [0, noise] (0 disables).
         workers: DataLoader worker processes (0 = in the main process).
         val_max_frames: at most this many validation frames per validation run.
     """
@@ -66,6 +70,8 @@ class DataConfig:
     shift: float = 0.1
     color_jitter: float = 0.4
     pca_lighting: float = 0.1
+    blur: float = 0.0
+    noise: float = 0.0
     workers: int = 1
     val_max_frames: int = 200
 
@@ -457,6 +463,10 @@ def _data_problems(d: DataConfig) -> list[tuple[str, str]]:
         out.append(("scale_min", f"expected 0 < scale_min <= scale_max, got {d.scale_min}, {d.scale_max}"))
     if d.max_objects < 1:
         out.append(("max_objects", f"expected >= 1, got {d.max_objects}"))
+    if not 0 <= d.blur <= 1:
+        out.append(("blur", f"expected a probability in [0, 1], got {d.blur}"))
+    if not 0 <= d.noise <= 1:
+        out.append(("noise", f"expected a noise std in [0, 1] (fraction of 255), got {d.noise}"))
     return out
 
 

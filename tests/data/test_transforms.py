@@ -13,6 +13,7 @@ from catpose.data.fixtures import make_fixture_samples
 from catpose.data.transforms import (
     Augmenter,
     affine_sample,
+    camera_noise,
     color_jitter,
     flip_sample,
     image_to_tensor,
@@ -76,6 +77,21 @@ def test_color_jitter_is_bounded_and_changes_image():
     out = color_jitter(img, np.random.default_rng(1), 0.4, 0.1)
     assert out.dtype == np.uint8 and out.shape == img.shape and not np.array_equal(out, img)
     assert np.array_equal(color_jitter(img, np.random.default_rng(1), 0.0, 0.0), img)
+
+
+def test_camera_noise_blurs_and_adds_noise_of_the_asked_size():
+    rng = np.random.default_rng(0)
+    img = np.zeros((32, 32, 3), np.uint8)
+    img[:, 16:] = 200                                              # a vertical edge
+    blurred = camera_noise(img, np.random.default_rng(1), blur=1.0)
+    assert blurred[0, 15, 0] > 0 and blurred[0, 16, 0] < 200       # the edge is softened
+    assert np.array_equal(blurred[:, :8], img[:, :8])              # flat areas untouched
+    flat = np.full((64, 64, 3), 128, np.uint8)
+    std = [camera_noise(flat, np.random.default_rng(s), noise=0.04).astype(float).std() for s in range(20)]
+    assert 0 < max(std) <= 0.04 * 255 * 1.1 and min(std) < max(std)   # std drawn in [0, noise]
+    # disabled effects return the image unchanged and draw nothing from the generator
+    state = rng.bit_generator.state
+    assert camera_noise(img, rng, 0.0, 0.0) is img and rng.bit_generator.state == state
 
 
 def test_image_to_tensor_normalises():

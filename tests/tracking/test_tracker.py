@@ -196,7 +196,7 @@ def test_reanchor_replaces_cue_detections_by_the_single_frame_ones_on_redetectio
     backend = OracleBackend()
     pred = Predictor(None, ModelInfo.from_config(backend.cfg), backend=backend)
     model = OracleCueModel(backend, CueConfig())
-    assert not TrackerConfig().reanchor
+    assert TrackerConfig().reanchor == "off" and TrackerConfig(reanchor=True).reanchor == "replace"
     tracker = Tracker(pred, TrackerConfig(redetect_every=4, reanchor=True), cue_model=model)
     frames = _run(tracker, backend, 9)
     for i, res in enumerate(frames):
@@ -206,6 +206,38 @@ def test_reanchor_replaces_cue_detections_by_the_single_frame_ones_on_redetectio
     plain = _run(Tracker(pred, TrackerConfig(redetect_every=4), cue_model=OracleCueModel(backend, CueConfig())),
                  backend, 9)
     assert [r.source for r in plain[4]] == ["cue_model"] * 2
+    fused = _run(Tracker(pred, TrackerConfig(redetect_every=4, reanchor="fuse"),
+                         cue_model=OracleCueModel(backend, CueConfig())), backend, 9)
+    assert [r.source for r in fused[4]] == ["cue_model"] * 2
+    assert {r.track_id for res in fused for r in res} == {1, 2}
+    with pytest.raises(ValueError, match="reanchor: expected 'off', 'replace' or 'fuse'"):
+        TrackerConfig(reanchor="average")
+
+
+def test_fused_reanchor_weighs_cue_and_single_frame_corners_by_inverse_variance():
+    from catpose.tracking.tracker import Measurement
+
+    backend = OracleBackend()
+    tracker = Tracker(Predictor(None, ModelInfo.from_config(backend.cfg), backend=backend),
+                      TrackerConfig(reanchor="fuse"), cue_model=OracleCueModel(backend, CueConfig()))
+    a = np.arange(16, dtype=float).reshape(8, 2) + 40.0
+    b = a + 8.0
+    b[3] = np.nan                                                   # a corner the estimator lacks
+
+    def meas(corners, var, dims, source):
+        return Measurement("shoe", None, 0.9, corners, np.full((8, 2), var), np.asarray(dims, float),
+                           np.full(3, var), np.zeros(2), 10.0, np.ones(2), None, source)
+
+    cue, single = meas(a, 1.0, [1.0, 1.0, 2.0], "cue_model"), meas(b, 3.0, [2.0, 1.0, 2.0], "single_frame")
+    m = tracker._fused(cue, single)
+    want = 0.75 * a + 0.25 * b
+    want[3] = a[3]                                                  # only the cue model's
+    np.testing.assert_allclose(m.corners, want)
+    np.testing.assert_allclose(m.corner_var[0], [0.75, 0.75])
+    np.testing.assert_allclose(m.dims, [1.25, 1.0, 2.0])
+    assert m.source == "cue_model" and np.array_equal(m.offset, np.ones(2))
+    np.testing.assert_allclose(m.center, [(np.nanmax(want[:, 0]) + want[:, 0].min()) / 2,
+                                          (np.nanmax(want[:, 1]) + want[:, 1].min()) / 2])
 
 
 def test_cue_model_must_match_the_estimator():

@@ -100,6 +100,31 @@ def color_jitter(image: np.ndarray, rng: np.random.Generator, amount: float = 0.
     return (np.clip(img, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)
 
 
+#: Range of the Gaussian blur σ (pixels of the network input) drawn by :func:`camera_noise`.
+BLUR_SIGMA = (0.4, 1.5)
+
+
+def camera_noise(image: np.ndarray, rng: np.random.Generator, blur: float = 0.0,
+                 noise: float = 0.0) -> np.ndarray:
+    """Phone-camera softness and sensor noise; (H, W, 3) uint8 RGB → uint8.
+
+    With probability ``blur`` a Gaussian blur of σ uniform in :data:`BLUR_SIGMA` pixels; then,
+    if ``noise`` > 0, additive Gaussian noise of std uniform in [0, ``noise``]·255 per pixel and
+    channel. Draws nothing from ``rng`` for a disabled effect (so a config without them keeps its
+    random stream).
+    """
+    import cv2
+
+    out = image
+    if blur > 0 and rng.random() < blur:
+        out = cv2.GaussianBlur(out, (0, 0), float(rng.uniform(*BLUR_SIGMA)))
+    if noise > 0:
+        std = 255.0 * float(rng.uniform(0.0, noise))
+        n = rng.normal(0.0, std, out.shape).astype(np.float32)
+        out = np.clip(out.astype(np.float32) + n + 0.5, 0, 255).astype(np.uint8)
+    return out
+
+
 # ---------------------------------------------------------------------------------------------
 # Pipelines
 
@@ -117,7 +142,8 @@ class Augmenter:
     """Sample → letterboxed (and, if ``train``, augmented) Sample of size ``input_size``.
 
     Training: random zoom in [scale_min, scale_max], centre shift ±shift of the frame, flip
-    with probability ``flip``, colour jitter and PCA lighting. Evaluation: letterbox only.
+    with probability ``flip``, colour jitter and PCA lighting, blur and sensor noise
+    (:func:`camera_noise`). Evaluation: letterbox only.
     """
 
     data: DataConfig
@@ -141,4 +167,6 @@ class Augmenter:
             if self.data.color_jitter > 0 or self.data.pca_lighting > 0:
                 img = color_jitter(out.image, rng, self.data.color_jitter, self.data.pca_lighting)
                 out = dataclasses.replace(out, image=img)
+            if self.data.blur > 0 or self.data.noise > 0:
+                out = dataclasses.replace(out, image=camera_noise(out.image, rng, self.data.blur, self.data.noise))
         return out

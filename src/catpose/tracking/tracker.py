@@ -98,11 +98,15 @@ class TrackerConfig:
             tracking and uncertainty heads only at the detections' centres instead of as dense
             maps (same values, five fewer stride-4 head convolutions per frame); False = dense,
             as the ONNX export.
-        reanchor: on re-detection frames, a cue-model detection with a single-frame detection of
-            its category within the association gate is replaced by that single-frame detection
-            (keeping the cue model's ``tracking`` offset), so a track that the cue network let
-            drift is pulled back to the estimator's own estimate every ``redetect_every`` frames;
-            False = the cue-model detection stands (single-frame ones only add new objects).
+        reanchor: on re-detection frames, what happens to a cue-model detection with a
+            single-frame detection of its category within the association gate: ``"off"`` (the
+            cue-model detection stands; single-frame ones only add new objects), ``"replace"``
+            (it is replaced by that single-frame detection, keeping the cue model's ``tracking``
+            offset, so a track the cue network let drift is pulled back to the estimator's own
+            estimate every ``redetect_every`` frames), ``"fuse"`` (its corners and dims are fused
+            with the single-frame detection's by inverse variance, the single-frame corners
+            first relabelled to the cue ones for symmetric objects as ``align_symmetric``).
+            ``True`` / ``False`` mean ``"replace"`` / ``"off"``.
         share_backbone: on re-detection frames, when the cue network's RGB encoder has exactly
             the single-frame estimator's weights (a frozen warm start, checked tensor by tensor
             when the tracker is made) and both run in PyTorch, the estimator reuses the encoder
@@ -123,9 +127,15 @@ class TrackerConfig:
     measurement: Literal["reprojected", "fused"] = "reprojected"
     sparse_heads: bool = True
     share_backbone: bool = True
-    reanchor: bool = False
+    reanchor: Literal["off", "replace", "fuse"] = "off"
 
     def __post_init__(self) -> None:
+        if isinstance(self.reanchor, bool):
+            object.__setattr__(self, "reanchor", "replace" if self.reanchor else "off")
+        if self.reanchor not in ("off", "replace", "fuse"):
+            raise ValueError(
+                f"TrackerConfig.reanchor: expected 'off', 'replace' or 'fuse', got {self.reanchor!r}"
+            )
         if self.measurement not in ("reprojected", "fused"):
             raise ValueError(
                 f"TrackerConfig.measurement: expected 'reprojected' or 'fused', got {self.measurement!r}"
@@ -368,8 +378,8 @@ class Tracker:
             if due:
                 single = self._measure(self._single_frame_outputs(prep, sampler), prep.affine, camera,
                                        "single_frame", object_height, plane)
-                if cfg.reanchor:
-                    meas = self._reanchored(meas, single)
+                if cfg.reanchor != "off":
+                    meas = self._reanchored(meas, single, cfg.reanchor)
                 meas += self._unexplained(single, meas)
         else:
             meas = self._measure(self.predictor.backend(prep.x), prep.affine, camera, "single_frame",
@@ -465,17 +475,28 @@ class Tracker:
         gate = self.config.association.gate
         return a.category == b.category and np.linalg.norm(a.center - b.center) <= gate * max(a.size, b.size)
 
-    def _reanchored(self, cue: list[Measurement], single: list[Measurement]) -> list[Measurement]:
-        """``TrackerConfig.reanchor``: each cue-model detection replaced by the nearest single-frame
-        detection of its category within the gate (with the cue model's offset), if any."""
+    def _reanchored(self, cue: list[Measurement], single: list[Measurement], mode: str) -> list[Measurement]:
+        """``TrackerConfig.reanchor``: each cue-model detection replaced by (``"replace"``, with the
+        cue model's offset) or fused with (``"fuse"``) the nearest single-frame detection of its
+        category within the gate, if any."""
         out = []
         for m in cue:
             near = [s for s in single if self._near(s, m)]
             if near:
                 s = min(near, key=lambda s: float(np.linalg.norm(s.center - m.center)))
-                m = dataclasses.replace(s, offset=m.offset)
+                m = dataclasses.replace(s, offset=m.offset) if mode == "replace" else self._fused(m, s)
             out.append(m)
         return out
+
+    def _fused(self, cue: Measurement, single: Measurement) -> Measurement:
+        """``cue``'s corners and dims fused with ``single``'s by inverse variance (``cue``'s
+        category, score, offset and source)."""
+        if self.config.align_symmetric and single.category in SYMMETRIC_CATEGORIES and single.subclass is None:
+            single = align_symmetric_measurement(single, cue.corners)
+        corners, var = fuse_inverse_variance(cue.corners, cue.corner_var, single.corners, single.corner_var)
+        dims, dims_var = fuse_inverse_variance(cue.dims, cue.dims_var, single.dims, single.dims_var)
+        return dataclasses.replace(cue, corners=corners, corner_var=var, dims=dims, dims_var=dims_var,
+                                   center=_box_center(corners), size=corners_size(corners), raw_pose=None)
 
     def _unexplained(self, single: list[Measurement], cue: list[Measurement]) -> list[Measurement]:
         """Single-frame detections not near any cue-model detection of their category."""
