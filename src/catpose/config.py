@@ -158,6 +158,10 @@ class TrainConfig:
     (for learning-speed tables). ``schedule`` is ``"step"`` (×0.1 at ``lr_steps``
     epochs, the paper's), ``"cosine"`` (with linear warmup; over ``max_steps`` if set, else
     over the time budget, else over the epochs) or ``"constant"``.
+    ``init_from`` warm-starts a new run from a catpose checkpoint (a path or a bundled model
+    name, e.g. ``default``): every tensor whose name and shape match is copied (a head whose
+    channels differ, e.g. other categories, keeps its initialisation); the optimizer, step and
+    schedule start afresh. Ignored by ``--resume``, which restores the run's own state.
     """
 
     batch_size: int = 32
@@ -182,6 +186,7 @@ class TrainConfig:
     log_every: int = 10
     tensorboard: bool = True
     loss_weights: LossWeights = field(default_factory=LossWeights)
+    init_from: str = ""
 
 
 @dataclass(frozen=True)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 
 import pytest
 import torch
@@ -104,3 +105,34 @@ def test_snapshot_minutes_behind_a_resume_are_dropped():
 
     assert SnapshotHook([30, 15, 60]).pending == [15.0, 30.0, 60.0]
     assert SnapshotHook([15, 30, 60], start_s=17 * 60).pending == [30.0, 60.0]
+
+
+def test_init_from_copies_matching_tensors_and_refuses_another_backbone(painted, tmp_path):
+    from catpose.engine.train import init_model_from
+    from catpose.models import build_model
+    from catpose.models.checkpoint import save_checkpoint
+
+    cfg = _cfg(tmp_path)
+    src = build_model(cfg.model)
+    save_checkpoint(tmp_path / "src.pt", src, cfg)
+    three = _cfg(tmp_path, init_from=str(tmp_path / "src.pt"))
+    three = dataclasses.replace(three, model=dataclasses.replace(three.model, categories=("cup", "shoe", "bottle")))
+    dst = build_model(three.model)
+    before = {k: v.clone() for k, v in dst.state_dict().items()}
+    loaded, skipped = init_model_from(dst, str(tmp_path / "src.pt"))
+    s, d = src.state_dict(), dst.state_dict()
+    assert all(torch.equal(d[k], s[k]) for k in loaded) and any(k.startswith("backbone.") for k in loaded)
+    # the centre heatmap's last layer has 3 channels here, 2 in the checkpoint: kept as initialised
+    assert skipped and all(k.startswith("heads.hm.") for k in skipped)
+    assert all(torch.equal(d[k], before[k]) for k in skipped)
+    deeper = build_model(dataclasses.replace(cfg.model, max_stride=32))
+    with pytest.raises(ValueError, match=r"train.init_from: .*src.pt: backbone tensor .* missing"):
+        init_model_from(deeper, str(tmp_path / "src.pt"))
+    with pytest.raises(ValueError, match="train.init_from: .*no such file"):
+        init_model_from(dst, str(tmp_path / "nope.pt"))
+    # a run warm-started from it trains and records where it started in its config
+    frames = painted(4, size=(72, 96))
+    r = train(dataclasses.replace(three, name="warm", train=dataclasses.replace(three.train, max_steps=1)),
+              train_frames=frames)
+    _, saved, _ = load_checkpoint(r.run_dir / "last.pt")
+    assert r.steps == 1 and saved.train.init_from == str(tmp_path / "src.pt")

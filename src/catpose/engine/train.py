@@ -158,6 +158,46 @@ def _run_epochs(state: LoopState, loader, sampler, prec: _Precision, hooks: list
             h.after_epoch(state)
 
 
+def init_model_from(model: torch.nn.Module, spec: str) -> tuple[list[str], list[str]]:
+    """``train.init_from``: copy into ``model`` every tensor of checkpoint ``spec`` (a path or a
+    bundled model name) whose name and shape match.
+
+    Returns:
+        (loaded, skipped) tensor names of ``model``.
+
+    Raises:
+        ValueError: not a readable catpose checkpoint, or one whose backbone does not fit
+            ``model`` (names the file and the first tensor that differs).
+    """
+    from catpose.models.checkpoint import CheckpointError, read_checkpoint
+    from catpose.zoo import resolve_weights
+
+    try:
+        path = resolve_weights(spec)
+        src = read_checkpoint(path)["model"]
+    except (CheckpointError, FileNotFoundError, ValueError) as exc:
+        raise ValueError(f"train.init_from: {exc}") from None
+    own = model.state_dict()
+    loaded, skipped = [], []
+    for name, value in own.items():
+        if name in src and tuple(src[name].shape) == tuple(value.shape):
+            own[name] = src[name].to(value.dtype)
+            loaded.append(name)
+        else:
+            skipped.append(name)
+    bad = [n for n in skipped if n.startswith("backbone.")]
+    if bad:
+        have = tuple(src[bad[0]].shape) if bad[0] in src else "missing"
+        raise ValueError(
+            f"train.init_from: {path}: backbone tensor {bad[0]!r} is {have} in the checkpoint but "
+            f"{tuple(own[bad[0]].shape)} in this model (a different model.backbone / max_stride?)"
+        )
+    model.load_state_dict(own)
+    log.info("warm start from %s: %d tensors loaded, %d kept their initialisation%s", path, len(loaded),
+             len(skipped), f" ({', '.join(skipped[:4])}{', ...' if len(skipped) > 4 else ''})" if skipped else "")
+    return loaded, skipped
+
+
 def train(cfg: ExperimentConfig, resume: bool = False, hooks: list[Hook] | None = None,
           train_frames=None, val_frames=None) -> TrainResult:
     """Train ``cfg`` into ``cfg.run_dir`` (see module docstring).
@@ -191,7 +231,10 @@ def train(cfg: ExperimentConfig, resume: bool = False, hooks: list[Hook] | None 
         dtype=torch.bfloat16 if cuda and torch.cuda.is_bf16_supported() else torch.float16,
         channels_last=cuda and t.channels_last,
     )
-    model = build_model(cfg.model).to(device)
+    model = build_model(cfg.model)
+    if t.init_from and not resume:
+        init_model_from(model, t.init_from)
+    model = model.to(device)
     if prec.channels_last:
         model = model.to(memory_format=torch.channels_last)
     optimizer = make_optimizer(cfg, model)
