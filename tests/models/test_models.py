@@ -3,6 +3,8 @@ checkpoint round trip and errors."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import pytest
 import torch
 
@@ -127,3 +129,29 @@ def test_checkpoint_errors(tmp_path):
     torch.save({"state_dict": {}}, other)
     with pytest.raises(CheckpointError, match="not a catpose checkpoint"):
         load_checkpoint(other)
+
+
+def test_average_checkpoints_is_the_mean_of_the_weights(tmp_path):
+    from catpose.cli import main
+    from catpose.models import average_checkpoints
+
+    cfg = _cfg()
+    torch.manual_seed(0)
+    a, b = build_model(cfg.model), build_model(cfg.model)
+    seeded = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, seed=3))  # training may differ
+    pa, pb = save_checkpoint(tmp_path / "a.pt", a, cfg), save_checkpoint(tmp_path / "b.pt", b, seeded)
+    assert main(["average", str(pa), str(pb), "--out", str(tmp_path / "soup.pt")]) == 0
+    soup, cfg2, extra = load_checkpoint(tmp_path / "soup.pt")
+    assert cfg2 == cfg and extra["averaged_from"] == [str(pa), str(pb)]
+    sa, sb, ss = a.state_dict(), b.state_dict(), soup.state_dict()
+    for k, v in ss.items():
+        want = (sa[k].double() + sb[k].double()) / 2 if v.is_floating_point() else sa[k]
+        assert torch.allclose(v.double(), want.double(), atol=1e-7), k
+    other = _cfg(head_conv=16)
+    pc = save_checkpoint(tmp_path / "c.pt", build_model(other.model), other)
+    with pytest.raises(CheckpointError, match="c.pt: config section 'model' differs"):
+        average_checkpoints([pa, pc], tmp_path / "x.pt")
+    with pytest.raises(CheckpointError, match="at least two"):
+        average_checkpoints([pa], tmp_path / "x.pt")
+    assert main(["average", str(pa), str(tmp_path / "nope.pt"), "--out", str(tmp_path / "x.pt")]) == 2
+    assert not (tmp_path / "x.pt").exists()

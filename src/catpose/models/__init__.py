@@ -4,6 +4,7 @@ from catpose.models.backbones import BACKBONES, Backbone, create_backbone
 from catpose.models.centerpose import CenterPoseNet, build_model
 from catpose.models.checkpoint import (
     CheckpointError,
+    average_checkpoints,
     load_checkpoint,
     read_checkpoint,
     save_checkpoint,
@@ -14,6 +15,7 @@ __all__ = [
     "Backbone",
     "CenterPoseNet",
     "CheckpointError",
+    "average_checkpoints",
     "build_model",
     "create_backbone",
     "load_checkpoint",

@@ -55,6 +55,12 @@ def save_checkpoint(path: str | Path, model: torch.nn.Module, cfg: ExperimentCon
         "categories": list(cfg.model.categories),
         **state,
     }
+    _atomic_save(payload, path)
+    return path
+
+
+def _atomic_save(payload: dict, path: Path) -> None:
+    """``torch.save`` to a temporary file beside ``path``, fsync, rename over ``path``."""
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "wb") as f:
@@ -67,7 +73,60 @@ def save_checkpoint(path: str | Path, model: torch.nn.Module, cfg: ExperimentCon
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
-    return path
+
+
+#: Config sections that fix a network's layout and decoding: averaged checkpoints must agree on them
+#: (the rest — name, data, priors, train, seed ... — is how each run was trained and may differ).
+LAYOUT_SECTIONS = ("model", "tracknet", "decode")
+
+
+def average_checkpoints(paths: list[str | Path], out: str | Path) -> Path:
+    """Write the uniform average of the weights of several checkpoints of one network layout
+    (a "model soup": e.g. fine-tunes of one warm start with different seeds or augmentations).
+
+    Floating-point tensors are averaged (in float64, stored in the first checkpoint's dtype);
+    integer ones (BatchNorm step counts) are the first checkpoint's. The result has the first
+    checkpoint's config and ``kind``, plus ``averaged_from`` (the input paths).
+
+    Raises:
+        CheckpointError: fewer than two inputs, an unreadable one, or inputs whose layout
+            sections (:data:`LAYOUT_SECTIONS`), kind or tensor names / shapes differ (the message
+            names the file and the first difference).
+    """
+    if len(paths) < 2:
+        raise CheckpointError(f"average: expected at least two checkpoints, got {len(paths)}")
+    datas = [read_checkpoint(p) for p in paths]
+    first, p0 = datas[0], Path(paths[0])
+    for p, d in zip(paths[1:], datas[1:], strict=True):
+        for key in LAYOUT_SECTIONS:
+            if first["config"].get(key) != d["config"].get(key):
+                raise CheckpointError(f"{p}: config section {key!r} differs from {p0}'s (another network layout)")
+        if first.get("kind") != d.get("kind"):
+            raise CheckpointError(f"{p}: kind {d.get('kind')!r} differs from {p0}'s {first.get('kind')!r}")
+        a, b = first["model"], d["model"]
+        if a.keys() != b.keys():
+            name = sorted(set(a) ^ set(b))[0]
+            raise CheckpointError(f"{p}: tensor {name!r} is in only one of {p0} and {p}")
+        for name, t in a.items():
+            if tuple(t.shape) != tuple(b[name].shape):
+                raise CheckpointError(
+                    f"{p}: tensor {name!r} has shape {tuple(b[name].shape)}, {tuple(t.shape)} in {p0}"
+                )
+    soup = {}
+    for name, t in first["model"].items():
+        if t.is_floating_point():
+            mean = torch.stack([d["model"][name].double() for d in datas]).mean(0)
+            soup[name] = mean.to(t.dtype)
+        else:
+            soup[name] = t
+    payload = {"format": FORMAT, "config": first["config"], "model": soup,
+               "categories": first.get("categories", []), "averaged_from": [str(p) for p in paths]}
+    if "kind" in first:
+        payload["kind"] = first["kind"]
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    _atomic_save(payload, out)
+    return out
 
 
 def read_checkpoint(path: str | Path, map_location: str | torch.device = "cpu") -> dict:
