@@ -181,3 +181,49 @@ def test_accepts_numpy_keypoints():
     kp = np.zeros((1, 1, 9, 2))
     kp[..., 0] = 1.5
     assert keypoint_heatmaps(kp, None, (3, 3), CueConfig()).shape == (1, 9, 3, 3)
+
+
+def _fields_reference(kp: np.ndarray, valid: np.ndarray, h: int, w: int, half: np.ndarray) -> np.ndarray:
+    """The docstring's definition, pixel by pixel over the whole image (float64 numpy)."""
+    out = np.zeros((kp.shape[0], 8, 2, h, w))
+    ys, xs = np.mgrid[0:h, 0:w] + 0.5
+    for bi in range(kp.shape[0]):
+        for k in range(8):
+            acc, cnt = np.zeros((2, h, w)), np.zeros((h, w))
+            for ni in range(kp.shape[1]):
+                c0, ck = kp[bi, ni, 0], kp[bi, ni, k + 1]
+                length = np.linalg.norm(c0 - ck)
+                if not valid[bi, ni] or length < 1e-6:
+                    continue
+                e = (c0 - ck) / length
+                dx, dy = xs - ck[0], ys - ck[1]
+                along, across = dx * e[0] + dy * e[1], np.abs(dx * e[1] - dy * e[0])
+                on = (along >= 0) & (along <= length) & (across <= half[bi, ni])
+                acc += on * e[:, None, None]
+                cnt += on
+            out[bi, k] = acc / np.maximum(cnt, 1)
+    return out.reshape(kp.shape[0], 16, h, w)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_affinity_fields_equal_the_full_image_definition(seed):
+    """The fields are computed on the crop that holds every band; the result must equal the
+    definition evaluated on every pixel, for objects inside, across and outside the image."""
+    rng = np.random.default_rng(seed)
+    h, w, b, n = 24, 32, 1 + seed % 2, 3
+    kp = rng.uniform(-10, 40, (b, n, 9, 2)).astype(np.float32)
+    kp[0] = rng.uniform(8, 20, (n, 9, 2))           # batch item 0: small objects well inside,
+    kp[0, :, :, 1] -= 2                              # so the crop is a part of the image
+    valid = rng.random((b, n)) < 0.8
+    valid[0, 0] = True
+    cfg = CueConfig()
+    got = affinity_fields(torch.from_numpy(kp), torch.from_numpy(valid), (h, w), cfg).numpy()
+    from catpose.tracking.cues import projected_size
+
+    _, _, s = projected_size(torch.from_numpy(kp))
+    half = np.maximum(cfg.field_halfwidth_rel * s.numpy(), cfg.field_halfwidth_px)
+    want = _fields_reference(kp.astype(np.float64), valid, h, w, half.astype(np.float32).astype(np.float64))
+    np.testing.assert_allclose(got, want, atol=1e-5)
+    far = np.full((1, 1, 9, 2), -500.0, np.float32)
+    far[0, 0, 1:] += rng.uniform(0, 5, (8, 2))       # entirely outside the image: nothing written
+    assert not affinity_fields(torch.from_numpy(far), None, (h, w), cfg).any()

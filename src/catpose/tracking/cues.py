@@ -261,7 +261,20 @@ def affinity_fields(
     length = vec.norm(dim=-1)  # (B, N, 8)
     ok = (length > 1e-6) & valid[..., None]
     e = vec / length.clamp_min(1e-6)[..., None]
+    out = kp.new_zeros(b, NUM_CORNERS, 2, h, w)
+    # Only pixels within a band's reach can be written: compute on the crop that holds every
+    # drawn segment widened by its half-width (same values, a fraction of the full-size work).
+    if not bool(ok.any()):
+        return out.reshape(b, 2 * NUM_CORNERS, h, w)
+    reach = half.reshape(b, n, 1, 1).expand(b, n, 1, 2)
+    pts = torch.cat([centre - reach, centre + reach, corners - reach, corners + reach], dim=2)[ok.any(-1)]
+    lo, hi = pts.reshape(-1, 2).amin(0), pts.reshape(-1, 2).amax(0)
+    x0, y0 = (max(0, min(int(math.floor(float(v) - 1.0)), lim)) for v, lim in zip(lo, (w, h), strict=True))
+    x1, y1 = (max(0, min(int(math.ceil(float(v) + 1.0)), lim)) for v, lim in zip(hi, (w, h), strict=True))
+    if x1 <= x0 or y1 <= y0:
+        return out.reshape(b, 2 * NUM_CORNERS, h, w)
     xs, ys = _grid(h, w, kp.device)
+    xs, ys = xs[..., x0:x1], ys[..., y0:y1, :]
     dx = xs - corners[..., 0].reshape(b, n, NUM_CORNERS, 1, 1)
     dy = ys - corners[..., 1].reshape(b, n, NUM_CORNERS, 1, 1)
     ex = e[..., 0].reshape(b, n, NUM_CORNERS, 1, 1)
@@ -276,10 +289,11 @@ def affinity_fields(
     if n == 1:  # no overlaps to average
         u, v = onf[:, 0] * ex[:, 0], onf[:, 0] * ey[:, 0]
     else:
-        count = onf.sum(dim=1).clamp_min(1.0)  # (B, 8, H, W)
+        count = onf.sum(dim=1).clamp_min(1.0)  # (B, 8, h', w') on the crop
         u = (onf * ex).sum(dim=1) / count
         v = (onf * ey).sum(dim=1) / count
-    return torch.stack([u, v], dim=2).reshape(b, 2 * NUM_CORNERS, h, w)
+    out[..., y0:y1, x0:x1] = torch.stack([u, v], dim=2)
+    return out.reshape(b, 2 * NUM_CORNERS, h, w)
 
 
 def box_centers(keypoints: torch.Tensor) -> torch.Tensor:
