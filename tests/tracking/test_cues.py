@@ -207,7 +207,7 @@ def _fields_reference(kp: np.ndarray, valid: np.ndarray, h: int, w: int, half: n
 
 @pytest.mark.parametrize("seed", range(6))
 def test_affinity_fields_equal_the_full_image_definition(seed):
-    """The fields are computed on the crop that holds every band; the result must equal the
+    """The fields are computed on a crop around each object; the result must equal the
     definition evaluated on every pixel, for objects inside, across and outside the image."""
     rng = np.random.default_rng(seed)
     h, w, b, n = 24, 32, 1 + seed % 2, 3

@@ -261,38 +261,32 @@ def affinity_fields(
     length = vec.norm(dim=-1)  # (B, N, 8)
     ok = (length > 1e-6) & valid[..., None]
     e = vec / length.clamp_min(1e-6)[..., None]
-    out = kp.new_zeros(b, NUM_CORNERS, 2, h, w)
-    # Only pixels within a band's reach can be written: compute on the crop that holds every
-    # drawn segment widened by its half-width (same values, a fraction of the full-size work).
-    if not bool(ok.any()):
-        return out.reshape(b, 2 * NUM_CORNERS, h, w)
-    reach = half.reshape(b, n, 1, 1).expand(b, n, 1, 2)
-    pts = torch.cat([centre - reach, centre + reach, corners - reach, corners + reach], dim=2)[ok.any(-1)]
-    lo, hi = pts.reshape(-1, 2).amin(0), pts.reshape(-1, 2).amax(0)
-    x0, y0 = (max(0, min(int(math.floor(float(v) - 1.0)), lim)) for v, lim in zip(lo, (w, h), strict=True))
-    x1, y1 = (max(0, min(int(math.ceil(float(v) + 1.0)), lim)) for v, lim in zip(hi, (w, h), strict=True))
-    if x1 <= x0 or y1 <= y0:
-        return out.reshape(b, 2 * NUM_CORNERS, h, w)
-    xs, ys = _grid(h, w, kp.device)
-    xs, ys = xs[..., x0:x1], ys[..., y0:y1, :]
-    dx = xs - corners[..., 0].reshape(b, n, NUM_CORNERS, 1, 1)
-    dy = ys - corners[..., 1].reshape(b, n, NUM_CORNERS, 1, 1)
-    ex = e[..., 0].reshape(b, n, NUM_CORNERS, 1, 1)
-    ey = e[..., 1].reshape(b, n, NUM_CORNERS, 1, 1)
-    # a corner that writes nothing gets an empty band (half-width -1); the band test is on the
-    # small row / column terms, so each full-size (B, N, 8, H, W) operation is one broadcast
+    acc = kp.new_zeros(b, NUM_CORNERS, 2, h, w)
+    cnt = kp.new_zeros(b, NUM_CORNERS, h, w)
+    # Each object writes only near its segments: compute it on the crop of its 9 keypoints
+    # widened by its half-width (same values as the full image, a fraction of the work).
     half = torch.where(ok.reshape(b, n, NUM_CORNERS, 1, 1), half, torch.full_like(half, -1.0))
-    along = dx * ex + dy * ey
-    across = (dx * ey - dy * ex).abs_()
-    on = (along >= 0) & (along <= length.reshape(b, n, NUM_CORNERS, 1, 1)) & (across <= half)
-    onf = on.float()
-    if n == 1:  # no overlaps to average
-        u, v = onf[:, 0] * ex[:, 0], onf[:, 0] * ey[:, 0]
-    else:
-        count = onf.sum(dim=1).clamp_min(1.0)  # (B, 8, h', w') on the crop
-        u = (onf * ex).sum(dim=1) / count
-        v = (onf * ey).sum(dim=1) / count
-    out[..., y0:y1, x0:x1] = torch.stack([u, v], dim=2)
+    xs, ys = _grid(h, w, kp.device)
+    reach = half.amax(dim=2).reshape(b, n, 1)
+    lo = (kp.amin(dim=2) - reach).floor() - 1.0
+    hi = (kp.amax(dim=2) + reach).ceil() + 1.0
+    lim = torch.tensor([w, h], dtype=kp.dtype, device=kp.device)
+    lo = torch.minimum(lo.clamp_min(0.0), lim).long().tolist()
+    hi = torch.minimum(hi.clamp_min(0.0), lim).long().tolist()
+    for bi, ni in ok.any(dim=-1).nonzero().tolist():
+        (x0, y0), (x1, y1) = lo[bi][ni], hi[bi][ni]
+        if x1 <= x0 or y1 <= y0:
+            continue
+        ck, ek = corners[bi, ni].reshape(NUM_CORNERS, 2, 1, 1), e[bi, ni].reshape(NUM_CORNERS, 2, 1, 1)
+        dx = xs[0, 0, :, :, x0:x1] - ck[:, 0]  # (8, 1, w')
+        dy = ys[0, 0, :, y0:y1, :] - ck[:, 1]  # (8, h', 1)
+        along = dx * ek[:, 0] + dy * ek[:, 1]
+        across = (dx * ek[:, 1] - dy * ek[:, 0]).abs_()
+        on = ((along >= 0) & (along <= length[bi, ni].reshape(NUM_CORNERS, 1, 1))
+              & (across <= half[bi, ni].reshape(NUM_CORNERS, 1, 1))).float()
+        acc[bi, :, :, y0:y1, x0:x1] += on[:, None] * ek
+        cnt[bi, :, y0:y1, x0:x1] += on
+    out = acc / cnt.clamp_min(1.0)[:, :, None]
     return out.reshape(b, 2 * NUM_CORNERS, h, w)
 
 
