@@ -1,4 +1,4 @@
-name: ls_nine_lite0
+name: nine_lite0_warm
 data:
   train:
   - data/synth9r/train
@@ -13,6 +13,8 @@ data:
   shift: 0.08
   color_jitter: 0.3
   pca_lighting: 0.1
+  blur: 0.0
+  noise: 0.0
   workers: 1
   val_max_frames: 270
 model:
@@ -60,15 +62,15 @@ train:
   batch_size: 16
   epochs: 1000
   max_steps: 0
-  time_budget_min: 120.0
+  time_budget_min: 90.0
   optimizer: adamw
-  lr: 0.0015
+  lr: 0.001
   weight_decay: 0.0001
   schedule: cosine
   lr_steps:
   - 90
   - 120
-  warmup_steps: 200
+  warmup_steps: 100
   grad_clip: 100.0
   amp: true
   channels_last: true
@@ -78,10 +80,9 @@ train:
   checkpoint_every_min: 5.0
   save_half: false
   snapshot_min:
-  - 15.0
   - 30.0
   - 60.0
-  - 120.0
+  - 90.0
   log_every: 20
   tensorboard: true
   loss_weights:
@@ -92,6 +93,7 @@ train:
     hp_offset: 1.0
     hps: 1.0
     scale: 1.0
+  init_from: cpu_nine_lite0
 eval:
   every_min: 30.0
   every_epochs: 0
@@ -114,3 +116,4 @@ decode:
   pnp_method: iterative
   dims_mode: predicted
   min_points: 4
+  cross_category_nms: false
