@@ -19,10 +19,12 @@ import sys
 from pathlib import Path
 
 
-def rows(path: str, sf: tuple[float, float] | None = None) -> tuple[dict, float, float]:
+def rows(path: str, sf: tuple[float, float] | None = None) -> tuple[dict, float, float, int]:
     """ΔAP and jitter ratio per cue mode of one results file, against its own single-frame
-    rows, or against ``sf`` = (AP, jitter) from another run on the same frames."""
-    modes = json.load(open(path))["modes"]
+    rows, or against ``sf`` = (AP, jitter) from another run on the same frames; and its frame
+    count."""
+    results = json.load(open(path))
+    modes = results["modes"]
     if sf is None:
         if "single_frame" not in modes:
             raise SystemExit(f"track_choose: {path} has no single-frame rows (the first folder needs them)")
@@ -32,17 +34,16 @@ def rows(path: str, sf: tuple[float, float] | None = None) -> tuple[dict, float,
     for m, v in modes.items():
         if m.startswith("cue"):
             out[m] = (v["ap_iou3d_0.5"]["mean"] - sf_ap, v["temporal"]["jitter_rot_deg"] / sf_jit)
-    return out, sf_ap, sf_jit
+    return out, sf_ap, sf_jit, results["frames"]
 
 
 def pooled(outs: list[str], split: str) -> tuple[dict, float, float]:
     merged, first = {}, None
     for out in outs:
-        r = rows(str(Path(out) / split / "results.json"), None if first is None else first[1:])
+        r = rows(str(Path(out) / split / "results.json"), None if first is None else first[1:3])
         if first is None:
             first = r
-        elif json.load(open(Path(out) / split / "results.json"))["frames"] != json.load(
-                open(Path(outs[0]) / split / "results.json"))["frames"]:
+        elif r[3] != first[3]:
             raise SystemExit(f"track_choose: {out}/{split} is not on the same frames as {outs[0]}/{split}")
         merged.update(r[0])
     return merged, first[1], first[2]
