@@ -79,3 +79,24 @@ def test_val_decode_overrides(tiny_ckpt, shard, tmp_path, capsys):
     assert main([*args, "--out", str(tmp_path / "c"), "--decode", "cross_category_nms"]) == 2
     assert "expected KEY=VALUE" in capsys.readouterr().err
     assert not (tmp_path / "b").exists() and not (tmp_path / "c").exists()
+
+
+def test_val_threads_option(tiny_ckpt, shard, tmp_path, capsys, monkeypatch):
+    """--threads sets PyTorch's and onnxruntime's thread counts; a negative count is refused."""
+    before = torch.get_num_threads()
+    monkeypatch.delenv("CATPOSE_ORT_THREADS", raising=False)
+    try:
+        rc = main(["val", "--weights", str(tiny_ckpt), "--data", str(shard), "--out",
+                   str(tmp_path / "a"), "--threads", "1", "--max-frames", "2"])
+        assert rc == 0 and torch.get_num_threads() == 1
+        import os
+
+        assert os.environ["CATPOSE_ORT_THREADS"] == "1"
+        capsys.readouterr()
+        rc = main(["val", "--weights", str(tiny_ckpt), "--data", str(shard), "--out",
+                   str(tmp_path / "b"), "--threads", "-2"])
+        assert rc == 2
+        assert "--threads: expected 0 (the default) or a positive number, got -2" in capsys.readouterr().err
+        assert not (tmp_path / "b" / "gt.jsonl").exists()
+    finally:
+        torch.set_num_threads(before)

@@ -1,4 +1,5 @@
-"""Checks of command-line arguments shared by several subcommands (``--device``, ``--out``).
+"""Checks of command-line arguments shared by several subcommands (``--device``, ``--out``,
+``--threads``).
 
 Each raises :class:`~catpose.cli.CatposeError` with one line naming the option, the value and
 what was expected, before any work is done.
@@ -122,3 +123,30 @@ def add_config_arguments(p, example: str = "see configs/") -> None:
     p.add_argument("--print-config", action="store_true", help="print the resolved config and exit")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE", help="config overrides")
 
+
+
+def add_threads_argument(parser) -> None:
+    """``--threads N``: CPU threads of the inference backends (0 = the libraries' default)."""
+    parser.add_argument(
+        "--threads", type=int, default=0, metavar="N",
+        help="CPU threads for inference (PyTorch intra-op and onnxruntime); 0 = the libraries' "
+             "default (all cores) [0]",
+    )
+
+
+def apply_threads(threads: int) -> int:
+    """Apply ``--threads``: ``torch.set_num_threads`` and onnxruntime's intra-op threads.
+
+    onnxruntime sessions created afterwards read ``CATPOSE_ORT_THREADS``
+    (:class:`~catpose.inference.onnx.OnnxBackend`). 0 leaves both libraries alone.
+    """
+    import os
+
+    if threads < 0:
+        raise CatposeError(f"--threads: expected 0 (the default) or a positive number, got {threads}")
+    if threads > 0:
+        import torch
+
+        torch.set_num_threads(threads)
+        os.environ["CATPOSE_ORT_THREADS"] = str(threads)
+    return threads

@@ -32,7 +32,9 @@ import numpy as np
 
 from catpose.cli import CatposeError
 from catpose.cli._args import (
+    add_threads_argument,
     add_weights_argument,
+    apply_threads,
     check_count,
     check_device,
     check_in_file,
@@ -107,6 +109,7 @@ def register(subparsers) -> None:
                    help="network runtime: torch (default) or onnx (needed for .onnx weights; with a "
                         ".pt checkpoint it exports to a temporary ONNX file)")
     p.add_argument("--device", default="cpu", help="cpu, cuda or cuda:N (default cpu)")
+    add_threads_argument(p)
     p.add_argument("--strategy", default=None,
                    help="keypoint strategy: displacement, heatmap, disp_heatmap, distance, sampling "
                         "(default: the checkpoint's decode.strategy)")
@@ -311,6 +314,7 @@ def run(args: argparse.Namespace) -> int:
         raise FileNotFoundError(f"{args.source}: no such file or folder")
     out = check_out_dir(args.out)
     device = check_device(args.device, args.backend)
+    apply_threads(args.threads)
     given = {"hm_threshold": args.threshold, "strategy": args.strategy, "pnp_method": args.pnp,
              "dims_mode": "lifting" if args.lifting else None}
     changes = {k: v for k, v in given.items() if v is not None}  # over the checkpoint's decode section

@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from catpose.cli import CatposeError
-from catpose.cli._args import add_weights_argument
+from catpose.cli._args import add_threads_argument, add_weights_argument, apply_threads
 
 log = logging.getLogger(__name__)
 
@@ -68,6 +68,7 @@ def register(subparsers) -> None:
     p.add_argument("--backend", choices=("torch", "onnx"), default="torch",
                    help="network runtime: torch (default) or onnx (needed for .onnx weights)")
     p.add_argument("--device", default="cpu", help="cpu or cuda (default cpu)")
+    add_threads_argument(p)
     p.add_argument("--max-frames", type=int, default=0, help="per sequence: stop after this many frames (0 = all)")
     p.add_argument("--no-video", action="store_true", help="do not write tracks.mp4")
     p.add_argument("--fps", type=float, default=30.0, help="frame rate of tracks.mp4 (default 30)")
@@ -233,6 +234,7 @@ def run(args: argparse.Namespace) -> int:
     from catpose.tracking.tracker import Tracker, TrackerConfig
 
     intr = _check_args(args, source_kind(args.source))
+    apply_threads(args.threads)
     bag_writer = _bag_writer(args)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

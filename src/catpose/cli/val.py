@@ -22,7 +22,9 @@ from pathlib import Path
 
 from catpose.cli import CatposeError
 from catpose.cli._args import (
+    add_threads_argument,
     add_weights_argument,
+    apply_threads,
     check_count,
     check_device,
     check_in_file,
@@ -81,6 +83,7 @@ def run_val(args: argparse.Namespace) -> int:
     check_in_file(args.weights, "--weights")
     out = check_out_dir(args.out)
     device = check_device(args.device, args.backend)
+    apply_threads(args.threads)
     base = Predictor.from_checkpoint(args.weights, backend=args.backend, device=device)
     default = _with_overrides(base.decode_cfg, args.decode)  # the checkpoint config's decode section
     variants = _variants(args.strategy or default.strategy, args.dims)
@@ -178,5 +181,6 @@ def register(subparsers) -> None:
                    help="network runtime: torch (default) or onnx (needed for .onnx weights; with a "
                         ".pt checkpoint it exports to a temporary ONNX file)")
     p.add_argument("--device", default="cpu", help="cpu, cuda or cuda:N [cpu]")
+    add_threads_argument(p)
     p.add_argument("--skip-bad", action="store_true", help="skip unreadable records and continue")
     p.set_defaults(func=run_val)
