@@ -55,7 +55,25 @@ PRESETS = {
     "effb0-fpn-96x128": ({**CPU, "backbone": "efficientnet_b0", "neck": "fpn", "gru": False,
                           "input_size": [96, 128]}, 16),
 }
+
+#: The nine-category default's model (configs/cpu_nine_lite0.yaml) with what is frozen varied,
+#: Lite1 / Lite2 and the from-scratch ResNet-18 leg of the learning-speed table. ``pretrained``
+#: is off here only to skip loading: speed does not depend on the weights' values.
+NINE = {"categories": ["bike", "book", "bottle", "camera", "cereal_box", "chair", "cup", "mug",
+                       "laptop", "shoe"], "deform": False, "neck": "dla_up", "neck_channels": 64,
+        "head_conv": 64, "gru": False, "input_size": [160, 192], "max_stride": 16}
+LITE = {**NINE, "backbone": "efficientnet_lite0", "pretrained": False}
+PRESETS.update({
+    "lite0-nine-160x192 (nothing frozen)": ({**LITE}, 16),
+    "lite0-nine-160x192 frozen BN": ({**LITE, "frozen_bn": True}, 16),
+    "lite0-nine-160x192 frozen BN + to stride 4 (default)": ({**LITE, "frozen_bn": True, "freeze_at": 4}, 16),
+    "lite0-nine-160x192 frozen BN + to stride 8": ({**LITE, "frozen_bn": True, "freeze_at": 8}, 16),
+    "lite1-nine-160x192 frozen BN + to stride 4": ({**LITE, "backbone": "efficientnet_lite1", "frozen_bn": True, "freeze_at": 4}, 16),
+    "lite2-nine-160x192 frozen BN + to stride 4": ({**LITE, "backbone": "efficientnet_lite2", "frozen_bn": True, "freeze_at": 4}, 16),
+    "r18s16-nine-160x192 (from scratch, nothing frozen)": ({**NINE, "backbone": "resnet18"}, 16),
+})
 QUICK = ("r18-dla-gru-96x128", "r18-fpn-96x128", "mnv3l-fpn-96x128")
+
 
 
 def bench_config(cfg, batch: int, steps: int, warmup: int = 2, device: str = "cpu") -> dict:
@@ -108,6 +126,8 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="3 presets, 3 steps each")
     ap.add_argument("--config", action="append", default=[], help="benchmark these YAML configs instead")
     ap.add_argument("--preset", action="append", default=[], help=f"only these presets: {', '.join(PRESETS)}")
+    ap.add_argument("--nine", action="store_true",
+                    help="only the nine-category Lite presets (what freezing buys on the CPU)")
     ap.add_argument("--steps", type=int, default=0)
     ap.add_argument("--batch", type=int, default=0, help="override the batch size")
     ap.add_argument("--threads", type=int, default=2)
@@ -119,7 +139,8 @@ def main() -> None:
     for path in args.config:
         cfg = load_config(path)
         jobs.append((path, cfg, args.batch or cfg.train.batch_size))
-    names = args.preset or (list(QUICK) if args.quick else list(PRESETS) if not args.config else [])
+    nine = [n for n in PRESETS if "-nine-" in n]
+    names = args.preset or (nine if args.nine else list(QUICK) if args.quick else list(PRESETS) if not args.config else [])
     for name in names:
         over, batch = PRESETS[name]
         jobs.append((name, config_from_dict({"model": over}), args.batch or batch))
