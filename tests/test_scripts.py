@@ -63,6 +63,24 @@ def test_track_choose_takes_the_best_worst_case_gain_among_halved_jitter(tmp_pat
     assert r.returncode != 0 and "not on the same frames" in r.stderr
 
 
+def test_track_seeds_groups_networks_by_recipe_over_training_seeds(tmp_path):
+    """scripts/track_seeds.py: ΔAP per network against the first folder's single-frame rows; a
+    recipe is the name without ``_sN``; mean ± sd over its seeds; other frame counts refused."""
+    root = Path(__file__).resolve().parents[1]
+    _results(tmp_path / "r1/syn", 100, 0.5, 8.0, {"cue:rec": (0.6, 2.0), "cue_raw:rec": (0.9, 8.0)})
+    _results(tmp_path / "r2/syn", 100, 0.0, 1.0, {"cue:rec_s1": (0.7, 4.0), "cue:other_s1": (0.4, 2.0)})
+    r = subprocess.run([sys.executable, str(root / "scripts/track_seeds.py"), "--sets", "syn",
+                        str(tmp_path / "r1"), str(tmp_path / "r2")], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert "| rec_s1 | +0.200 | 0.50 |" in r.stdout  # r2's own single-frame rows are not used
+    assert "| rec | +0.150 ± 0.071 (n=2) |" in r.stdout
+    assert "| other | -0.100 (n=1) |" in r.stdout and "cue_raw" not in r.stdout
+    _results(tmp_path / "r3/syn", 99, 0.5, 8.0, {"cue:x": (0.9, 1.0)})
+    r = subprocess.run([sys.executable, str(root / "scripts/track_seeds.py"), "--sets", "syn",
+                        str(tmp_path / "r1"), str(tmp_path / "r3")], capture_output=True, text=True, timeout=60)
+    assert r.returncode != 0 and "on 99 frames" in r.stderr
+
+
 def test_pool_videos_links_every_shard_once_and_refuses_a_missing_folder(tmp_path):
     root = Path(__file__).resolve().parents[1]
     for k, names in enumerate((["a", "b"], ["a"])):
