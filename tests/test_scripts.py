@@ -81,6 +81,30 @@ def test_track_seeds_groups_networks_by_recipe_over_training_seeds(tmp_path):
     assert r.returncode != 0 and "on 99 frames" in r.stderr
 
 
+def test_pool_predictions_prefixes_sequence_ids_and_maps_file_names(tmp_path):
+    """scripts/pool_predictions.py: gt and modes concatenated, ids prefixed by the set's label
+    (two sets with the same sequence id stay apart); a missing file is refused by name."""
+    import json
+
+    root = Path(__file__).resolve().parents[1]
+    for label, stem in (("a", "cue_x"), ("b", "cue_y")):
+        (tmp_path / label).mkdir()
+        for name in ("gt", stem):
+            (tmp_path / label / f"{name}.jsonl").write_text(
+                json.dumps({"sequence_id": "cup/0", "frame_id": 0, "objects": []}) + "\n")
+    script = str(root / "scripts/pool_predictions.py")
+    r = subprocess.run([sys.executable, script, str(tmp_path / "out"), f"a={tmp_path / 'a'}",
+                        f"b={tmp_path / 'b'}", "--mode", "m=a:cue_x,b:cue_y"],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    for name in ("gt", "m"):
+        ids = [json.loads(line)["sequence_id"] for line in (tmp_path / "out" / f"{name}.jsonl").read_text().splitlines()]
+        assert ids == ["a:cup/0", "b:cup/0"]
+    r = subprocess.run([sys.executable, script, str(tmp_path / "out2"), f"a={tmp_path / 'a'}", "--mode", "cue_y"],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode != 0 and "cue_y.jsonl: no such file" in r.stderr
+
+
 def test_pool_videos_links_every_shard_once_and_refuses_a_missing_folder(tmp_path):
     root = Path(__file__).resolve().parents[1]
     for k, names in enumerate((["a", "b"], ["a"])):
