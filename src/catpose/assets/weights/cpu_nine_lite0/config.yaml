@@ -1,7 +1,8 @@
-name: nine_lite0_warm
+name: nine_lite0_s8
 data:
   train:
   - data/synth9r/train
+  - data/synth9r_b/train
   val:
   - data/synth9r/val
   max_objects: 10
@@ -62,9 +63,9 @@ train:
   batch_size: 16
   epochs: 1000
   max_steps: 0
-  time_budget_min: 90.0
+  time_budget_min: 120.0
   optimizer: adamw
-  lr: 0.001
+  lr: 0.0007
   weight_decay: 0.0001
   schedule: cosine
   lr_steps:
@@ -80,9 +81,9 @@ train:
   checkpoint_every_min: 5.0
   save_half: false
   snapshot_min:
-  - 30.0
   - 60.0
   - 90.0
+  - 120.0
   log_every: 20
   tensorboard: true
   loss_weights:
