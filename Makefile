@@ -10,7 +10,7 @@ $(BIN)/python:
 	$(PY) -m venv $(VENV) || python3 -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
 
-# constraints.txt: the exact versions the project was tested with (same libraries, same renders)
+# constraints.txt: the exact versions the project was tested with (the same libraries on a new machine)
 $(STAMP): $(BIN)/python pyproject.toml constraints.txt
 	$(BIN)/python -m pip install -q -c constraints.txt -e '.[dev]'
 	touch $(STAMP)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 
 import pytest
 import torch
@@ -89,8 +90,6 @@ def test_val_threads_option(tiny_ckpt, shard, tmp_path, capsys, monkeypatch):
         rc = main(["val", "--weights", str(tiny_ckpt), "--data", str(shard), "--out",
                    str(tmp_path / "a"), "--threads", "1", "--max-frames", "2"])
         assert rc == 0 and torch.get_num_threads() == 1
-        import os
-
         assert os.environ["CATPOSE_ORT_THREADS"] == "1"
         capsys.readouterr()
         rc = main(["val", "--weights", str(tiny_ckpt), "--data", str(shard), "--out",
