@@ -46,6 +46,12 @@ class DataConfig:
         symmetry_variants: rotated ground truths for symmetric categories (bottle, cup): N at
             360°/N about the object's y axis; 1 disables the min-over-variants loss.
         chair_symmetry: treat chairs as 4-fold symmetric (90° steps), as CenterPose does.
+        box_symmetry: treat books and cereal boxes as 2-fold symmetric (180° about y) in
+            training: the corner targets also come turned by 180° and the loss keeps the nearer.
+            For training images whose front and back look alike (the synthetic generator draws
+            a cereal box's printed front and back, and a book's cover and back, from the same
+            distribution), so the corner labels are not a function of the image; the cuboid,
+            and so its 3D IoU, is the same either way. Off for data with a visible front.
         flip: probability of a horizontal flip (corner pairs swapped).
         scale_min / scale_max: random zoom of the letterboxed crop (1 = fit the frame).
         shift: random crop-centre shift as a fraction of the frame size.
@@ -64,6 +70,7 @@ class DataConfig:
     max_objects: int = 10
     symmetry_variants: int = 12
     chair_symmetry: bool = False
+    box_symmetry: bool = False
     flip: float = 0.5
     scale_min: float = 0.6
     scale_max: float = 1.3

@@ -136,6 +136,33 @@ def test_chair_four_fold_option():
     assert num_variants(_cfg(categories=("chair",))) == 1
 
 
+@pytest.mark.parametrize("category", ["cereal_box", "book"])
+def test_box_two_fold_option(category):
+    assert num_variants(_cfg(categories=(category,), box_symmetry=True)) == 2
+    assert num_variants(_cfg(categories=(category,))) == 1
+    assert num_variants(_cfg(categories=("cup", category), box_symmetry=True)) == 12
+    frames = make_fixture_samples(1, 1, seed=0, size=(120, 160), categories=[category])
+    cfg = _cfg((category, "cup"), box_symmetry=True)
+    s = Augmenter(cfg.data, SIZE, train=False)(frames[0])
+    obj = s.objects[0]
+    t = build_targets(s, cfg)
+    assert t["sym"][0] == 1 and t["hps_v"].shape[0] == 12
+    w = SIZE[0] // 4
+    ci = np.array([t["ind"][0] % w, t["ind"][0] // w])
+    turned = Box(obj.rotation_cv @ rotation_y(np.pi), obj.translation_cv, obj.scale)
+    kp = s.camera.project(turned.keypoints[1:]) / 4
+    for v in (1, 3, 11):  # odd variants: turned by 180°, even ones: the annotation
+        np.testing.assert_allclose(ci + t["hps_v"][v, 0].reshape(8, 2), kp, atol=1e-4)
+    for v in (0, 2, 10):
+        np.testing.assert_allclose(t["hps_v"][v, 0], t["hps"][0], atol=1e-6)
+    assert not np.allclose(t["hps_v"][1, 0], t["hps"][0])
+    # the turned box is the same cuboid: its corners are a permutation of the annotation's
+    d = np.linalg.norm(turned.keypoints[1:, None] - obj.keypoints_3d_cv[None, 1:], axis=-1)
+    assert np.allclose(d.min(axis=1), 0, atol=1e-6)
+    off = build_targets(s, _cfg((category, "cup")))
+    assert off["sym"][0] == 0 and np.all(off["hps_v"] == off["hps_v"][:1])
+
+
 def _shift(sample, dx):
     objs = tuple(dataclasses.replace(o, keypoints_2d=o.keypoints_2d + [dx, 0]) for o in sample.objects)
     return dataclasses.replace(sample, objects=objs)

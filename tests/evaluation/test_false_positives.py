@@ -111,3 +111,43 @@ def test_eval_cli_reports_false_positives_and_rescore_keeps_them(helpers, tmp_pa
     again = capsys.readouterr().out
     assert "| FP / negative frame ↓ (score ≥ 0.45) | 0.6667 | 0.0000 | 0.0000 | 0.2222 |" in again
     assert again.splitlines()[2] == text.splitlines()[2]  # AP row unchanged
+
+
+@pytest.mark.parametrize("thr", [0.0, 0.35, 0.45, 0.85, 2.0])
+def test_above_score_equals_evaluating_the_kept_predictions(helpers, thr):
+    from dataclasses import replace
+
+    from catpose.evaluation import above_score, aggregate
+
+    gts, preds = _scene(helpers)
+    ev = ObjectronEvaluator(rescale="none")
+    full = evaluate_records(gts, preds, ev)
+    kept = [replace(f, objects=tuple(o for o in f.objects if o.score >= thr)) for f in preds]
+    direct = evaluate_records(gts, kept, ev)
+    frames, census = above_score(full.frames, full.census, thr)
+    via = aggregate(frames, full.specs, census=census, fp_threshold=thr)
+    for metric in ("iou3d", "error_2d", "azimuth"):
+        assert via.ap(metric) == pytest.approx(direct.ap(metric), nan_ok=True)
+    a, b = via.fp_rate("negative"), direct.fp_rate("negative")
+    assert {k: v for k, v in a.items() if v == v} == pytest.approx({k: v for k, v in b.items() if v == v})
+    assert via.fp_rate("positive") == pytest.approx(direct.fp_rate("positive"), nan_ok=True)
+
+
+def test_eval_cli_min_score_table(helpers, tmp_path, capsys):
+    gts, preds = _scene(helpers)
+    write_jsonl(tmp_path / "gt.jsonl", gts)
+    write_jsonl(tmp_path / "pred.jsonl", preds)
+    args = ["eval", "--gt", str(tmp_path / "gt.jsonl"), "--pred", str(tmp_path / "pred.jsonl"),
+            "--rescale", "none"]
+    assert main(args + ["--min-score", "0", "--min-score", "0.45"]) == 0
+    text = capsys.readouterr().out
+    assert "| min score | mean AP @ 0.5 3D IoU |" in text
+    rows = [r for r in text.splitlines() if r.startswith("| 0 |") or r.startswith("| 0.45 |")]
+    assert len(rows) == 2
+    assert rows[0].split("|")[4].strip() == "0.7333"  # every prediction: as without the flag
+    # cups 0.5 / shoes 0.3, 0.1 gone: cup 2/3, shoe 0/2; the laptop (only ever predicted, at 0.2)
+    # is no longer predicted at all, so it leaves the table, as in a run at that threshold
+    assert rows[1].split("|")[4].strip() == "0.3333"
+    assert "| FP / negative frame ↓ (score ≥ 0.45) |" in text  # the table is the last threshold's
+    assert main(args + ["--min-score", "nan"]) == 2
+    assert "--min-score: expected a finite number" in capsys.readouterr().err

@@ -73,6 +73,16 @@ def register(subparsers) -> None:
         "prediction in the file, i.e. the predictor's own threshold)",
     )
     p.add_argument(
+        "--min-score",
+        type=float,
+        action="append",
+        default=None,
+        metavar="SCORE",
+        help="score only the predictions with score >= SCORE, as if the predictor had run at "
+        "that detection threshold (no second evaluation: predictions keep their matches); "
+        "repeat it to compare thresholds in one table, e.g. on a validation split",
+    )
+    p.add_argument(
         "--out", type=Path, help="write metrics.md/.csv/.json, per_frame.jsonl, ap_curves.png here"
     )
     p.set_defaults(func=run)
@@ -129,12 +139,38 @@ def run(args: argparse.Namespace) -> int:
         raise CatposeError(
             "no frame has a ground-truth instance that counts (visibility > 0.1, centre inside the image)"
         )
+    if args.min_score:
+        result = _threshold_sweep(result, args)
     print(summary_text(result, args.ap))
     if out is not None:
         with staged_dir(out) as stage:  # all report files or none
             paths = write_report(result, stage, args.ap)
         print(f"wrote {', '.join(p.name for p in paths.values())} to {out}")
     return 0
+
+
+def _threshold_sweep(result, args: argparse.Namespace):
+    """Print mean AP and false positives at every ``--min-score``; return the result at the
+    last one (what the table and ``--out`` report)."""
+    import math
+
+    from catpose.evaluation import above_score, aggregate
+
+    print("| min score | mean AP @ 0.5 3D IoU | mean 2D error | FP / negative frame | FP / positive frame |")
+    print("|---:|---:|---:|---:|---:|")
+    for thr in args.min_score:
+        if not math.isfinite(thr):
+            raise CatposeError(f"--min-score: expected a finite number, got {thr}")
+        fp = thr if args.fp_threshold is None else max(thr, args.fp_threshold)
+        frames, census = above_score(result.frames, result.census, thr)
+        r = aggregate(frames, result.specs, args.symmetric, {**result.settings, "min_score": thr, "fp_threshold": fp},
+                      census, fp)
+        row = [r.ap("iou3d", args.ap)["mean"], r.mean("error_2d")["mean"],
+               r.fp_rate("negative")["mean"], r.fp_rate("positive")["mean"]]
+        print(f"| {thr:g} | " + " | ".join(f"{x:.4f}" for x in row) + " |")
+        last = r
+    print()
+    return last
 
 
 def _read(reader, path: Path, **kw):

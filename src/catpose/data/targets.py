@@ -27,7 +27,8 @@ Returned arrays (float32 unless noted; h, w = output map size, C = categories, K
 
 Symmetric objects (:func:`num_variants` V > 1): the corner-dependent targets are also given
 for V ground truths rotated about the object's own y axis by ``2π v / n`` (n = 12 for bottle /
-cup — ``data.symmetry_variants`` —, 4 for chairs with ``data.chair_symmetry``; variant ``v``
+cup — ``data.symmetry_variants`` —, 4 for chairs with ``data.chair_symmetry``, 2 for books and
+cereal boxes with ``data.box_symmetry``; variant ``v``
 uses angle ``2π (v mod n) / n``), with the variant as a new **leading** axis, the same ``v``
 applied to every symmetric object of the image (non-symmetric objects repeat variant 0)::
 
@@ -49,6 +50,9 @@ from catpose.geometry.box import Box
 from catpose.geometry.se3 import rotation_y
 from catpose.heads import HEADS, NUM_CORNERS
 from catpose.structures import SYMMETRIC_CATEGORIES, ObjectAnnotation, Sample, annotation_class
+
+#: Box-shaped categories made 2-fold symmetric about y by ``data.box_symmetry``.
+BOX_CATEGORIES = ("book", "cereal_box")
 
 
 def gaussian_radius(size: tuple[float, float], min_overlap: float = 0.7) -> float:
@@ -91,6 +95,8 @@ def object_symmetry(obj: ObjectAnnotation, cfg: ExperimentConfig) -> int:
         return cfg.data.symmetry_variants
     if obj.category == "chair" and cfg.data.chair_symmetry:
         return 4
+    if obj.category in BOX_CATEGORIES and cfg.data.box_symmetry:
+        return 2
     return 1
 
 
@@ -101,6 +107,8 @@ def num_variants(cfg: ExperimentConfig) -> int:
         v = max(v, cfg.data.symmetry_variants)
     if cfg.data.chair_symmetry and "chair" in cfg.model.categories:
         v = max(v, 4)
+    if cfg.data.box_symmetry and any(c in BOX_CATEGORIES for c in cfg.model.categories):
+        v = max(v, 2)
     return v
 
 

@@ -45,6 +45,7 @@ from catpose.evaluation.results import (
     FrameEvaluation,
     MetricSpec,
     PredictionErrors,
+    above_score,
     aggregate,
     default_metric_specs,
 )
@@ -66,6 +67,7 @@ __all__ = [
     "ObjectRecord",
     "ObjectronEvaluator",
     "PredictionErrors",
+    "above_score",
     "aggregate",
     "counted_instances",
     "default_metric_specs",

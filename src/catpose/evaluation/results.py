@@ -655,6 +655,41 @@ def _false_positives(
     return tuple(out)
 
 
+def above_score(
+    frames: Iterable[FrameEvaluation], census: Iterable[FrameCensus], min_score: float
+) -> tuple[tuple[FrameEvaluation, ...], tuple[FrameCensus, ...]]:
+    """The per-frame errors and census without the predictions scored below ``min_score``.
+
+    Each prediction keeps its errors against the instance it was matched to, and the ranked AP
+    matches in confidence order, so :func:`aggregate` of the result is exactly the evaluation
+    of the predictions with ``score >= min_score`` — a predictor run at that detection
+    threshold — without evaluating again (how a threshold is chosen on a validation split).
+
+    >>> f = FrameEvaluation("s", 0, "cup", 1, (PredictionErrors(0.9, 0, 0.7), PredictionErrors(0.2)))
+    >>> c = FrameCensus("s", 0, ("cup",), {"shoe": (0.4, 0.6)})
+    >>> fs, cs = above_score([f], [c], 0.5)
+    >>> len(fs[0].predictions), cs[0].negative_scores["shoe"]
+    (1, (0.6,))
+    """
+    if not math.isfinite(min_score):
+        raise ValueError(f"min_score: expected a finite number, got {min_score}")
+    fs = tuple(
+        replace(f, predictions=tuple(p for p in f.predictions if p.score >= min_score))
+        for f in frames
+    )
+    cs = tuple(
+        replace(
+            c,
+            negative_scores={
+                k: kept for k, v in c.negative_scores.items()
+                if (kept := tuple(x for x in v if x >= min_score))
+            },
+        )
+        for c in census
+    )
+    return fs, cs
+
+
 def aggregate(
     frames: Iterable[FrameEvaluation],
     specs: Mapping[str, MetricSpec] | None = None,
