@@ -1,13 +1,15 @@
-name: nine_lite0_s8
+name: nine_s9_box
 data:
   train:
   - data/synth9r/train
   - data/synth9r_b/train
+  - data/synth9r_c/train
   val:
   - data/synth9r/val
   max_objects: 10
   symmetry_variants: 12
   chair_symmetry: false
+  box_symmetry: true
   flip: 0.5
   scale_min: 0.8
   scale_max: 1.2
@@ -62,7 +64,7 @@ model:
 train:
   batch_size: 16
   epochs: 1000
-  max_steps: 0
+  max_steps: 4000
   time_budget_min: 120.0
   optimizer: adamw
   lr: 0.0007
@@ -83,7 +85,6 @@ train:
   snapshot_min:
   - 60.0
   - 90.0
-  - 120.0
   log_every: 20
   tensorboard: true
   loss_weights:
