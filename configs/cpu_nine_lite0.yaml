@@ -13,7 +13,6 @@ data:
   train: [data/synth9r/train]
   val: [data/synth9r/val]
   symmetry_variants: 12
-  box_symmetry: true   # books / cereal boxes 2-fold in training (docs/training.md; session 9)
   flip: 0.5
   scale_min: 0.8
   scale_max: 1.2

@@ -11,7 +11,6 @@ data:
   train: [data/synth_gpu9/train]
   val: [data/synth_gpu9/val]
   symmetry_variants: 12
-  box_symmetry: true   # books / cereal boxes 2-fold in training (docs/training.md; session 9)
   flip: 0.5
   scale_min: 0.7
   scale_max: 1.3

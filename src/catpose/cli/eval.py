@@ -156,11 +156,12 @@ def _threshold_sweep(result, args: argparse.Namespace):
 
     from catpose.evaluation import above_score, aggregate
 
+    bad = [t for t in args.min_score if not math.isfinite(t)]
+    if bad:
+        raise CatposeError(f"--min-score: expected a finite number, got {bad[0]}")
     print("| min score | mean AP @ 0.5 3D IoU | mean 2D error | FP / negative frame | FP / positive frame |")
     print("|---:|---:|---:|---:|---:|")
     for thr in args.min_score:
-        if not math.isfinite(thr):
-            raise CatposeError(f"--min-score: expected a finite number, got {thr}")
         fp = thr if args.fp_threshold is None else max(thr, args.fp_threshold)
         frames, census = above_score(result.frames, result.census, thr)
         r = aggregate(frames, result.specs, args.symmetric, {**result.settings, "min_score": thr, "fp_threshold": fp},

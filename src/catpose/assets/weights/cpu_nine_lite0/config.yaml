@@ -1,4 +1,4 @@
-name: nine_s9_box
+name: nine_s9_plain
 data:
   train:
   - data/synth9r/train
@@ -9,7 +9,7 @@ data:
   max_objects: 10
   symmetry_variants: 12
   chair_symmetry: false
-  box_symmetry: true
+  box_symmetry: false
   flip: 0.5
   scale_min: 0.8
   scale_max: 1.2

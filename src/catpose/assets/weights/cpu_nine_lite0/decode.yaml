@@ -10,9 +10,9 @@
 # -0.001 AP.
 cross_category_nms: true
 # hm_threshold (stage 4, session 9): the lowest of 0.30/0.33/0.35/0.38/0.40/0.45 whose false
-# positives per negative frame on data/synth9r/val are <= 0.05 (rule written down before the
-# sweep; catpose eval --rescore <val run>/disp_heatmap/per_frame.jsonl --min-score 0.3 ...):
-#   0.30: mean AP@0.5 0.1582, FP / negative frame 0.0566
-#   0.33: mean AP@0.5 0.1572, FP / negative frame 0.0444
-#   0.35: mean AP@0.5 0.1551, FP / negative frame 0.0370
-hm_threshold: 0.33
+# positives per negative frame on data/synth9r/val are <= 0.05 (catpose eval --rescore
+# <val run>/disp_heatmap/per_frame.jsonl --min-score 0.3 --min-score 0.33 ...):
+#   0.30: mean AP@0.5 0.1637, FP / negative frame 0.0640
+#   0.33: mean AP@0.5 0.1630, FP / negative frame 0.0504
+#   0.35: mean AP@0.5 0.1616, FP / negative frame 0.0434
+hm_threshold: 0.35
