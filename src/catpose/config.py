@@ -52,6 +52,11 @@ class DataConfig:
             a cereal box's printed front and back, and a book's cover and back, from the same
             distribution), so the corner labels are not a function of the image; the cuboid,
             and so its 3D IoU, is the same either way. Off for data with a visible front.
+        independent_variants: give each symmetry group (bottles/cups, chairs, boxes) its own
+            variant axis (V = the product of their folds, e.g. 12 × 2 = 24) instead of one
+            shared index (V = the largest fold; a cup and a cereal box of one image then turn
+            together: the cup's best turn fixes the box's). The loss still picks one variant
+            per image, now from every combination.
         flip: probability of a horizontal flip (corner pairs swapped).
         scale_min / scale_max: random zoom of the letterboxed crop (1 = fit the frame).
         shift: random crop-centre shift as a fraction of the frame size.
@@ -71,6 +76,7 @@ class DataConfig:
     symmetry_variants: int = 12
     chair_symmetry: bool = False
     box_symmetry: bool = False
+    independent_variants: bool = False
     flip: float = 0.5
     scale_min: float = 0.6
     scale_max: float = 1.3

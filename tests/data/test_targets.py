@@ -11,7 +11,13 @@ import pytest
 
 from catpose.config import config_from_dict
 from catpose.data.fixtures import make_fixture_samples
-from catpose.data.targets import build_targets, draw_gaussian, gaussian_radius, num_variants
+from catpose.data.targets import (
+    build_targets,
+    draw_gaussian,
+    gaussian_radius,
+    num_variants,
+    variant_turn,
+)
 from catpose.data.transforms import Augmenter
 from catpose.geometry.box import Box
 from catpose.geometry.se3 import rotation_y
@@ -209,3 +215,44 @@ def test_half_precision_variant_heatmaps_keep_only_exact_peaks():
     a = np.array([1.0, 0.99999, 0.5, 0.0], np.float32)
     h = to_half_keep_peaks(a)
     assert h.dtype == np.float16 and (h == 1).tolist() == [True, False, False, False]
+
+
+def test_independent_variants_cover_every_combination():
+    cfg = _cfg(("cup", "cereal_box"), box_symmetry=True, independent_variants=True)
+    assert num_variants(cfg) == 24
+    assert num_variants(_cfg(("cup", "cereal_box"), box_symmetry=True)) == 12
+    assert num_variants(_cfg(("cereal_box",), box_symmetry=True, independent_variants=True)) == 2
+    both = _cfg(("cup", "chair", "book"), chair_symmetry=True, box_symmetry=True,
+                independent_variants=True)
+    assert num_variants(both) == 96
+    frames = make_fixture_samples(1, 1, seed=0, size=(120, 160), categories=["cup"])
+    cup = frames[0].objects[0]
+    box = dataclasses.replace(cup, category="cereal_box", symmetric=False)
+    turns = {(round(variant_turn(cup, v, cfg), 9), round(variant_turn(box, v, cfg), 9))
+             for v in range(24)}
+    assert len(turns) == 24  # every (cup turn, box turn) pair exactly once
+    assert (0.0, 0.0) in turns and variant_turn(cup, 0, cfg) == variant_turn(box, 0, cfg) == 0
+    coupled = _cfg(("cup", "cereal_box"), box_symmetry=True)
+    pairs = {(round(variant_turn(cup, v, coupled), 9), round(variant_turn(box, v, coupled), 9))
+             for v in range(12)}
+    assert len(pairs) == 12  # the shared index: the box's turn follows the cup's
+    # three-group digits: chair is the second digit (stride 12), book the third (stride 48)
+    chair = dataclasses.replace(cup, category="chair", symmetric=False)
+    book = dataclasses.replace(cup, category="book", symmetric=False)
+    assert variant_turn(chair, 12, both) == pytest.approx(np.pi / 2)
+    assert variant_turn(chair, 11, both) == 0 and variant_turn(book, 47, both) == 0
+    assert variant_turn(book, 48, both) == pytest.approx(np.pi)
+    assert variant_turn(cup, 13, both) == pytest.approx(np.pi / 6)
+
+
+def test_independent_variant_targets():
+    """A box in a 24-variant layout: its targets are turned by 180° exactly in v ≥ 12."""
+    frames = make_fixture_samples(1, 1, seed=0, size=(120, 160), categories=["cereal_box"])
+    cfg = _cfg(("cereal_box", "cup"), box_symmetry=True, independent_variants=True)
+    s = Augmenter(cfg.data, SIZE, train=False)(frames[0])
+    t = build_targets(s, cfg)
+    assert t["sym"][0] == 1 and t["hps_v"].shape[0] == 24
+    for v in range(12):
+        np.testing.assert_allclose(t["hps_v"][v, 0], t["hps"][0], atol=1e-6)
+        assert not np.allclose(t["hps_v"][12 + v, 0], t["hps"][0])
+        np.testing.assert_allclose(t["hps_v"][12 + v, 0], t["hps_v"][12, 0], atol=1e-6)

@@ -30,7 +30,10 @@ for V ground truths rotated about the object's own y axis by ``2π v / n`` (n = 
 cup — ``data.symmetry_variants`` —, 4 for chairs with ``data.chair_symmetry``, 2 for books and
 cereal boxes with ``data.box_symmetry``; variant ``v``
 uses angle ``2π (v mod n) / n``), with the variant as a new **leading** axis, the same ``v``
-applied to every symmetric object of the image (non-symmetric objects repeat variant 0)::
+applied to every symmetric object of the image (non-symmetric objects repeat variant 0). With
+``data.independent_variants`` V is the product of the active groups' folds and each group turns
+by its own digit of ``v`` (:func:`variant_turn`), so objects of different groups in one image
+are not tied to one turn::
 
     hps_v (V, K, 16)  hps_mask_v (V, K, 16)  hp_ind_v (V, K, 8) int64
     hp_offset_v (V, K, 8, 2)  hp_mask_v (V, K, 8)  hm_hp_v (V, 8, h, w) float16 (exact peaks 1)
@@ -87,29 +90,78 @@ def draw_gaussian(heatmap: np.ndarray, center: tuple[int, int], radius: int) -> 
     np.maximum(patch, g[r - top : r + bottom, r - left : r + right], out=patch)
 
 
+def _object_group(obj: ObjectAnnotation, cfg: ExperimentConfig) -> str | None:
+    """The symmetry group of ``obj`` used for training ("round", "chair", "box"; None = none)."""
+    if obj.mug:
+        return None
+    if obj.symmetric or obj.category in SYMMETRIC_CATEGORIES:
+        return "round"
+    if obj.category == "chair" and cfg.data.chair_symmetry:
+        return "chair"
+    if obj.category in BOX_CATEGORIES and cfg.data.box_symmetry:
+        return "box"
+    return None
+
+
+def symmetry_groups(cfg: ExperimentConfig) -> dict[str, int]:
+    """The active symmetry groups of the experiment, in variant-axis order: name → n-fold.
+
+    "round" (bottles, cups: ``data.symmetry_variants``), "chair" (4, ``data.chair_symmetry``),
+    "box" (books, cereal boxes: 2, ``data.box_symmetry``); a group is active when the option is
+    on, n > 1 and one of its categories is trained.
+    """
+    cats = cfg.model.categories
+    groups: dict[str, int] = {}
+    if cfg.data.symmetry_variants > 1 and any(c in SYMMETRIC_CATEGORIES for c in cats):
+        groups["round"] = cfg.data.symmetry_variants
+    if cfg.data.chair_symmetry and "chair" in cats:
+        groups["chair"] = 4
+    if cfg.data.box_symmetry and any(c in BOX_CATEGORIES for c in cats):
+        groups["box"] = 2
+    return groups
+
+
 def object_symmetry(obj: ObjectAnnotation, cfg: ExperimentConfig) -> int:
     """n-fold symmetry about y used for training (1 = none)."""
-    if obj.mug:
-        return 1
-    if obj.symmetric or obj.category in SYMMETRIC_CATEGORIES:
+    group = _object_group(obj, cfg)
+    if group == "round":
         return cfg.data.symmetry_variants
-    if obj.category == "chair" and cfg.data.chair_symmetry:
-        return 4
-    if obj.category in BOX_CATEGORIES and cfg.data.box_symmetry:
-        return 2
-    return 1
+    return {"chair": 4, "box": 2}.get(group, 1) if group else 1
 
 
 def num_variants(cfg: ExperimentConfig) -> int:
-    """V, the number of ground-truth variants per image for this experiment."""
-    v = 1
-    if any(c in SYMMETRIC_CATEGORIES for c in cfg.model.categories):
-        v = max(v, cfg.data.symmetry_variants)
-    if cfg.data.chair_symmetry and "chair" in cfg.model.categories:
-        v = max(v, 4)
-    if cfg.data.box_symmetry and any(c in BOX_CATEGORIES for c in cfg.model.categories):
-        v = max(v, 2)
-    return v
+    """V, the number of ground-truth variants per image for this experiment: the largest fold
+    of the active groups (coupled layout) or their product (``data.independent_variants``)."""
+    folds = list(symmetry_groups(cfg).values())
+    if not folds:
+        return 1
+    return math.prod(folds) if cfg.data.independent_variants else max(folds)
+
+
+def variant_turn(obj: ObjectAnnotation, v: int, cfg: ExperimentConfig) -> float:
+    """The angle (rad, about the object's own y) of ``obj`` in variant ``v`` of its image.
+
+    Coupled layout: ``2π (v mod n) / n`` for every symmetric object (so a cup and a cereal box
+    of one image share the index). Independent layout (``data.independent_variants``): ``v`` is
+    a mixed-radix number with one digit per active group (:func:`symmetry_groups` order, first
+    group fastest), and the object turns by its own group's digit — every combination of turns
+    of the image's objects of different groups is one of the V variants.
+    """
+    group = _object_group(obj, cfg)
+    groups = symmetry_groups(cfg)
+    if group is None or group not in groups:
+        return 0.0
+    n = groups[group]
+    if cfg.data.independent_variants:
+        stride = 1
+        for name, fold in groups.items():
+            if name == group:
+                break
+            stride *= fold
+        digit = (v // stride) % n
+    else:
+        digit = v % n
+    return 2 * math.pi * digit / n
 
 
 def _corners_px(obj: ObjectAnnotation, sample: Sample, angle: float, stride: int) -> np.ndarray | None:
@@ -193,10 +245,9 @@ def build_targets(sample: Sample, cfg: ExperimentConfig) -> dict[str, np.ndarray
         t["reg"][k] = c - ci
         t["wh"][k] = (bw, bh)
         t["scale"][k] = obj.scale / obj.scale[1]
-        n_fold = object_symmetry(obj, cfg)
-        t["sym"][k] = float(n_fold > 1 and V > 1)
+        t["sym"][k] = float(V > 1 and _object_group(obj, cfg) in symmetry_groups(cfg))
         for v in range(V):
-            angle = 2 * math.pi * (v % n_fold) / n_fold if n_fold > 1 else 0.0
+            angle = variant_turn(obj, v, cfg)
             kp = corners if angle == 0.0 else _corners_px(obj, sample, angle, stride)
             if kp is None:
                 kp = corners
