@@ -35,6 +35,11 @@ def test_eval_cli_writes_report(tmp_path, capsys):
     assert rc == 0
     again = capsys.readouterr().out
     assert again.splitlines()[:6] == text.splitlines()[:6]
+    # ... and states the evaluated run's settings (from the metrics.json beside the file)
+    assert "rescale: auto" in text and "rescale: auto" in again and "rescale: ?" not in again
+    (out / "metrics.json").write_text("not json")
+    assert main(["eval", "--rescore", str(out / "per_frame.jsonl")]) == 0
+    assert "rescale: ?" in capsys.readouterr().out  # unknown, said so, not guessed
 
     # the official variant as the table's variant
     assert (

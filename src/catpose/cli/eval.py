@@ -105,7 +105,8 @@ def run(args: argparse.Namespace) -> int:
         if args.gt or args.pred:
             raise CatposeError("--rescore replaces --gt/--pred; give one or the other")
         frames, census = _read(read_per_frame_file, check_in_file(args.rescore, "--rescore"))
-        settings = {"rescored_from": str(args.rescore), "symmetric": sorted(args.symmetric)}
+        settings = {**_evaluated_settings(args.rescore), "rescored_from": str(args.rescore),
+                    "symmetric": sorted(args.symmetric)}
         if not census:
             log.warning(
                 "%s has no frame census (written by an older version): false positives on "
@@ -172,6 +173,22 @@ def _threshold_sweep(result, args: argparse.Namespace):
         last = r
     print()
     return last
+
+
+def _evaluated_settings(per_frame: Path) -> dict:
+    """The evaluator settings (rescale, angles, ...) of the run that wrote ``per_frame``, from the
+    ``metrics.json`` beside it, so a rescored report states them; {} when there is none."""
+    import json
+
+    path = Path(per_frame).with_name("metrics.json")
+    try:
+        settings = json.loads(path.read_text(encoding="utf-8")).get("settings", {})
+    except (OSError, ValueError, AttributeError):
+        return {}
+    if not isinstance(settings, dict):
+        return {}
+    keep = ("rescale", "num_angles", "visibility_threshold")
+    return {k: settings[k] for k in keep if k in settings}
 
 
 def _read(reader, path: Path, **kw):
