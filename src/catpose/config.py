@@ -266,6 +266,8 @@ class DecodeConfig:
         cross_category_nms: a centre peak must also be the highest score of every category in its
             ``nms_kernel`` window (one detection per object even when two categories fire on it;
             CenterNet's default keeps both).
+        flip_test: also run the network on the mirrored input and average the two passes'
+            head maps (:mod:`catpose.inference.flip`; twice the network time).
     """
 
     max_objects: int = 100
@@ -285,10 +287,12 @@ class DecodeConfig:
     dims_mode: DimsMode = "predicted"
     min_points: int = 4
     cross_category_nms: bool = False
+    flip_test: bool = False
 
     def __post_init__(self) -> None:
-        if not isinstance(self.cross_category_nms, bool):
-            raise ValueError(f"DecodeConfig.cross_category_nms: expected true or false, got {self.cross_category_nms!r}")
+        for name in ("cross_category_nms", "flip_test"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"DecodeConfig.{name}: expected true or false, got {getattr(self, name)!r}")
         _check_choice("strategy", self.strategy, KEYPOINT_STRATEGIES)
         _check_choice("pnp_method", self.pnp_method, PNP_METHODS)
         _check_choice("dims_mode", self.dims_mode, DIMS_MODES)

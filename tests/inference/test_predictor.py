@@ -190,3 +190,28 @@ def test_decode_yaml_beside_a_checkpoint_overrides_its_decode_section(tmp_path, 
     # the bundled default ships the option chosen on its validation split
     assert (resolve_weights("default").parent / "decode.yaml").is_file()
     assert Predictor.pretrained().decode_cfg.cross_category_nms
+
+
+def test_flip_test_runs_the_mirror_and_averages(tiny_model):
+    """decode.flip_test: two network passes (the input and its mirror), their maps averaged."""
+    import dataclasses
+
+    import torch
+
+    from catpose.inference.flip import flip_average, mirror_input
+
+    model, cfg = tiny_model
+    flip = Predictor(model, cfg, decode_cfg=dataclasses.replace(LOW, flip_test=True))
+    calls = []
+    backend = flip.backend
+    flip.backend = lambda x: calls.append(x.copy()) or backend(x)
+    poses = flip.predict(IMG, CAM)
+    assert len(calls) == 2 and np.array_equal(calls[1], calls[0][..., ::-1])
+    assert all(isinstance(p, ObjectPose) for p in poses)
+    x = flip.preprocess(IMG, CAM).x
+    want = flip_average(backend(x), backend(mirror_input(x)))
+    got = flip.network_outputs(x)
+    for k in want:
+        torch.testing.assert_close(got[k], want[k])
+    with pytest.raises(ValueError, match="flip_test: expected true or false"):
+        DecodeConfig(flip_test="yes")

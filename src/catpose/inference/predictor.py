@@ -28,6 +28,7 @@ from catpose.geometry.camera import Camera
 from catpose.geometry.image import letterbox_affine, normalize_image, warp_image
 from catpose.heads import REQUIRED_HEADS
 from catpose.inference.decode import Detections, decode
+from catpose.inference.flip import flip_average, mirror_input
 from catpose.inference.keypoints import Correspondences, select_keypoints
 from catpose.inference.model_info import ModelInfo
 from catpose.inference.pose import (
@@ -225,7 +226,7 @@ class Predictor:
         t0 = time.perf_counter()
         prep = self.preprocess(image_rgb, camera)
         t1 = time.perf_counter()
-        outputs = self.backend(prep.x)
+        outputs = self.network_outputs(prep.x)
         t2 = time.perf_counter()
         dets, corrs = self.decode_outputs(outputs, prep.affine)
         t3 = time.perf_counter()
@@ -233,6 +234,14 @@ class Predictor:
         t4 = time.perf_counter()
         times.update(preprocess=t1 - t0, network=t2 - t1, decode=t3 - t2, pnp=t4 - t3)
         return poses, times
+
+    def network_outputs(self, x: np.ndarray) -> dict[str, torch.Tensor]:
+        """The backend's head maps of the network input ``x`` (1, 3, H, W); with
+        ``decode.flip_test`` averaged with those of its mirror (:mod:`catpose.inference.flip`)."""
+        outputs = self.backend(x)
+        if self.decode_cfg.flip_test:
+            outputs = flip_average(outputs, self.backend(mirror_input(x)))
+        return outputs
 
     def preprocess(self, image_rgb: np.ndarray, camera: Camera) -> _Prepared:
         """Letterbox ``image_rgb`` to the network input and normalise it ``(img/255 − mean)/std``,

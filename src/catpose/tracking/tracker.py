@@ -382,7 +382,7 @@ class Tracker:
                     meas = self._reanchored(meas, single, cfg.reanchor)
                 meas += self._unexplained(single, meas)
         else:
-            meas = self._measure(self.predictor.backend(prep.x), prep.affine, camera, "single_frame",
+            meas = self._measure(self.predictor.network_outputs(prep.x), prep.affine, camera, "single_frame",
                                  object_height, plane)
         for tr in self._tracks.values():
             tr.kalman.predict()
@@ -465,11 +465,11 @@ class Tracker:
         """The single-frame estimator's head maps on this frame; from the cue network's encoder
         maps when they can be shared (``TrackerConfig.share_backbone``)."""
         feats = getattr(sampler, "backbone_features", None)
-        if self._estimator_net is not None and feats is not None:
+        if self._estimator_net is not None and feats is not None and not self.predictor.decode_cfg.flip_test:
             with torch.inference_mode():
                 out = self._estimator_net.forward_from_backbone(feats)
             return {k: v.float().cpu() for k, v in out.items()}
-        return self.predictor.backend(prep.x)
+        return self.predictor.network_outputs(prep.x)
 
     def _near(self, a: Measurement, b: Measurement) -> bool:
         gate = self.config.association.gate
