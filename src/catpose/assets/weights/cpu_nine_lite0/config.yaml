@@ -1,15 +1,17 @@
-name: nine_s9_plain
+name: nine_s10_box
 data:
   train:
   - data/synth9r/train
   - data/synth9r_b/train
   - data/synth9r_c/train
+  - data/synth9r_d/train
   val:
   - data/synth9r/val
   max_objects: 10
   symmetry_variants: 12
   chair_symmetry: false
-  box_symmetry: false
+  box_symmetry: true
+  independent_variants: true
   flip: 0.5
   scale_min: 0.8
   scale_max: 1.2
@@ -64,8 +66,8 @@ model:
 train:
   batch_size: 16
   epochs: 1000
-  max_steps: 4000
-  time_budget_min: 120.0
+  max_steps: 3400
+  time_budget_min: 105.0
   optimizer: adamw
   lr: 0.0007
   weight_decay: 0.0001
@@ -83,8 +85,8 @@ train:
   checkpoint_every_min: 5.0
   save_half: false
   snapshot_min:
-  - 60.0
-  - 90.0
+  - 50.0
+  - 75.0
   log_every: 20
   tensorboard: true
   loss_weights:
@@ -97,7 +99,7 @@ train:
     scale: 1.0
   init_from: cpu_nine_lite0
 eval:
-  every_min: 30.0
+  every_min: 35.0
   every_epochs: 0
   iou_threshold: 0.5
   metric: ap_iou50
@@ -119,3 +121,4 @@ decode:
   dims_mode: predicted
   min_points: 4
   cross_category_nms: false
+  flip_test: false

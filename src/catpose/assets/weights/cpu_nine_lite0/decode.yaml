@@ -9,10 +9,17 @@
 # One detection per object where two categories fire on it: a third fewer false alarms for
 # -0.001 AP.
 cross_category_nms: true
-# hm_threshold (stage 4, session 9): the lowest of 0.30/0.33/0.35/0.38/0.40/0.45 whose false
-# positives per negative frame on data/synth9r/val are <= 0.05 (catpose eval --rescore
-# <val run>/disp_heatmap/per_frame.jsonl --min-score 0.3 --min-score 0.33 ...):
-#   0.30: mean AP@0.5 0.1637, FP / negative frame 0.0640
-#   0.33: mean AP@0.5 0.1630, FP / negative frame 0.0504
-#   0.35: mean AP@0.5 0.1616, FP / negative frame 0.0434
-hm_threshold: 0.35
+# hm_threshold (stage 5, session 10): the lowest of 0.30/0.33/0.35/0.38/0.40/0.45 whose false
+# positives per negative frame are <= 0.05 on both val sets, data/synth9r/val and
+# data/photoreal9_val (catpose eval --rescore <val run>/disp_heatmap/per_frame.jsonl
+# --min-score 0.3 --min-score 0.33 ...):
+#   0.30: synthetic val AP 0.1674 at 0.0576 FP / negative frame; photoreal val 0.3047 at 0.0187
+#   0.33: synthetic val AP 0.1651 at 0.0477;                       photoreal val 0.3011 at 0.0139
+# (stage 4's weights had 0.35.)
+hm_threshold: 0.33
+# flip_test (stage 5, session 10; rule fixed before measuring: on if it raises the mean of the two
+# val APs by >= 0.005 at the chosen threshold, false positives <= 0.05 on both), at 0.33:
+#   off: synthetic val 0.1651 (FP 0.0477), photoreal val 0.3011 (FP 0.0139); mean 0.2331
+#   on:  synthetic val 0.1856 (FP 0.0351), photoreal val 0.2988 (FP 0.0069); mean 0.2422
+# A second network pass on the mirrored input (docs/results.md has the time it costs).
+flip_test: true
