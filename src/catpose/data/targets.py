@@ -121,14 +121,6 @@ def symmetry_groups(cfg: ExperimentConfig) -> dict[str, int]:
     return groups
 
 
-def object_symmetry(obj: ObjectAnnotation, cfg: ExperimentConfig) -> int:
-    """n-fold symmetry about y used for training (1 = none)."""
-    group = _object_group(obj, cfg)
-    if group == "round":
-        return cfg.data.symmetry_variants
-    return {"chair": 4, "box": 2}.get(group, 1) if group else 1
-
-
 def num_variants(cfg: ExperimentConfig) -> int:
     """V, the number of ground-truth variants per image for this experiment: the largest fold
     of the active groups (coupled layout) or their product (``data.independent_variants``)."""
@@ -147,21 +139,21 @@ def variant_turn(obj: ObjectAnnotation, v: int, cfg: ExperimentConfig) -> float:
     group fastest), and the object turns by its own group's digit — every combination of turns
     of the image's objects of different groups is one of the V variants.
     """
-    group = _object_group(obj, cfg)
-    groups = symmetry_groups(cfg)
-    if group is None or group not in groups:
+    return _turn(_object_group(obj, cfg), v, symmetry_groups(cfg), cfg.data.independent_variants)
+
+
+def _turn(group: str | None, v: int, groups: dict[str, int], independent: bool) -> float:
+    """:func:`variant_turn` from the object's group and the experiment's active groups."""
+    if group not in groups:
         return 0.0
     n = groups[group]
-    if cfg.data.independent_variants:
-        stride = 1
+    stride = 1
+    if independent:
         for name, fold in groups.items():
             if name == group:
                 break
             stride *= fold
-        digit = (v // stride) % n
-    else:
-        digit = v % n
-    return 2 * math.pi * digit / n
+    return 2 * math.pi * ((v // stride) % n) / n
 
 
 def _corners_px(obj: ObjectAnnotation, sample: Sample, angle: float, stride: int) -> np.ndarray | None:
@@ -197,6 +189,7 @@ def build_targets(sample: Sample, cfg: ExperimentConfig) -> dict[str, np.ndarray
     cats = list(cfg.model.categories)
     K = cfg.data.max_objects
     V = num_variants(cfg)
+    groups = symmetry_groups(cfg)
     t = {
         "hm": np.zeros((len(cats), h, w), np.float32),
         "ind": np.zeros(K, np.int64),
@@ -245,9 +238,10 @@ def build_targets(sample: Sample, cfg: ExperimentConfig) -> dict[str, np.ndarray
         t["reg"][k] = c - ci
         t["wh"][k] = (bw, bh)
         t["scale"][k] = obj.scale / obj.scale[1]
-        t["sym"][k] = float(V > 1 and _object_group(obj, cfg) in symmetry_groups(cfg))
+        group = _object_group(obj, cfg)
+        t["sym"][k] = float(V > 1 and group in groups)
         for v in range(V):
-            angle = variant_turn(obj, v, cfg)
+            angle = _turn(group, v, groups, cfg.data.independent_variants)
             kp = corners if angle == 0.0 else _corners_px(obj, sample, angle, stride)
             if kp is None:
                 kp = corners
