@@ -49,6 +49,27 @@ def test_eval_cli_writes_report(tmp_path, capsys):
     assert "| Metric (official AP) |" in capsys.readouterr().out
 
 
+def test_eval_cli_error_budget(tmp_path, capsys):
+    out = tmp_path / "run"
+    args = ["eval", "--gt", str(EXAMPLE_GT), "--pred", str(EXAMPLE_PRED)]
+    assert main([*args, "--budget", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    table = text.split("error budget")[1]
+    assert "| oracle (AP @ iou3d headline, ranked) | bottle | chair | cup | shoe | Mean |" in table
+    rows = {line.split("|")[1].strip(): line for line in table.splitlines() if line.startswith("| ")}
+    assert {"as predicted", "rotation", "depth", "rotation+shape", "all"} <= set(rows)
+    assert rows["all"].rstrip().endswith("| 1.0000 |")  # every matched box is the ground truth's
+    assert (out / "budget.md").read_text().startswith("| oracle")
+    assert main([*args, "--budget", "rotation,shape+depth"]) == 0
+    rows = [ln for ln in capsys.readouterr().out.split("error budget")[1].splitlines() if ln.startswith("| ")]
+    assert [r.split("|")[1].strip() for r in rows[1:]] == ["as predicted", "rotation", "shape+depth"]
+    assert main([*args, "--budget", "rotation,scale"]) == 2
+    assert "--budget: oracle 'scale'" in capsys.readouterr().err
+    assert main([*args, "--budget", "--min-score", "0.5"]) == 2
+    assert main(["eval", "--rescore", str(out / "per_frame.jsonl"), "--budget"]) == 2
+    assert "per-frame file has no boxes" in capsys.readouterr().err
+
+
 def test_eval_cli_bad_input_exits_2(tmp_path, capsys):
     bad = tmp_path / "pred.jsonl"
     bad.write_text('{"sequence_id": "a", "frame_id": 0, "objects": [{"category": "cup"}]}\n')

@@ -83,6 +83,16 @@ def register(subparsers) -> None:
         "repeat it to compare thresholds in one table, e.g. on a validation split",
     )
     p.add_argument(
+        "--budget",
+        nargs="?",
+        const="default",
+        metavar="ORACLES",
+        help="also print the error budget: the AP again with parts of every matched prediction's "
+        "box taken from the ground truth (comma list of oracles such as rotation, shape, size, "
+        "center, depth, rotation+shape, all; bare --budget: the default list; "
+        "catpose.evaluation.budget); with --out also budget.md",
+    )
+    p.add_argument(
         "--out", type=Path, help="write metrics.md/.csv/.json, per_frame.jsonl, ap_curves.png here"
     )
     p.set_defaults(func=run)
@@ -101,9 +111,14 @@ def run(args: argparse.Namespace) -> int:
     from catpose.io import staged_dir
 
     out = check_out_dir(args.out) if args.out is not None else None
+    oracles = _oracles(args.budget) if args.budget is not None else None
+    if oracles is not None and args.min_score:
+        raise CatposeError("--budget scores every prediction in the file; leave out --min-score")
     if args.rescore is not None:
         if args.gt or args.pred:
             raise CatposeError("--rescore replaces --gt/--pred; give one or the other")
+        if oracles is not None:
+            raise CatposeError("--budget needs --gt/--pred (a per-frame file has no boxes)")
         frames, census = _read(read_per_frame_file, check_in_file(args.rescore, "--rescore"))
         settings = {**_evaluated_settings(args.rescore), "rescored_from": str(args.rescore),
                     "symmetric": sorted(args.symmetric)}
@@ -136,6 +151,7 @@ def run(args: argparse.Namespace) -> int:
             fp_threshold=args.fp_threshold,
         )
         result = evaluate_records(gt, pred, ev)
+    budget = None
     if not result.categories:
         raise CatposeError(
             "no frame has a ground-truth instance that counts (visibility > 0.1, centre inside the image)"
@@ -143,11 +159,32 @@ def run(args: argparse.Namespace) -> int:
     if args.min_score:
         result = _threshold_sweep(result, args)
     print(summary_text(result, args.ap))
+    if oracles is not None:
+        from catpose.evaluation.budget import error_budget, format_budget
+
+        budget = format_budget(error_budget(gt, pred, oracles, ev), variant=args.ap)
+        print("\nerror budget (parts of each matched box from the ground truth):\n" + budget)
     if out is not None:
         with staged_dir(out) as stage:  # all report files or none
             paths = write_report(result, stage, args.ap)
-        print(f"wrote {', '.join(p.name for p in paths.values())} to {out}")
+            if budget is not None:
+                (stage / "budget.md").write_text(budget + "\n", encoding="utf-8")
+        names = [p.name for p in paths.values()] + (["budget.md"] if budget is not None else [])
+        print(f"wrote {', '.join(names)} to {out}")
     return 0
+
+
+def _oracles(text: str) -> list[str]:
+    """The --budget oracle list ('default' = the module's list), each checked."""
+    from catpose.evaluation.budget import DEFAULT_ORACLES, parse_oracle
+
+    names = list(DEFAULT_ORACLES) if text == "default" else [t for t in text.split(",") if t.strip()]
+    for name in names:
+        try:
+            parse_oracle(name)
+        except ValueError as exc:
+            raise CatposeError(f"--budget: {exc}") from None
+    return names
 
 
 def _threshold_sweep(result, args: argparse.Namespace):

@@ -132,6 +132,32 @@ def symmetric_error_2d(pred_2d_norm: np.ndarray, gt: ObjectRecord, camera: Camer
     return float(errs.min())
 
 
+def rescale_factor(pred: ObjectRecord, gtobj: ObjectRecord, gt: FrameRecord, mode: Rescale) -> float:
+    """The factor (about the camera centre) that gives a matched prediction its metric scale.
+
+    ``mode`` as :class:`ObjectronEvaluator`'s ``rescale`` (module doc); a factor that is not
+    finite and positive is logged and replaced by 1.
+
+    Raises:
+        ValueError: ``mode="plane"`` on a frame without a ground plane.
+    """
+    if mode == "auto":
+        metric = pred.scale_source not in (None, "none")
+        mode = "plane" if gt.plane is not None and not metric else "none"
+    if mode == "none":
+        s = 1.0
+    elif mode == "gt_height":
+        s = _height(gtobj.keypoints_3d) / _height(pred.keypoints_3d)
+    else:
+        if gt.plane is None:
+            raise ValueError(f"frame {gt.key}: rescale='plane' but the ground truth has no plane")
+        s = float(geo.plane_scale(pred.keypoints_3d, gt.plane.center_gl, gt.plane.normal_gl))
+    if not math.isfinite(s) or s <= 0:
+        log.warning("frame %s: bad %s rescale factor %s; using 1", gt.key, mode, s)
+        s = 1.0
+    return s
+
+
 class ObjectronEvaluator:
     """Objectron metrics with detectron2's evaluator contract.
 
@@ -277,23 +303,7 @@ class ObjectronEvaluator:
     def _rescaled(
         self, pred: ObjectRecord, gtobj: ObjectRecord, gt: FrameRecord
     ) -> tuple[np.ndarray, float]:
-        mode = self.settings.rescale
-        if mode == "auto":
-            metric = pred.scale_source not in (None, "none")
-            mode = "plane" if gt.plane is not None and not metric else "none"
-        if mode == "none":
-            s = 1.0
-        elif mode == "gt_height":
-            s = _height(gtobj.keypoints_3d) / _height(pred.keypoints_3d)
-        else:
-            if gt.plane is None:
-                raise ValueError(
-                    f"frame {gt.key}: rescale='plane' but the ground truth has no plane"
-                )
-            s = float(geo.plane_scale(pred.keypoints_3d, gt.plane.center_gl, gt.plane.normal_gl))
-        if not math.isfinite(s) or s <= 0:
-            log.warning("frame %s: bad %s rescale factor %s; using 1", gt.key, mode, s)
-            s = 1.0
+        s = rescale_factor(pred, gtobj, gt, self.settings.rescale)
         return pred.keypoints_3d * s, s
 
     def _score_matched(self, gt, idx, preds, p2, match, errors) -> None:
