@@ -1,0 +1,136 @@
+"""Systematic keypoint and depth bias of an estimator (the numbers behind docs/results.md's error budget).
+
+From a ground-truth / prediction file pair (``catpose val`` writes both):
+
+- per category, the median ratio of the matched prediction's (metric, rescaled) centre distance to
+  the ground truth's, its median |log|, and the |log ratio| by the angle between the camera ray
+  and the ground plane (grazing views amplify a bottom-corner error);
+- the spread of the predicted 2D cuboid (mean corner distance from the corner centroid) over the
+  ground truth's, and the image-y error of the four bottom corners (after PnP).
+
+With ``--weights W --data DIR`` it also runs the predictor on every ``--every``-th frame and
+reports the same spread for the **decoded** corner keypoints, before PnP.
+
+    python benchmarks/keypoint_bias.py --gt runs/v/gt.jsonl --pred runs/v/pred_disp_heatmap.jsonl \\
+        [--weights default --data data/synth9r/val --every 15 --decode flip_test=false]
+
+Symmetric categories (bottle, cup) are left out of the 2D statistics (their corner order is free).
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+
+import numpy as np
+
+from catpose.evaluation import read_jsonl
+from catpose.evaluation.evaluator import _normalised, rescale_factor
+from catpose.evaluation.matching import match_predictions
+from catpose.structures import SYMMETRIC_CATEGORIES
+
+BOTTOM = [1, 2, 5, 6]  # keypoints with object y = -0.5
+
+
+def spread(points: np.ndarray) -> float:
+    """Mean distance of (8, 2) corners from their centroid."""
+    return float(np.linalg.norm(points - points.mean(0), axis=1).mean())
+
+
+def matched_pairs(gt_path, pred_path):
+    """(gt frame, gt object, predicted object) for every matched prediction (the evaluator's rule)."""
+    gts = {f.key: f for f in read_jsonl(gt_path)}
+    for frame in read_jsonl(pred_path, kind="pred"):
+        g = gts.get(frame.key)
+        if g is None:
+            continue
+        for cat in sorted({o.category for o in frame.objects}):
+            objs = [o for o in g.objects if o.category == cat]
+            preds = [o for o in frame.objects if o.category == cat]
+            if not objs:
+                continue
+            m = match_predictions(
+                np.stack([_normalised(o.keypoints_2d, g.camera) for o in preds]),
+                np.stack([_normalised(o.keypoints_2d, g.camera) for o in objs]),
+                np.array([o.visibility for o in objs]),
+            )
+            for p, k in zip(preds, m, strict=True):
+                if k >= 0:
+                    yield g, objs[k], p
+
+
+def file_stats(gt_path, pred_path) -> None:
+    depth: dict[str, list[tuple[float, float]]] = {}
+    spreads, bottom = [], []
+    for g, o, p in matched_pairs(gt_path, pred_path):
+        s = rescale_factor(p, o, g, "auto")
+        ratio = np.linalg.norm(p.keypoints_3d[0] * s) / np.linalg.norm(o.keypoints_3d[0])
+        angle = np.nan
+        if g.plane is not None:
+            c = o.keypoints_3d[0]
+            angle = np.degrees(np.arcsin(abs(c @ g.plane.normal_gl) / np.linalg.norm(c)))
+        depth.setdefault(o.category, []).append((ratio, angle))
+        if o.category not in SYMMETRIC_CATEGORIES:
+            spreads.append(spread(p.keypoints_2d[1:]) / spread(o.keypoints_2d[1:]))
+            bottom.append(float((p.keypoints_2d[BOTTOM, 1] - o.keypoints_2d[BOTTOM, 1]).mean()))
+    print(f"{pred_path}: centre distance / ground truth's (matched, after rescaling)")
+    print("| category | n | median ratio | median abs log | p10 | p90 |")
+    print("|---|---:|---:|---:|---:|---:|")
+    for cat, v in sorted(depth.items()):
+        r = np.array(v)[:, 0]
+        print(f"| {cat} | {len(r)} | {np.median(r):.3f} | {np.median(np.abs(np.log(r))):.3f} | "
+              f"{np.percentile(r, 10):.3f} | {np.percentile(r, 90):.3f} |")
+    allv = np.concatenate([np.array(v) for v in depth.values()])
+    for lo, hi in ((0, 10), (10, 20), (20, 35), (35, 90)):
+        sel = (allv[:, 1] >= lo) & (allv[:, 1] < hi)
+        if sel.any():
+            print(f"ray-to-plane angle {lo}-{hi} deg: n={sel.sum()}, median abs log ratio "
+                  f"{np.median(np.abs(np.log(allv[sel, 0]))):.3f}")
+    print(f"2D cuboid spread / ground truth's (after PnP, non-symmetric): median {np.median(spreads):.4f}, "
+          f"mean {np.mean(spreads):.4f}, n={len(spreads)}; bottom corners' image-y error median "
+          f"{np.median(bottom):.3f} px, mean {np.mean(bottom):.3f} px")
+
+
+def decoded_stats(weights: str, data: str, every: int, decode: dict) -> None:
+    from catpose import Predictor
+    from catpose.data.read import read_samples
+
+    predictor = Predictor.pretrained(weights, decode_cfg=decode)  # "default", a bundled name or a path
+    ratios = []
+    for s in itertools.islice(read_samples(data), 0, None, every):
+        prep = predictor.preprocess(s.image, s.camera)
+        dets, corrs = predictor.decode_outputs(predictor.network_outputs(prep.x), prep.affine)
+        h, w = s.image.shape[:2]
+        for c in corrs:
+            centre = c.keypoints_2d.mean(0)
+            g = min(s.objects, key=lambda o: np.linalg.norm(o.keypoints_2d[0] - centre), default=None)
+            if g is None or g.category in SYMMETRIC_CATEGORIES:
+                continue
+            q = g.keypoints_2d[1:]
+            inside = (q[:, 0] > 0).all() and (q[:, 0] < w).all() and (q[:, 1] > 0).all() and (q[:, 1] < h).all()
+            if inside and np.linalg.norm(q.mean(0) - centre) <= 0.3 * np.ptp(q, axis=0).max():
+                ratios.append(spread(c.keypoints_2d) / spread(q))
+    print(f"{data} (every {every}th frame, decode {decode}): decoded corner spread / ground truth's "
+          f"(fully visible, non-symmetric): median {np.median(ratios):.4f}, mean {np.mean(ratios):.4f}, "
+          f"n={len(ratios)}")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--gt", required=True)
+    ap.add_argument("--pred", required=True)
+    ap.add_argument("--weights")
+    ap.add_argument("--data")
+    ap.add_argument("--every", type=int, default=15)
+    ap.add_argument("--decode", action="append", default=[], metavar="KEY=VALUE")
+    args = ap.parse_args()
+    file_stats(args.gt, args.pred)
+    if args.weights and args.data:
+        import yaml
+
+        decode = {k: yaml.safe_load(v) for k, v in (d.split("=", 1) for d in args.decode)}
+        decoded_stats(args.weights, args.data, args.every, decode)
+
+
+if __name__ == "__main__":
+    main()
