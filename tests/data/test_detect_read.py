@@ -25,6 +25,9 @@ def dataset(tmp_path, sequences, cup_sequence):
     write_sequence_shard(tmp_path / "v1/sequences/cup/cup_test-00000-of-00001", sequences)
     write_raw_sequence(tmp_path / "raw", "cup", 1, 1, cup_sequence)
     (tmp_path / "README.md").write_text("not data")
+    # a binary mesh beside the records (catpose photoreal's render/ folder): not a shard
+    (tmp_path / "render").mkdir()
+    (tmp_path / "render/part_0.ply").write_bytes(b"ply\nformat binary_little_endian 1.0\n\x00\x01\xff")
     return tmp_path
 
 

@@ -69,6 +69,13 @@ _NOT_DATA = {
     ".webp",
     ".tif",
     ".tiff",
+    # meshes and renders (catpose photoreal keeps its scenes beside the records it writes)
+    ".ply",
+    ".obj",
+    ".mtl",
+    ".blend",
+    ".exr",
+    ".hdr",
 }
 
 _SHARD_LIKE_NAME = re.compile(r"-\d+-of-\d+$")
