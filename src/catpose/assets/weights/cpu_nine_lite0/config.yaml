@@ -1,4 +1,4 @@
-name: nine_s10_box
+name: nine_s11_anneal
 data:
   train:
   - data/synth9r/train
@@ -66,10 +66,10 @@ model:
 train:
   batch_size: 16
   epochs: 1000
-  max_steps: 3400
-  time_budget_min: 105.0
+  max_steps: 2500
+  time_budget_min: 115.0
   optimizer: adamw
-  lr: 0.0007
+  lr: 0.0005
   weight_decay: 0.0001
   schedule: cosine
   lr_steps:
@@ -85,8 +85,8 @@ train:
   checkpoint_every_min: 5.0
   save_half: false
   snapshot_min:
-  - 50.0
-  - 75.0
+  - 55.0
+  - 85.0
   log_every: 20
   tensorboard: true
   loss_weights:
@@ -99,7 +99,7 @@ train:
     scale: 1.0
   init_from: cpu_nine_lite0
 eval:
-  every_min: 35.0
+  every_min: 40.0
   every_epochs: 0
   iou_threshold: 0.5
   metric: ap_iou50

@@ -1,5 +1,5 @@
 # Decoding options of the bundled cpu_nine_lite0, chosen after training on *validation* data
-# (never the test split), 2-core CPU machine, 2026-12-15. They override the decode section of
+# (never the test split), 2-core CPU machine, 2026-12-15 to 2026-12-18. They override the decode section of
 # the checkpoint's config (catpose.inference.predictor.beside_decode).
 #
 # cross_category_nms (stage 1; data/synth9r/val, 1,728 frames; catpose val --weights default
@@ -15,11 +15,17 @@ cross_category_nms: true
 # --min-score 0.3 --min-score 0.33 ...):
 #   0.30: synthetic val AP 0.1674 at 0.0576 FP / negative frame; photoreal val 0.3047 at 0.0187
 #   0.33: synthetic val AP 0.1651 at 0.0477;                       photoreal val 0.3011 at 0.0139
-# (stage 4's weights had 0.35.)
+# (stage 4's weights had 0.35.) Stage 6 (session 11; the same rule, data/synth9r/val and
+# data/photoreal9_val/test):
+#   0.30: synthetic val AP 0.2060 at 0.0539 FP / negative frame; photoreal val 0.3253 at 0.0195
+#   0.33: synthetic val AP 0.2042 at 0.0425;                       photoreal val 0.3230 at 0.0135
 hm_threshold: 0.33
 # flip_test (stage 5, session 10; rule fixed before measuring: on if it raises the mean of the two
 # val APs by >= 0.005 at the chosen threshold, false positives <= 0.05 on both), at 0.33:
 #   off: synthetic val 0.1651 (FP 0.0477), photoreal val 0.3011 (FP 0.0139); mean 0.2331
 #   on:  synthetic val 0.1856 (FP 0.0351), photoreal val 0.2988 (FP 0.0069); mean 0.2422
+# Stage 6 (session 11; the same rule), at 0.33:
+#   off: synthetic val 0.2042 (FP 0.0425), photoreal val 0.3230 (FP 0.0135); mean 0.2636
+#   on:  synthetic val 0.2244 (FP 0.0299), photoreal val 0.3547 (FP 0.0091); mean 0.2896
 # A second network pass on the mirrored input (docs/results.md has the time it costs).
 flip_test: true
