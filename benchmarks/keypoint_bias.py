@@ -25,8 +25,8 @@ import itertools
 import numpy as np
 
 from catpose.evaluation import read_jsonl
-from catpose.evaluation.evaluator import _normalised, rescale_factor
-from catpose.evaluation.matching import match_predictions
+from catpose.evaluation.budget import matched_objects
+from catpose.evaluation.evaluator import rescale_factor
 from catpose.structures import SYMMETRIC_CATEGORIES
 
 BOTTOM = [1, 2, 5, 6]  # keypoints with object y = -0.5
@@ -42,21 +42,9 @@ def matched_pairs(gt_path, pred_path):
     gts = {f.key: f for f in read_jsonl(gt_path)}
     for frame in read_jsonl(pred_path, kind="pred"):
         g = gts.get(frame.key)
-        if g is None:
-            continue
-        for cat in sorted({o.category for o in frame.objects}):
-            objs = [o for o in g.objects if o.category == cat]
-            preds = [o for o in frame.objects if o.category == cat]
-            if not objs:
-                continue
-            m = match_predictions(
-                np.stack([_normalised(o.keypoints_2d, g.camera) for o in preds]),
-                np.stack([_normalised(o.keypoints_2d, g.camera) for o in objs]),
-                np.array([o.visibility for o in objs]),
-            )
-            for p, k in zip(preds, m, strict=True):
-                if k >= 0:
-                    yield g, objs[k], p
+        if g is not None:
+            for k, o in matched_objects(g, frame):
+                yield g, o, frame.objects[k]
 
 
 def file_stats(gt_path, pred_path) -> None:

@@ -151,6 +151,7 @@ def run(args: argparse.Namespace) -> int:
             fp_threshold=args.fp_threshold,
         )
         result = evaluate_records(gt, pred, ev)
+        scored = result
     budget = None
     if not result.categories:
         raise CatposeError(
@@ -162,7 +163,7 @@ def run(args: argparse.Namespace) -> int:
     if oracles is not None:
         from catpose.evaluation.budget import error_budget, format_budget
 
-        budget = format_budget(error_budget(gt, pred, oracles, ev), variant=args.ap)
+        budget = format_budget(error_budget(gt, pred, oracles, ev, scored), variant=args.ap)
         print("\nerror budget (parts of each matched box from the ground truth):\n" + budget)
     if out is not None:
         with staged_dir(out) as stage:  # all report files or none

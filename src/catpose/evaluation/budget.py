@@ -137,18 +137,32 @@ def oracle_frames(
             out.append(frame)
             continue
         objects = list(frame.objects)
-        for cat in {o.category for o in objects}:
-            gts = [o for o in g.objects if o.category == cat]
-            ks = [k for k, o in enumerate(objects) if o.category == cat]
-            if not gts:
-                continue
-            g2 = np.stack([_normalised(o.keypoints_2d, g.camera) for o in gts])
-            p2 = np.stack([_normalised(objects[k].keypoints_2d, g.camera) for k in ks])
-            vis = np.array([o.visibility for o in gts])
-            for k, m in zip(ks, match_predictions(p2, g2, vis, visibility_threshold), strict=True):
-                if m >= 0:
-                    objects[k] = _substituted(objects[k], gts[m], g, parts, rescale)
+        for k, gtobj in matched_objects(g, frame, visibility_threshold):
+            objects[k] = _substituted(objects[k], gtobj, g, parts, rescale)
         out.append(replace(frame, objects=tuple(objects)))
+    return out
+
+
+def matched_objects(
+    gt: FrameRecord, pred: FrameRecord, visibility_threshold: float = VISIBILITY_THRESHOLD
+) -> list[tuple[int, ObjectRecord]]:
+    """(index into ``pred.objects``, ground-truth object) of every matched prediction of one frame.
+
+    The evaluator's rule per category (:func:`~catpose.evaluation.matching.match_predictions`:
+    nearest projected corners, no one-to-one constraint). ``gt`` must have a camera.
+    """
+    out = []
+    for cat in sorted({o.category for o in pred.objects}):
+        gts = [o for o in gt.objects if o.category == cat]
+        ks = [k for k, o in enumerate(pred.objects) if o.category == cat]
+        if not gts:
+            continue
+        g2 = np.stack([_normalised(o.keypoints_2d, gt.camera) for o in gts])
+        p2 = np.stack([_normalised(pred.objects[k].keypoints_2d, gt.camera) for k in ks])
+        vis = np.array([o.visibility for o in gts])
+        for k, m in zip(ks, match_predictions(p2, g2, vis, visibility_threshold), strict=True):
+            if m >= 0:
+                out.append((k, gts[m]))
     return out
 
 
@@ -165,6 +179,7 @@ def error_budget(
     pred: Sequence[FrameRecord],
     oracles: Iterable[str] = DEFAULT_ORACLES,
     evaluator: ObjectronEvaluator | None = None,
+    as_predicted: EvalResult | None = None,
 ) -> list[tuple[str, EvalResult]]:
     """Score ``pred`` as it is and under each oracle; [("as predicted", result), (oracle, result), ...].
 
@@ -173,11 +188,12 @@ def error_budget(
         oracles: oracle names (:func:`parse_oracle`), validated before any scoring.
         evaluator: the evaluator (its settings: rescale, symmetric categories, angles) used for
             every row; default :class:`ObjectronEvaluator()`.
+        as_predicted: ``pred`` already scored by that evaluator (not scored again), or None.
     """
     ev = evaluator or ObjectronEvaluator()
     named = [(name, parse_oracle(name)) for name in oracles]
     gt, pred = list(gt), list(pred)
-    rows = [("as predicted", evaluate_records(gt, pred, ev))]
+    rows = [("as predicted", as_predicted or evaluate_records(gt, pred, ev))]
     for name, parts in named:
         frames = oracle_frames(gt, pred, parts, ev.settings.rescale, ev.settings.visibility_threshold)
         rows.append((name, evaluate_records(gt, frames, ev)))
