@@ -268,6 +268,11 @@ class DecodeConfig:
             CenterNet's default keeps both).
         flip_test: also run the network on the mirrored input and average the two passes'
             head maps (:mod:`catpose.inference.flip`; twice the network time).
+        corner_spread: per model class (``bike``, ``mug`` ...), a factor by which every corner
+            keypoint's offset from the detection's centre is scaled before PnP (1 = unchanged; a
+            class not listed uses its category's factor, else 1). Corrects the decoded corners'
+            pull toward the centre; fitted on training frames by ``catpose calibrate-spread``
+            (:mod:`catpose.inference.calibrate`).
     """
 
     max_objects: int = 100
@@ -288,8 +293,10 @@ class DecodeConfig:
     min_points: int = 4
     cross_category_nms: bool = False
     flip_test: bool = False
+    corner_spread: dict[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "corner_spread", _check_spread(self.corner_spread))
         for name in ("cross_category_nms", "flip_test"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"DecodeConfig.{name}: expected true or false, got {getattr(self, name)!r}")
@@ -316,6 +323,31 @@ class DecodeConfig:
     def replace(self, **changes: Any) -> DecodeConfig:
         """A copy with some fields changed (unknown names rejected with a suggestion)."""
         return decode_config_from_dict({**dataclasses.asdict(self), **changes})
+
+
+#: The range a corner-spread factor must lie in (a larger correction is a fitting error).
+SPREAD_RANGE = (0.5, 2.0)
+
+
+def _check_spread(values: Any) -> dict[str, float]:
+    """``DecodeConfig.corner_spread`` as {class name: float}, or a ValueError naming the problem."""
+    from catpose.structures import MODEL_CLASSES  # structures imports only geometry/numpy
+
+    where = "DecodeConfig.corner_spread"
+    if values is None:
+        return {}
+    if not isinstance(values, dict):
+        raise ValueError(f"{where}: expected a mapping of model class to factor, got {values!r}")
+    out = {}
+    lo, hi = SPREAD_RANGE
+    for name, factor in values.items():
+        if name not in MODEL_CLASSES:
+            raise ValueError(f"{where}: unknown class {name!r}{_suggest(str(name), list(MODEL_CLASSES))}")
+        f = _coerce_number(factor, float, f"{where}.{name}")
+        if not lo <= f <= hi:
+            raise ValueError(f"{where}.{name}: expected a factor in [{lo}, {hi}], got {f}")
+        out[str(name)] = f
+    return out
 
 
 def decode_config_from_dict(values: dict[str, Any]) -> DecodeConfig:

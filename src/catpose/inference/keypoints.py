@@ -22,6 +22,11 @@ Strategies (``DecodeConfig.strategy``):
   :func:`catpose.inference.pose.solve_pose_sampling`).
 
 The heatmap strategies need the ``hm_hp`` head; asking for them without it raises.
+
+Every strategy's points can then be spread about the detection's centre by a per-class factor
+(``DecodeConfig.corner_spread``, :func:`spread_points`): the decoded corners of a trained model are
+pulled toward the centre (docs/results.md, "Where the AP goes"), which the ground-plane scale turns
+into boxes placed too far.
 """
 
 from __future__ import annotations
@@ -33,6 +38,7 @@ import numpy as np
 from catpose.config import DecodeConfig
 from catpose.heads import NUM_CORNERS
 from catpose.inference.decode import CornerPeaks, Detections
+from catpose.structures import class_category
 
 CORNER_IDS = np.arange(1, NUM_CORNERS + 1)
 
@@ -121,8 +127,35 @@ def match_heatmap_keypoints(
     return HeatmapMatch(points=points, scores=scores, found=found)
 
 
-def select_keypoints(dets: Detections, index: int, cfg: DecodeConfig) -> Correspondences:
-    """The correspondences of detection ``index`` under ``cfg.strategy`` (output px)."""
+def corner_spread_factor(cfg: DecodeConfig, cls: str) -> float:
+    """The corner-spread factor of model class ``cls``: its own, else its category's, else 1."""
+    table = cfg.corner_spread
+    return float(table.get(cls, table.get(class_category(cls), 1.0)))
+
+
+def spread_points(points: np.ndarray, centre: np.ndarray, factor: float) -> np.ndarray:
+    """(…, 2) points moved to ``centre + factor · (points − centre)`` (any pixel frame)."""
+    points = np.asarray(points, dtype=np.float64)
+    if factor == 1.0:
+        return points
+    centre = np.asarray(centre, dtype=np.float64)
+    return centre + factor * (points - centre)
+
+
+def select_keypoints(dets: Detections, index: int, cfg: DecodeConfig, spread: float = 1.0) -> Correspondences:
+    """The correspondences of detection ``index`` under ``cfg.strategy`` (output px).
+
+    ``spread`` scales every point's offset from the detection's sub-pixel centre
+    (:func:`spread_points`; heatmap peaks are matched before, on the unscaled keypoints).
+    """
+    corr = _select(dets, index, cfg)
+    if spread == 1.0:
+        return corr
+    centre = dets.centers[index]
+    return corr.mapped(lambda p: spread_points(p, centre, spread))
+
+
+def _select(dets: Detections, index: int, cfg: DecodeConfig) -> Correspondences:
     disp = dets.keypoints_disp[index]
     strategy = cfg.strategy
     if strategy == "displacement":

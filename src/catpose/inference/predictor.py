@@ -29,7 +29,7 @@ from catpose.geometry.image import letterbox_affine, normalize_image, warp_image
 from catpose.heads import REQUIRED_HEADS
 from catpose.inference.decode import Detections, decode
 from catpose.inference.flip import flip_average, mirror_input
-from catpose.inference.keypoints import Correspondences, select_keypoints
+from catpose.inference.keypoints import Correspondences, corner_spread_factor, select_keypoints
 from catpose.inference.model_info import ModelInfo
 from catpose.inference.pose import (
     PoseSolution,
@@ -266,10 +266,20 @@ class Predictor:
         dets = decode(outputs, self.decode_cfg, self.info.channel_groups)[0]
         stride = self.info.output_stride
         corrs = [
-            select_keypoints(dets, i, self.decode_cfg).mapped(lambda p: output_to_image(p, affine, stride))
+            select_keypoints(dets, i, self.decode_cfg, self.spread_factor(int(dets.categories[i])))
+            .mapped(lambda p: output_to_image(p, affine, stride))
             for i in range(len(dets))
         ]
         return dets, corrs
+
+    def spread_factor(self, channel: int) -> float:
+        """``decode_cfg.corner_spread``'s factor for the class of centre-heatmap ``channel``."""
+        if not self.decode_cfg.corner_spread:
+            return 1.0
+        if not 0 <= channel < len(self.info.categories):
+            raise ValueError(f"predictor: centre-heatmap channel {channel} has no class in the model info "
+                             f"({list(self.info.categories)})")
+        return corner_spread_factor(self.decode_cfg, self.info.categories[channel])
 
     def _check_output_size(self, outputs: Mapping[str, torch.Tensor]) -> None:
         w, h = self.info.output_size

@@ -45,7 +45,12 @@ import torch
 from catpose.config import DecodeConfig
 from catpose.geometry.camera import Camera
 from catpose.inference.decode import Detections, decode
-from catpose.inference.keypoints import CORNER_IDS, match_heatmap_keypoints, select_keypoints
+from catpose.inference.keypoints import (
+    CORNER_IDS,
+    match_heatmap_keypoints,
+    select_keypoints,
+    spread_points,
+)
 from catpose.inference.pose import metric_scale, solve_pnp
 from catpose.inference.predictor import Predictor, check_image, output_to_image, sanitize_dims
 from catpose.structures import SUBCLASSES, SYMMETRIC_CATEGORIES, ObjectPose, Plane, class_category
@@ -532,10 +537,11 @@ class Tracker:
 
         result = []
         for i in range(len(dets)):
-            disp = to_img(dets.keypoints_disp[i])
+            spread = pred.spread_factor(int(dets.categories[i]))
+            disp = to_img(spread_points(dets.keypoints_disp[i], dets.centers[i], spread))
             if dets.corner_peaks is not None:
                 match = match_heatmap_keypoints(dets.keypoints_disp[i], dets.boxes[i], dets.corner_peaks, dcfg)
-                hm = to_img(match.points)
+                hm = to_img(spread_points(match.points, dets.centers[i], spread))
             else:
                 hm = np.full((8, 2), np.nan)
             s = corners_size(disp)
@@ -563,7 +569,7 @@ class Tracker:
             cls = pred.info.categories[channel]
             raw = None
             if cfg.smoothing == "none" or cfg.measurement == "reprojected":
-                corr = select_keypoints(dets, i, dcfg).mapped(to_img)
+                corr = select_keypoints(dets, i, dcfg, spread).mapped(to_img)
                 poses = pred.poses_from_correspondences(_take(dets, i), [corr], camera, object_height, plane)
                 if not poses:
                     continue

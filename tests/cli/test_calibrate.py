@@ -1,0 +1,54 @@
+"""`catpose calibrate-spread`: fits corner-spread factors and writes them as a decode option."""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+import yaml
+
+from catpose.cli import main
+from catpose.config import DecodeConfig
+
+
+@pytest.fixture(scope="module")
+def shard(tmp_path_factory):
+    from catpose.data import write_example_shard
+    from catpose.data.fixtures import make_fixture_samples
+
+    samples = make_fixture_samples(4, 2, seed=0, size=(64, 96), categories=["cup", "shoe"])
+    path = tmp_path_factory.mktemp("data") / "cup_train-00000-of-00001"
+    assert write_example_shard(path, samples, image_format="png") == 4
+    return path
+
+
+def test_calibrate_prints_the_table_and_writes_a_decode_option(tiny_checkpoint, shard, tmp_path, capsys):
+    out = tmp_path / "spread.yaml"
+    rc = main(["calibrate-spread", "--weights", str(tiny_checkpoint), "--data", str(shard),
+               "--every", "2", "--threshold", "0.0", "--min-count", "1", "--out", str(out)])
+    assert rc == 0
+    text = capsys.readouterr().out
+    assert "on 2 frames of" in text and "(every 2-th frame; threshold 0.0" in text
+    assert "| class | matched detections |" in text
+    values = yaml.safe_load(out.read_text())
+    assert set(values) == {"corner_spread"}
+    assert DecodeConfig(**values).corner_spread == values["corner_spread"]  # a valid decode option
+    assert out.read_text().startswith("# fitted by catpose calibrate-spread")
+
+
+@pytest.mark.parametrize("args, match", [
+    (["--every", "0"], "--every: expected a positive number"),
+    (["--min-count", "0"], "--min-count: expected a positive number"),
+    (["--decode", "corner_spread={bike: 9}"], r"corner_spread\.bike: expected a factor in"),
+])
+def test_calibrate_bad_options_are_clear_errors(tiny_checkpoint, shard, args, match, capsys):
+    rc = main(["calibrate-spread", "--weights", str(tiny_checkpoint), "--data", str(shard), *args])
+    assert rc == 2
+    assert re.search(match, capsys.readouterr().err)
+
+
+def test_calibrate_missing_data_is_a_clear_error(tiny_checkpoint, tmp_path, capsys):
+    rc = main(["calibrate-spread", "--weights", str(tiny_checkpoint), "--data", str(tmp_path / "nope")])
+    assert rc == 2
+    err = capsys.readouterr().err
+    assert "--data" in err and "no such file or folder" in err
