@@ -250,3 +250,25 @@ def test_predict_help_marks_intrinsics_required(capsys):
         main(["predict", "--help"])
     usage = capsys.readouterr().out.split("\n\n")[0]
     assert "--intrinsics FX,FY,CX,CY" in usage and "[--intrinsics FX" not in usage
+
+
+def test_export_onnx_carries_the_checkpoint_decoding_options(tmp_path, tiny_checkpoint, capsys):
+    """The exported file decodes as the checkpoint does: its decode section and decode.yaml."""
+    import shutil
+
+    from catpose.inference.predictor import Predictor
+
+    ckpt = shutil.copy(tiny_checkpoint, tmp_path / "best.pt")
+    (tmp_path / "decode.yaml").write_text("hm_threshold: 0.2\nflip_test: true\n"
+                                          "corner_spread: {shoe: 1.1}\n")
+    onnx_path = tmp_path / "out" / "tiny.onnx"
+    assert main(["export", "onnx", "--weights", str(ckpt), "--out", str(onnx_path), "--no-check"]) == 0
+    want = Predictor.from_checkpoint(ckpt).decode_cfg
+    assert want.corner_spread == {"shoe": 1.1} and want.flip_test
+    got = Predictor.from_checkpoint(onnx_path, backend="onnx").decode_cfg
+    assert got == want
+    # a decode.yaml beside the ONNX file and explicit options still win, in that order
+    (onnx_path.parent / "decode.yaml").write_text("hm_threshold: 0.4\n")
+    assert Predictor.from_checkpoint(onnx_path, backend="onnx").decode_cfg == want.replace(hm_threshold=0.4)
+    got = Predictor.from_checkpoint(onnx_path, backend="onnx", decode_cfg={"hm_threshold": 0.5}).decode_cfg
+    assert got.hm_threshold == 0.5 and got.corner_spread == {"shoe": 1.1}

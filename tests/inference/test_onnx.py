@@ -96,3 +96,25 @@ def test_onnx_parity_with_deformable_conv_and_gru(tmp_path):
     got = OnnxBackend(path, threads=1)(x)
     for k in ref:
         assert float((got[k] - ref[k]).abs().max()) < 1e-4, k
+
+
+def test_onnx_decode_metadata_absent_round_trip_and_malformed(tiny_model, tmp_path):
+    import dataclasses
+    import json
+
+    from catpose.inference.onnx import DECODE_KEY, read_decode_config
+
+    model, cfg = tiny_model
+    info = ModelInfo.from_config(cfg)
+    plain = export_onnx(model, info, tmp_path / "plain.onnx")
+    assert read_decode_config(plain) is None  # exported without it: the defaults apply
+    assert Predictor.from_checkpoint(plain, backend="onnx").decode_cfg == DecodeConfig()
+    want = DecodeConfig(hm_threshold=0.25, corner_spread={"cup": 1.2})
+    good = export_onnx(model, info, tmp_path / "good.onnx",
+                       extra_metadata={DECODE_KEY: json.dumps(dataclasses.asdict(want))})
+    assert read_decode_config(good) == want
+    for text, match in (("{not json", "malformed 'catpose_decode'"), ('{"hm_treshold": 0.2}', "unknown option"),
+                        ("[1]", "expected a JSON object")):
+        bad = export_onnx(model, info, tmp_path / "bad.onnx", extra_metadata={DECODE_KEY: text})
+        with pytest.raises(ValueError, match=match):
+            Predictor.from_checkpoint(bad, backend="onnx")

@@ -71,8 +71,11 @@ def parity_check(model, onnx_path: Path, info, seed: int = 0) -> float:
 
 
 def run(args: argparse.Namespace) -> int:
+    import json
+
     from catpose.inference.model_info import ModelInfo
-    from catpose.inference.onnx import export_onnx
+    from catpose.inference.onnx import DECODE_KEY, export_onnx
+    from catpose.inference.predictor import beside_decode
     from catpose.io import atomic_path
     from catpose.models.checkpoint import load_checkpoint
 
@@ -88,11 +91,14 @@ def run(args: argparse.Namespace) -> int:
         return _export_cue(args, out, size)
     model, cfg, _ = load_checkpoint(args.weights)
     info = ModelInfo.from_config(cfg)
+    decode = beside_decode(args.weights, cfg.decode)  # the options the checkpoint decodes with
+    meta = {DECODE_KEY: json.dumps(dataclasses.asdict(decode), sort_keys=True)}
     if size is not None:
         info = dataclasses.replace(info, input_size=size)
     # Export and check a temporary file; it becomes --out only if both succeed.
     with atomic_path(out) as tmp:
-        export_onnx(model, info, tmp, opset=args.opset, dynamo=True if args.dynamo else None)
+        export_onnx(model, info, tmp, opset=args.opset, dynamo=True if args.dynamo else None,
+                    extra_metadata=meta)
         size_mb = tmp.stat().st_size / 1e6
         if not args.no_check:
             diff = parity_check(model, tmp, info)

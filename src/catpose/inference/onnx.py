@@ -3,7 +3,10 @@
 The exported graph takes ``input`` (1, 3, H, W) float32 normalised and returns one output per
 head (``hm``, ``hps``, ...: the same raw maps as the PyTorch model). The model info the
 predictor needs (input size, categories, normalisation, heads) is stored as JSON in the ONNX
-metadata under :data:`METADATA_KEY`, so an ``.onnx`` file is self-describing.
+metadata under :data:`METADATA_KEY`, so an ``.onnx`` file is self-describing; ``catpose export
+onnx`` also stores the checkpoint's decoding options (its ``decode`` section with the
+``decode.yaml`` beside it: threshold, NMS, flip test, corner spread ...) under
+:data:`DECODE_KEY`, so the exported model decodes as the checkpoint does.
 
 Models with deformable convolution (``torchvision.ops.deform_conv2d``) are exported with the
 dynamo exporter (opset 19, native ``DeformConv``); others with the TorchScript exporter at
@@ -26,6 +29,7 @@ from catpose.inference.model_info import ModelInfo
 log = logging.getLogger(__name__)
 
 METADATA_KEY = "catpose_model_info"
+DECODE_KEY = "catpose_decode"
 INPUT_NAME = "input"
 DEFAULT_OPSET = 17
 DEFORM_OPSET = 19
@@ -137,6 +141,23 @@ def read_model_info(path: str | Path) -> ModelInfo:
         return ModelInfo.from_dict(json.loads(props[METADATA_KEY]))
     except (json.JSONDecodeError, ValueError) as exc:
         raise ValueError(f"{path}: malformed {METADATA_KEY!r} metadata: {exc}") from None
+
+
+def read_decode_config(path: str | Path):
+    """The :class:`~catpose.config.DecodeConfig` stored in an exported ONNX file, or None (files
+    exported before the entry existed); raises ValueError naming the file if it is malformed."""
+    from catpose.config import decode_config_from_dict
+
+    props = read_metadata(path)
+    if DECODE_KEY not in props:
+        return None
+    try:
+        values = json.loads(props[DECODE_KEY])
+        if not isinstance(values, dict):
+            raise ValueError(f"expected a JSON object, got {type(values).__name__}")
+        return decode_config_from_dict(values)
+    except (json.JSONDecodeError, ValueError, TypeError) as exc:
+        raise ValueError(f"{path}: malformed {DECODE_KEY!r} metadata: {exc}") from None
 
 
 class OnnxBackend:

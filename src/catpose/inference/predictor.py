@@ -140,9 +140,9 @@ class Predictor:
             backend: ``"torch"`` or ``"onnx"``. ``"onnx"`` with a ``.pt`` checkpoint exports it
                 to a temporary ONNX file first.
             device: torch device / onnxruntime device (``"cpu"`` or ``"cuda"``).
-            decode_cfg: decoding options: None = the checkpoint config's ``decode`` section (the
-                defaults for an ONNX file), with the fields of a ``decode.yaml`` beside the
-                checkpoint changed (:func:`beside_decode`); a mapping = that section with these
+            decode_cfg: decoding options: None = the checkpoint config's ``decode`` section (for
+                an ONNX file the options ``catpose export onnx`` stored in it, else the defaults),
+                with the fields of a ``decode.yaml`` beside the file changed (:func:`beside_decode`); a mapping = that section with these
                 fields changed (what command-line options override).
 
         Raises:
@@ -157,10 +157,11 @@ class Predictor:
         if path.suffix == ".onnx":
             if backend != "onnx":
                 raise ValueError(f"{path}: an ONNX model needs backend='onnx' (--backend onnx)")
-            from catpose.inference.onnx import OnnxBackend
+            from catpose.inference.onnx import OnnxBackend, read_decode_config
 
             onnx_backend = OnnxBackend(path, device=device)
-            decode = _resolve_decode(decode_cfg, DecodeConfig())
+            saved = read_decode_config(path) or DecodeConfig()
+            decode = _resolve_decode(decode_cfg, beside_decode(path, saved))
             return cls(None, onnx_backend.info, decode_cfg=decode, backend=onnx_backend)
         from catpose.models.checkpoint import load_checkpoint
 
