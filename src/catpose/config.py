@@ -273,6 +273,9 @@ class DecodeConfig:
             class not listed uses its category's factor, else 1). Corrects the decoded corners'
             pull toward the centre; fitted on training frames by ``catpose calibrate-spread``
             (:mod:`catpose.inference.calibrate`).
+        class_threshold: per model class or category, a centre-score threshold that replaces
+            ``hm_threshold`` for its detections (a category's value applies to its sub-classes
+            unless they have their own): fewer false alarms of a class that fires too often.
     """
 
     max_objects: int = 100
@@ -294,9 +297,12 @@ class DecodeConfig:
     cross_category_nms: bool = False
     flip_test: bool = False
     corner_spread: dict[str, float] = field(default_factory=dict)
+    class_threshold: dict[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "corner_spread", _check_spread(self.corner_spread))
+        object.__setattr__(self, "corner_spread", _check_class_table(self.corner_spread, "corner_spread", SPREAD_RANGE))
+        object.__setattr__(self, "class_threshold",
+                           _check_class_table(self.class_threshold, "class_threshold", (0.0, 1.0), open_high=True))
         for name in ("cross_category_nms", "flip_test"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"DecodeConfig.{name}: expected true or false, got {getattr(self, name)!r}")
@@ -329,24 +335,26 @@ class DecodeConfig:
 SPREAD_RANGE = (0.5, 2.0)
 
 
-def _check_spread(values: Any) -> dict[str, float]:
-    """``DecodeConfig.corner_spread`` as {class name: float}, or a ValueError naming the problem."""
+def _check_class_table(values: Any, name: str, bounds: tuple[float, float],
+                       open_high: bool = False) -> dict[str, float]:
+    """A per-class decode table (``corner_spread``, ``class_threshold``) as {class name: float} with
+    values in ``bounds`` (``[lo, hi)`` with ``open_high``), or a ValueError naming the problem."""
     from catpose.structures import MODEL_CLASSES  # structures imports only geometry/numpy
 
-    where = "DecodeConfig.corner_spread"
+    where = f"DecodeConfig.{name}"
     if values is None:
         return {}
     if not isinstance(values, dict):
-        raise ValueError(f"{where}: expected a mapping of model class to factor, got {values!r}")
+        raise ValueError(f"{where}: expected a mapping of model class to a number, got {values!r}")
     out = {}
-    lo, hi = SPREAD_RANGE
-    for name, factor in values.items():
-        if name not in MODEL_CLASSES:
-            raise ValueError(f"{where}: unknown class {name!r}{_suggest(str(name), list(MODEL_CLASSES))}")
-        f = _coerce_number(factor, float, f"{where}.{name}")
-        if not lo <= f <= hi:
-            raise ValueError(f"{where}.{name}: expected a factor in [{lo}, {hi}], got {f}")
-        out[str(name)] = f
+    lo, hi = bounds
+    for key, value in values.items():
+        if key not in MODEL_CLASSES:
+            raise ValueError(f"{where}: unknown class {key!r}{_suggest(str(key), list(MODEL_CLASSES))}")
+        f = _coerce_number(value, float, f"{where}.{key}")
+        if not (lo <= f < hi if open_high else lo <= f <= hi):
+            raise ValueError(f"{where}.{key}: expected a value in [{lo}, {hi}{')' if open_high else ']'}, got {f}")
+        out[str(key)] = f
     return out
 
 

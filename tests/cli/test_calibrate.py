@@ -39,7 +39,7 @@ def test_calibrate_prints_the_table_and_writes_a_decode_option(tiny_checkpoint, 
 @pytest.mark.parametrize("args, match", [
     (["--every", "0"], "--every: expected a positive number"),
     (["--min-count", "0"], "--min-count: expected a positive number"),
-    (["--decode", "corner_spread={bike: 9}"], r"corner_spread\.bike: expected a factor in"),
+    (["--decode", "corner_spread={bike: 9}"], r"corner_spread\.bike: expected a value in"),
 ])
 def test_calibrate_bad_options_are_clear_errors(tiny_checkpoint, shard, args, match, capsys):
     rc = main(["calibrate-spread", "--weights", str(tiny_checkpoint), "--data", str(shard), *args])

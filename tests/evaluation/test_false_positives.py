@@ -143,7 +143,10 @@ def test_eval_cli_min_score_table(helpers, tmp_path, capsys):
     text = capsys.readouterr().out
     assert "| min score | mean AP @ 0.5 3D IoU |" in text
     rows = [r for r in text.splitlines() if r.startswith("| 0 |") or r.startswith("| 0.45 |")]
-    assert len(rows) == 2
+    assert len(rows) == 4  # the mean table, then the per-category table
+    assert "| min score | cup | shoe |" in text
+    # per category AP / FP per negative frame: a category's own threshold would give the same
+    assert rows[2:] == ["| 0 | 1.000 / 1.000 | 1.000 / 1.000 |", "| 0.45 | 1.000 / 0.667 | 1.000 / 0.000 |"]
     assert rows[0].split("|")[4].strip() == "0.7333"  # every prediction: as without the flag
     # cups 0.5 / shoes 0.3, 0.1 gone: cup 2/3, shoe 0/2; the laptop (only ever predicted, at 0.2)
     # is no longer predicted at all, so it leaves the table, as in a run at that threshold

@@ -29,7 +29,7 @@ def test_config_accepts_validates_and_round_trips_corner_spread():
     assert full.decode.corner_spread == {"shoe": 1.2}
     with pytest.raises(ValueError, match=r"corner_spread: unknown class 'bikes'; did you mean 'bike'"):
         DecodeConfig(corner_spread={"bikes": 1.1})
-    with pytest.raises(ValueError, match=r"corner_spread\.bike: expected a factor in \[0\.5, 2\.0\], got 3"):
+    with pytest.raises(ValueError, match=r"corner_spread\.bike: expected a value in \[0\.5, 2\.0\], got 3"):
         DecodeConfig(corner_spread={"bike": 3})
     with pytest.raises(ValueError, match=r"corner_spread\.bike: expected a number, got 'big'"):
         DecodeConfig(corner_spread={"bike": "big"})

@@ -156,3 +156,38 @@ def test_channel_groups_give_one_detection_per_object():
     assert dets.centers_int.tolist() == [[10, 12], [20, 20]]
     with pytest.raises(ValueError, match="channel groups"):
         decode(maps, DecodeConfig(), groups=(0, 1))
+
+
+def test_per_channel_thresholds_replace_the_global_one():
+    maps = empty_maps(categories=2)
+    rel = np.zeros((8, 2))
+    put_object(maps, 5, 5, 0.5, rel, cat=0)
+    put_object(maps, 20, 20, 0.5, rel, cat=1)
+    cfg = DecodeConfig(hm_threshold=0.3)
+    assert sorted(decode(maps, cfg)[0].categories.tolist()) == [0, 1]
+    only0 = decode(maps, cfg, thresholds=[0.3, 0.6])[0]
+    assert only0.categories.tolist() == [0]
+    assert len(decode(maps, cfg.replace(hm_threshold=0.9), thresholds=[0.1, 0.1])[0]) == 2
+    with pytest.raises(ValueError, match=r"one value per hm channel \(2\)"):
+        decode(maps, cfg, thresholds=[0.3])
+
+
+def test_predictor_channel_thresholds_resolve_class_then_category_then_global():
+    from catpose.inference.model_info import ModelInfo
+    from catpose.inference.predictor import Predictor
+    from tests.inference.helpers import tiny_config
+
+    info = ModelInfo.from_config(tiny_config(categories=("cup", "mug", "shoe", "bike")))
+    backend = type("B", (), {"name": "fake", "__call__": lambda self, x: {}})()
+
+    def pred(table):
+        return Predictor(None, info, decode_cfg=DecodeConfig(hm_threshold=0.3, class_threshold=table),
+                         backend=backend)
+
+    assert pred({}).channel_thresholds() is None
+    assert pred({"cup": 0.4, "shoe": 0.5}).channel_thresholds() == (0.4, 0.4, 0.5, 0.3)
+    assert pred({"cup": 0.4, "mug": 0.2}).channel_thresholds() == (0.4, 0.2, 0.3, 0.3)
+    with pytest.raises(ValueError, match=r"class_threshold\.shoe: expected a value in \[0\.0, 1\.0\), got 1"):
+        DecodeConfig(class_threshold={"shoe": 1})
+    with pytest.raises(ValueError, match=r"class_threshold: unknown class 'shoes'"):
+        DecodeConfig(class_threshold={"shoes": 0.4})

@@ -200,6 +200,7 @@ def _threshold_sweep(result, args: argparse.Namespace):
         raise CatposeError(f"--min-score: expected a finite number, got {bad[0]}")
     print("| min score | mean AP @ 0.5 3D IoU | mean 2D error | FP / negative frame | FP / positive frame |")
     print("|---:|---:|---:|---:|---:|")
+    per_category = []
     for thr in args.min_score:
         fp = thr if args.fp_threshold is None else max(thr, args.fp_threshold)
         frames, census = above_score(result.frames, result.census, thr)
@@ -208,7 +209,17 @@ def _threshold_sweep(result, args: argparse.Namespace):
         row = [r.ap("iou3d", args.ap)["mean"], r.mean("error_2d")["mean"],
                r.fp_rate("negative")["mean"], r.fp_rate("positive")["mean"]]
         print(f"| {thr:g} | " + " | ".join(f"{x:.4f}" for x in row) + " |")
+        per_category.append((thr, r.ap("iou3d", args.ap), r.fp_rate("negative")))
         last = r
+    # per category: a category's numbers depend only on its own scores, so each column also
+    # says what a per-category threshold (decode option class_threshold) of that value gives
+    cats = [c for c in per_category[0][1] if c != "mean"]
+    print("\nper category, AP @ 0.5 3D IoU / FP per negative frame:\n")
+    print("| min score | " + " | ".join(cats) + " |")
+    print("|---:|" + "---:|" * len(cats))
+    for thr, ap, neg in per_category:
+        print(f"| {thr:g} | " + " | ".join(f"{ap.get(c, float('nan')):.3f} / {neg.get(c, float('nan')):.3f}"
+                                          for c in cats) + " |")
     print()
     return last
 

@@ -156,7 +156,8 @@ PointHeads = Callable[[str, torch.Tensor], "torch.Tensor | None"]
 
 
 def decode(outputs: Mapping[str, torch.Tensor], cfg: DecodeConfig | None = None,
-           groups: Sequence[int] | None = None, point_heads: PointHeads | None = None) -> list[Detections]:
+           groups: Sequence[int] | None = None, point_heads: PointHeads | None = None,
+           thresholds: Sequence[float] | None = None) -> list[Detections]:
     """Decode a batch of head maps into one :class:`Detections` per image.
 
     Steps: sigmoid of ``hm``, 3x3 max-pool NMS (per category, or across categories with
@@ -175,6 +176,9 @@ def decode(outputs: Mapping[str, torch.Tensor], cfg: DecodeConfig | None = None,
             ``hps``, ``scale``) are absent from ``outputs``: evaluates them at the detections'
             peaks only (:data:`PointHeads`; e.g. the tracker's cue network). Same detections as
             with the dense maps.
+        thresholds: (C,) centre-score threshold per ``hm`` channel, replacing
+            ``cfg.hm_threshold`` (``DecodeConfig.class_threshold``, resolved by the predictor's
+            :meth:`~catpose.inference.predictor.Predictor.channel_thresholds`). None: the global one.
 
     Returns:
         B :class:`Detections`, in output-map pixels.
@@ -208,7 +212,8 @@ def decode(outputs: Mapping[str, torch.Tensor], cfg: DecodeConfig | None = None,
         xs = (pix % w).float()
         ys = (pix // w).float()
         centers_int = torch.stack([xs, ys], dim=-1)  # (B, K, 2)
-        kept = (scores[0] > cfg.hm_threshold).nonzero().flatten() if point_heads is not None else None
+        above = _above_threshold(scores, cats, cfg.hm_threshold, thresholds, hm.shape[1])
+        kept = above[0].nonzero().flatten() if point_heads is not None else None
 
         def at_peaks(name: str) -> torch.Tensor | None:  # (B, K, D) head values at the peaks
             if name in outputs or point_heads is None:
@@ -238,7 +243,7 @@ def decode(outputs: Mapping[str, torch.Tensor], cfg: DecodeConfig | None = None,
 
     results = []
     for i in range(b):
-        keep = (scores[i] > cfg.hm_threshold).numpy()
+        keep = above[i].numpy()
         results.append(
             Detections(
                 scores=scores[i].numpy()[keep].astype(np.float64),
@@ -253,6 +258,18 @@ def decode(outputs: Mapping[str, torch.Tensor], cfg: DecodeConfig | None = None,
             )
         )
     return results
+
+
+def _above_threshold(scores: torch.Tensor, cats: torch.Tensor, threshold: float,
+                     thresholds: Sequence[float] | None, channels: int) -> torch.Tensor:
+    """(B, K) whether each peak's score is above its channel's threshold (or the global one)."""
+    if thresholds is None:
+        return scores > threshold
+    table = torch.as_tensor(np.asarray(thresholds, dtype=np.float32))
+    if table.ndim != 1 or table.shape[0] != channels:
+        raise ValueError(f"decode: thresholds must have one value per hm channel ({channels}), "
+                         f"got shape {tuple(table.shape)}")
+    return scores > table[cats]
 
 
 def _corner_peaks(outputs: Mapping[str, torch.Tensor], cfg: DecodeConfig):

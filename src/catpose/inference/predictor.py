@@ -264,7 +264,7 @@ class Predictor:
             affine: (2, 3) image px → network input px (from :meth:`preprocess`).
         """
         self._check_output_size(outputs)
-        dets = decode(outputs, self.decode_cfg, self.info.channel_groups)[0]
+        dets = decode(outputs, self.decode_cfg, self.info.channel_groups, thresholds=self.channel_thresholds())[0]
         stride = self.info.output_stride
         corrs = [
             select_keypoints(dets, i, self.decode_cfg, self.spread_factor(int(dets.categories[i])))
@@ -272,6 +272,15 @@ class Predictor:
             for i in range(len(dets))
         ]
         return dets, corrs
+
+    def channel_thresholds(self) -> tuple[float, ...] | None:
+        """The centre-score threshold of each ``hm`` channel (``decode_cfg.class_threshold``: the
+        class's own, else its category's, else ``hm_threshold``); None without a table."""
+        table = self.decode_cfg.class_threshold
+        if not table:
+            return None
+        default = self.decode_cfg.hm_threshold
+        return tuple(float(table.get(c, table.get(class_category(c), default))) for c in self.info.categories)
 
     def spread_factor(self, channel: int) -> float:
         """``decode_cfg.corner_spread``'s factor for the class of centre-heatmap ``channel``."""

@@ -526,7 +526,7 @@ class Tracker:
         pred = self.predictor
         dcfg = pred.decode_cfg
         dets = decode(outputs, dcfg, pred.info.channel_groups,
-                      point_heads=getattr(sampler, "at", None))[0]
+                      point_heads=getattr(sampler, "at", None), thresholds=pred.channel_thresholds())[0]
         stride = pred.info.output_stride  # the model info is the one source of the stride
         inv = np.linalg.inv(np.vstack([np.asarray(affine, dtype=np.float64), [0.0, 0.0, 1.0]]))
         lin = inv[:2, :2]
