@@ -294,3 +294,21 @@ def test_an_unfiltered_kalman_tracker_reproduces_the_single_frame_poses():
         for ra, rb in zip(a, b, strict=True):
             np.testing.assert_allclose(ra.pose.keypoints_2d, rb.pose.keypoints_2d, atol=0.05)
             np.testing.assert_allclose(ra.pose.dims, rb.pose.dims, atol=1e-3)
+
+
+@pytest.mark.parametrize("smoothing", ["none", "kalman"])
+def test_the_corner_spread_decode_option_reaches_the_tracker_measurements(smoothing):
+    from catpose.config import DecodeConfig
+
+    def spreads(decode_cfg):
+        backend = OracleBackend()
+        pred = Predictor(None, ModelInfo.from_config(backend.cfg), decode_cfg=decode_cfg, backend=backend)
+        result = _run(Tracker(pred, TrackerConfig(smoothing=smoothing)), backend, 1)[0]
+        return {r.pose.category: float(np.linalg.norm(r.pose.keypoints_2d[1:] - r.pose.keypoints_2d[0],
+                                                      axis=1).mean()) for r in result}
+
+    base = DecodeConfig()
+    plain, wide = spreads(base), spreads(base.replace(corner_spread={"shoe": 1.2}))
+    assert set(plain) == set(wide) == {"cup", "shoe"}
+    assert wide["shoe"] / plain["shoe"] == pytest.approx(1.2, rel=0.03)
+    assert wide["cup"] == pytest.approx(plain["cup"], rel=1e-6)
