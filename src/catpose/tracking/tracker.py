@@ -12,7 +12,9 @@ Per frame (:meth:`Tracker.update`):
 2. **Measure.** Per detection, each corner's displacement keypoint and (when one matches) its
    heatmap keypoint are fused by inverse variance (:func:`~catpose.tracking.kalman.fuse_inverse_variance`),
    with variances from the model's log-variance heads when it has them, else from the object's
-   size (``disp_sigma_rel``, ``heatmap_sigma_rel``).
+   size (``disp_sigma_rel``, ``heatmap_sigma_rel``). The estimator's ``decode.corner_spread``
+   factors apply to single-frame measurements only (they were fitted for its maps, not the cue
+   network's).
 3. **Associate** (:class:`~catpose.tracking.associate.TrackBook`): detection centres (plus the
    model's ``tracking`` offsets when given) against the tracks' Kalman-predicted centres (or their
    previous centres with offsets); birth, loss after ``max_missed`` frames, re-detection.
@@ -537,7 +539,8 @@ class Tracker:
 
         result = []
         for i in range(len(dets)):
-            spread = pred.spread_factor(int(dets.categories[i]))
+            # the corner-spread factors were fitted for the estimator's maps, not the cue network's
+            spread = pred.spread_factor(int(dets.categories[i])) if source == "single_frame" else 1.0
             disp = to_img(spread_points(dets.keypoints_disp[i], dets.centers[i], spread))
             if dets.corner_peaks is not None:
                 match = match_heatmap_keypoints(dets.keypoints_disp[i], dets.boxes[i], dets.corner_peaks, dcfg)
