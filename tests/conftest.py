@@ -35,6 +35,18 @@ def cup_sequence() -> list[Sample]:
     return make_fixture_sequence(5, 3, seed=1, categories=["cup"], sequence_id="cup/batch-1/1")
 
 
+@pytest.fixture(scope="session")
+def cup_shoe_shard(tmp_path_factory):
+    """A 4-frame Objectron Example shard (cups and shoes, 48x64, PNG) for the CLI tests."""
+    from catpose.data import write_example_shard
+    from catpose.data.fixtures import make_fixture_samples
+
+    samples = make_fixture_samples(4, 2, seed=0, size=(48, 64), categories=["cup", "shoe"])
+    path = tmp_path_factory.mktemp("data") / "cup_test-00000-of-00001"
+    assert write_example_shard(path, samples, image_format="png") == 4
+    return path
+
+
 # ------------------------------------------------------------------ a tiny model
 @pytest.fixture(scope="session")
 def tiny_model():

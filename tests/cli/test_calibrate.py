@@ -11,20 +11,9 @@ from catpose.cli import main
 from catpose.config import DecodeConfig
 
 
-@pytest.fixture(scope="module")
-def shard(tmp_path_factory):
-    from catpose.data import write_example_shard
-    from catpose.data.fixtures import make_fixture_samples
-
-    samples = make_fixture_samples(4, 2, seed=0, size=(64, 96), categories=["cup", "shoe"])
-    path = tmp_path_factory.mktemp("data") / "cup_train-00000-of-00001"
-    assert write_example_shard(path, samples, image_format="png") == 4
-    return path
-
-
-def test_calibrate_prints_the_table_and_writes_a_decode_option(tiny_checkpoint, shard, tmp_path, capsys):
+def test_calibrate_prints_the_table_and_writes_a_decode_option(tiny_checkpoint, cup_shoe_shard, tmp_path, capsys):
     out = tmp_path / "spread.yaml"
-    rc = main(["calibrate-spread", "--weights", str(tiny_checkpoint), "--data", str(shard),
+    rc = main(["calibrate-spread", "--weights", str(tiny_checkpoint), "--data", str(cup_shoe_shard),
                "--every", "2", "--threshold", "0.0", "--min-count", "1", "--out", str(out)])
     assert rc == 0
     text = capsys.readouterr().out
@@ -41,8 +30,8 @@ def test_calibrate_prints_the_table_and_writes_a_decode_option(tiny_checkpoint, 
     (["--min-count", "0"], "--min-count: expected a positive number"),
     (["--decode", "corner_spread={bike: 9}"], r"corner_spread\.bike: expected a value in"),
 ])
-def test_calibrate_bad_options_are_clear_errors(tiny_checkpoint, shard, args, match, capsys):
-    rc = main(["calibrate-spread", "--weights", str(tiny_checkpoint), "--data", str(shard), *args])
+def test_calibrate_bad_options_are_clear_errors(tiny_checkpoint, cup_shoe_shard, args, match, capsys):
+    rc = main(["calibrate-spread", "--weights", str(tiny_checkpoint), "--data", str(cup_shoe_shard), *args])
     assert rc == 2
     assert re.search(match, capsys.readouterr().err)
 

@@ -29,20 +29,9 @@ def tiny_ckpt(tmp_path_factory):
     return path
 
 
-@pytest.fixture(scope="module")
-def shard(tmp_path_factory):
-    from catpose.data import write_example_shard
-    from catpose.data.fixtures import make_fixture_samples
-
-    samples = make_fixture_samples(4, 2, seed=0, size=(48, 64), categories=["cup", "shoe"])
-    path = tmp_path_factory.mktemp("data") / "cup_test-00000-of-00001"
-    assert write_example_shard(path, samples, image_format="png") == 4
-    return path
-
-
-def test_val_writes_reports_and_ablation(tiny_ckpt, shard, tmp_path, capsys):
+def test_val_writes_reports_and_ablation(tiny_ckpt, cup_shoe_shard, tmp_path, capsys):
     out = tmp_path / "val"
-    rc = main(["val", "--weights", str(tiny_ckpt), "--data", str(shard), "--out", str(out),
+    rc = main(["val", "--weights", str(tiny_ckpt), "--data", str(cup_shoe_shard), "--out", str(out),
                "--strategy", "displacement,heatmap", "--dims", "predicted,lifting",
                "--threshold", "0.0"])
     assert rc == 0
@@ -59,19 +48,19 @@ def test_val_writes_reports_and_ablation(tiny_ckpt, shard, tmp_path, capsys):
     assert "AP @ 0.5 3D IoU" in capsys.readouterr().out
 
 
-def test_val_bad_arguments(tiny_ckpt, shard, tmp_path, capsys):
-    assert main(["val", "--weights", str(tiny_ckpt), "--data", str(shard), "--out", str(tmp_path),
+def test_val_bad_arguments(tiny_ckpt, cup_shoe_shard, tmp_path, capsys):
+    assert main(["val", "--weights", str(tiny_ckpt), "--data", str(cup_shoe_shard), "--out", str(tmp_path),
                  "--strategy", "nearest"]) == 2
     assert "unknown 'nearest'" in capsys.readouterr().err
     assert main(["val", "--weights", str(tiny_ckpt), "--data", str(tmp_path / "nope"),
                  "--out", str(tmp_path)]) == 2
     assert "no such file or folder" in capsys.readouterr().err
-    assert main(["val", "--weights", str(tmp_path / "missing.pt"), "--data", str(shard),
+    assert main(["val", "--weights", str(tmp_path / "missing.pt"), "--data", str(cup_shoe_shard),
                  "--out", str(tmp_path)]) == 2
 
 
-def test_val_decode_overrides(tiny_ckpt, shard, tmp_path, capsys):
-    args = ["val", "--weights", str(tiny_ckpt), "--data", str(shard)]
+def test_val_decode_overrides(tiny_ckpt, cup_shoe_shard, tmp_path, capsys):
+    args = ["val", "--weights", str(tiny_ckpt), "--data", str(cup_shoe_shard)]
     assert main([*args, "--out", str(tmp_path / "a"), "--decode", "cross_category_nms=true",
                  "--decode", "hm_threshold=0.2"]) == 0
     capsys.readouterr()
@@ -82,17 +71,17 @@ def test_val_decode_overrides(tiny_ckpt, shard, tmp_path, capsys):
     assert not (tmp_path / "b").exists() and not (tmp_path / "c").exists()
 
 
-def test_val_threads_option(tiny_ckpt, shard, tmp_path, capsys, monkeypatch):
+def test_val_threads_option(tiny_ckpt, cup_shoe_shard, tmp_path, capsys, monkeypatch):
     """--threads sets PyTorch's and onnxruntime's thread counts; a negative count is refused."""
     before = torch.get_num_threads()
     monkeypatch.delenv("CATPOSE_ORT_THREADS", raising=False)
     try:
-        rc = main(["val", "--weights", str(tiny_ckpt), "--data", str(shard), "--out",
+        rc = main(["val", "--weights", str(tiny_ckpt), "--data", str(cup_shoe_shard), "--out",
                    str(tmp_path / "a"), "--threads", "1", "--max-frames", "2"])
         assert rc == 0 and torch.get_num_threads() == 1
         assert os.environ["CATPOSE_ORT_THREADS"] == "1"
         capsys.readouterr()
-        rc = main(["val", "--weights", str(tiny_ckpt), "--data", str(shard), "--out",
+        rc = main(["val", "--weights", str(tiny_ckpt), "--data", str(cup_shoe_shard), "--out",
                    str(tmp_path / "b"), "--threads", "-2"])
         assert rc == 2
         assert "--threads: expected 0 (the default) or a positive number, got -2" in capsys.readouterr().err

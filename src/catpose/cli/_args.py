@@ -150,3 +150,31 @@ def apply_threads(threads: int) -> int:
         torch.set_num_threads(threads)
         os.environ["CATPOSE_ORT_THREADS"] = str(threads)
     return threads
+
+
+def add_decode_arguments(parser) -> None:
+    """``--threshold T`` and repeatable ``--decode KEY=VALUE`` (fields of the checkpoint's decode
+    section; :func:`apply_decode_arguments` applies them)."""
+    parser.add_argument("--threshold", type=float, default=None,
+                        help="centre heatmap threshold [the checkpoint's decode.hm_threshold]")
+    parser.add_argument("--decode", action="append", default=[], metavar="KEY=VALUE",
+                        help="override a field of the checkpoint's decode section, e.g. "
+                             "cross_category_nms=true or 'corner_spread={bike: 1.1}' (repeatable; "
+                             "catpose.config.DecodeConfig)")
+
+
+def decode_overrides(cfg, items: list[str]):
+    """``--decode key=value`` items applied to a DecodeConfig (values parsed as YAML)."""
+    import yaml
+
+    changes = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise CatposeError(f"--decode: expected KEY=VALUE, got {item!r}")
+        try:
+            changes[key.strip()] = yaml.safe_load(value)
+        except yaml.YAMLError as exc:
+            raise CatposeError(f"--decode {item!r}: not a YAML value ({exc})") from None
+    return cfg.replace(**changes) if changes else cfg
+

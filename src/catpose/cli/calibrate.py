@@ -21,14 +21,15 @@ import itertools
 
 from catpose.cli import CatposeError
 from catpose.cli._args import (
+    add_decode_arguments,
     add_threads_argument,
     add_weights_argument,
     apply_threads,
     check_count,
     check_in_file,
     check_out_file,
+    decode_overrides,
 )
-from catpose.cli.val import _with_overrides
 
 
 def run_calibrate(args: argparse.Namespace) -> int:
@@ -54,7 +55,7 @@ def run_calibrate(args: argparse.Namespace) -> int:
             raise FileNotFoundError(f"--data {path}: no such file or folder")
     apply_threads(args.threads)
     base = Predictor.from_checkpoint(args.weights)
-    cfg = _with_overrides(base.decode_cfg, args.decode)
+    cfg = decode_overrides(base.decode_cfg, args.decode)
     if args.threshold is not None:
         cfg = cfg.replace(hm_threshold=args.threshold)
     predictor = Predictor(None, base.info, decode_cfg=cfg, backend=base.backend)
@@ -92,10 +93,7 @@ def register(subparsers) -> None:
     p.add_argument("--max-frames", type=int, default=0, help="stop after N frames (0 = all) [0]")
     p.add_argument("--min-count", type=int, default=20,
                    help="a class needs this many matched detections for a factor [20]")
-    p.add_argument("--threshold", type=float, default=None,
-                   help="centre heatmap threshold [the checkpoint's decode.hm_threshold]")
-    p.add_argument("--decode", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a field of the checkpoint's decode section (repeatable)")
+    add_decode_arguments(p)
     p.add_argument("--out", default=None, help="write the factors to this YAML file")
     add_threads_argument(p)
     p.set_defaults(func=run_calibrate)

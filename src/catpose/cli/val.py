@@ -22,6 +22,7 @@ from pathlib import Path
 
 from catpose.cli import CatposeError
 from catpose.cli._args import (
+    add_decode_arguments,
     add_threads_argument,
     add_weights_argument,
     apply_threads,
@@ -29,6 +30,7 @@ from catpose.cli._args import (
     check_device,
     check_in_file,
     check_out_dir,
+    decode_overrides,
 )
 
 log = logging.getLogger(__name__)
@@ -85,7 +87,7 @@ def run_val(args: argparse.Namespace) -> int:
     device = check_device(args.device, args.backend)
     apply_threads(args.threads)
     base = Predictor.from_checkpoint(args.weights, backend=args.backend, device=device)
-    default = _with_overrides(base.decode_cfg, args.decode)  # the checkpoint config's decode section
+    default = decode_overrides(base.decode_cfg, args.decode)  # the checkpoint config's decode section
     variants = _variants(args.strategy or default.strategy, args.dims)
     threshold = default.hm_threshold if args.threshold is None else args.threshold
     frames = _load_frames(args.data, args.max_frames, args.skip_bad)
@@ -122,19 +124,6 @@ def run_val(args: argparse.Namespace) -> int:
     return 0
 
 
-def _with_overrides(cfg, items: list[str]):
-    """``--decode key=value`` items applied to a DecodeConfig (values parsed as YAML scalars)."""
-    import yaml
-
-    changes = {}
-    for item in items:
-        key, sep, value = item.partition("=")
-        if not sep or not key.strip():
-            raise ValueError(f"--decode: expected KEY=VALUE, got {item!r}")
-        changes[key.strip()] = yaml.safe_load(value)
-    return cfg.replace(**changes) if changes else cfg
-
-
 def ablation_table(results: dict) -> str:
     """Markdown table: AP @ 0.5 3D IoU (ranked) per category and mean, one row per variant."""
     cats: list[str] = []
@@ -167,11 +156,7 @@ def register(subparsers) -> None:
                    help="keypoint strategy or comma list or 'all' [the checkpoint's decode.strategy]")
     p.add_argument("--dims", default="predicted",
                    help="cuboid dimensions: predicted, lifting (no dimension head), or both [predicted]")
-    p.add_argument("--threshold", type=float, default=None,
-                   help="centre heatmap threshold [the checkpoint's decode.hm_threshold]")
-    p.add_argument("--decode", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a field of the checkpoint's decode section, e.g. "
-                        "cross_category_nms=true (repeatable; catpose.config.DecodeConfig)")
+    add_decode_arguments(p)
     p.add_argument("--symmetric", default=None,
                    help="symmetric categories [catpose.structures.SYMMETRIC_CATEGORIES]")
     p.add_argument("--max-frames", type=int, default=0, help="use only the first N frames (0 = all)")
