@@ -68,7 +68,9 @@ def test_val_decode_overrides(tiny_ckpt, cup_shoe_shard, tmp_path, capsys):
     assert "did you mean 'cross_category_nms'" in capsys.readouterr().err
     assert main([*args, "--out", str(tmp_path / "c"), "--decode", "cross_category_nms"]) == 2
     assert "expected KEY=VALUE" in capsys.readouterr().err
-    assert not (tmp_path / "b").exists() and not (tmp_path / "c").exists()
+    assert main([*args, "--out", str(tmp_path / "d"), "--decode", "corner_spread={bike: [1"]) == 2
+    assert "--decode 'corner_spread={bike: [1': not a YAML value" in capsys.readouterr().err
+    assert not any((tmp_path / n).exists() for n in "bcd")
 
 
 def test_val_threads_option(tiny_ckpt, cup_shoe_shard, tmp_path, capsys, monkeypatch):
