@@ -29,3 +29,27 @@ hm_threshold: 0.33
 #   on:  synthetic val 0.2244 (FP 0.0299), photoreal val 0.3547 (FP 0.0091); mean 0.2896
 # A second network pass on the mirrored input (docs/results.md has the time it costs).
 flip_test: true
+# corner_spread (session 12; the stage-7 rule, docs/results.md: factors fitted on training frames
+# only, kept if they raise the mean of the two val APs by >= 0.005 without false positives above
+# 0.05), fitted with this file's other options by
+#   catpose calibrate-spread --weights default --data data/synth9r/train --every 10
+# (1,383 training frames: the median ratio of the true to the decoded corner spread per class):
+#   off: synthetic val 0.2244 (FP 0.0299), photoreal val 0.3547 (FP 0.0091); mean 0.2896
+#   on:  synthetic val 0.2635 (FP 0.0299), photoreal val 0.4101 (FP 0.0091); mean 0.3368
+# Each corner keypoint's offset from the detection's centre is multiplied by its class's factor
+# before PnP (the decoded corners are pulled toward the centre; the ground-plane scale then put
+# the boxes too far away).
+corner_spread:
+  bike: 1.1199
+  book: 1.4629
+  bottle: 1.0024
+  camera: 1.0685
+  cereal_box: 0.9958
+  chair: 1.0734
+  cup: 1.0354
+  laptop: 1.0265
+  mug: 1.3057
+  shoe: 1.0633
+# class_threshold (session 12, the same rule): none — at 0.33 with the flip test every category
+# is at <= 0.05 false positives per negative frame on both val sets (highest: cereal_box 0.049
+# synthetic, laptop 0.047 photoreal; catpose eval --rescore ... --min-score 0.33 ...).
