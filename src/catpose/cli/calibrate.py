@@ -1,7 +1,8 @@
 """``catpose calibrate-spread``: fit the per-class corner-spread factors of a trained estimator.
 
-Runs the predictor on every ``--every``-th annotated frame of ``--data`` (use *training* frames:
-the factors are a decoding option, and the val and test splits judge it), matches each detection
+Runs the predictor on every ``--every``-th annotated frame of ``--data`` (frames of neither the
+val nor the test split, which judge the factors: training frames, or better new instances the
+network never trained on, e.g. ``catpose synth ... --split 1,0,0`` with a new seed), matches each detection
 to the object it measures and prints, per model class, the median ratio of the decoded corners'
 spread to the true corners' (:mod:`catpose.inference.calibrate`). ``--out`` writes the factors as a
 YAML ``corner_spread`` mapping, ready for the weights' ``decode.yaml`` or ``--decode``.

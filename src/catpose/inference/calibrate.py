@@ -18,8 +18,10 @@ the image (a truncated object's corners are not visible evidence). The median is
 few detections matched to the wrong object. Classes with fewer than ``min_count`` matches keep 1;
 a factor is clipped to :data:`catpose.config.SPREAD_RANGE`.
 
-Fit on **training** frames: the factors are then decoding options chosen without the validation
-or test data that judge them.
+Fit on frames that neither the validation nor the test split holds, so that those judge the
+factors: training frames, or better a pool of new instances from the training distribution
+that the network never trained on (on its own training frames a network's corners are pulled in
+less, so factors fitted there are smaller; docs/results.md).
 """
 
 from __future__ import annotations
