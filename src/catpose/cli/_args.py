@@ -154,7 +154,7 @@ def apply_threads(threads: int) -> int:
 
 def add_decode_arguments(parser) -> None:
     """``--threshold T`` and repeatable ``--decode KEY=VALUE`` (fields of the checkpoint's decode
-    section; :func:`apply_decode_arguments` applies them)."""
+    section; :func:`decode_overrides` applies ``--decode``)."""
     parser.add_argument("--threshold", type=float, default=None,
                         help="centre heatmap threshold [the checkpoint's decode.hm_threshold]")
     parser.add_argument("--decode", action="append", default=[], metavar="KEY=VALUE",

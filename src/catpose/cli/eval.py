@@ -213,7 +213,7 @@ def _threshold_sweep(result, args: argparse.Namespace):
         last = r
     # per category: a category's numbers depend only on its own scores, so each column also
     # says what a per-category threshold (decode option class_threshold) of that value gives
-    cats = [c for c in per_category[0][1] if c != "mean"]
+    cats = list(dict.fromkeys(c for _, ap, _ in per_category for c in ap if c != "mean"))
     print("\nper category, AP @ 0.5 3D IoU / FP per negative frame:\n")
     print("| min score | " + " | ".join(cats) + " |")
     print("|---:|" + "---:|" * len(cats))

@@ -141,8 +141,9 @@ class Predictor:
                 to a temporary ONNX file first.
             device: torch device / onnxruntime device (``"cpu"`` or ``"cuda"``).
             decode_cfg: decoding options: None = the checkpoint config's ``decode`` section (for
-                an ONNX file the options ``catpose export onnx`` stored in it, else the defaults),
-                with the fields of a ``decode.yaml`` beside the file changed (:func:`beside_decode`); a mapping = that section with these
+                an ONNX file the options ``catpose export onnx`` stored in it, else the
+                defaults), with the fields of a ``decode.yaml`` beside the file changed
+                (:func:`beside_decode`); a mapping = that section with these
                 fields changed (what command-line options override).
 
         Raises:
