@@ -9,7 +9,10 @@ From a ground-truth / prediction file pair (``catpose val`` writes both):
   ground truth's, and the image-y error of the four bottom corners (after PnP).
 
 With ``--weights W --data DIR`` it also runs the predictor on every ``--every``-th frame and
-reports the same spread for the **decoded** corner keypoints, before PnP.
+reports, per class, the spread of the **decoded** corner keypoints (about the detection's centre,
+before PnP) over the truth's, matched as ``catpose calibrate-spread`` matches them. (Session 11's
+figures in docs/results.md came from an earlier matching of this script: nearest object of any
+category, spread about the keypoints' centroid, symmetric categories left out.)
 
     python benchmarks/keypoint_bias.py --gt runs/v/gt.jsonl --pred runs/v/pred_disp_heatmap.jsonl \\
         [--weights default --data data/synth9r/val --every 15 --decode flip_test=false]
@@ -80,27 +83,18 @@ def file_stats(gt_path, pred_path) -> None:
 
 
 def decoded_stats(weights: str, data: str, every: int, decode: dict) -> None:
+    """Per class, the decoded corners' spread over the truth's: the measurement that
+    ``catpose calibrate-spread`` fits its factors with (:func:`catpose.inference.calibrate.fit_corner_spread`;
+    the predictor's own ``corner_spread`` is ignored, so this is the uncorrected bias)."""
     from catpose import Predictor
     from catpose.data.read import read_samples
+    from catpose.inference.calibrate import fit_corner_spread
 
     predictor = Predictor.pretrained(weights, decode_cfg=decode)  # "default", a bundled name or a path
-    ratios = []
-    for s in itertools.islice(read_samples(data), 0, None, every):
-        prep = predictor.preprocess(s.image, s.camera)
-        dets, corrs = predictor.decode_outputs(predictor.network_outputs(prep.x), prep.affine)
-        h, w = s.image.shape[:2]
-        for c in corrs:
-            centre = c.keypoints_2d.mean(0)
-            g = min(s.objects, key=lambda o: np.linalg.norm(o.keypoints_2d[0] - centre), default=None)
-            if g is None or g.category in SYMMETRIC_CATEGORIES:
-                continue
-            q = g.keypoints_2d[1:]
-            inside = (q[:, 0] > 0).all() and (q[:, 0] < w).all() and (q[:, 1] > 0).all() and (q[:, 1] < h).all()
-            if inside and np.linalg.norm(q.mean(0) - centre) <= 0.3 * np.ptp(q, axis=0).max():
-                ratios.append(spread(c.keypoints_2d) / spread(q))
-    print(f"{data} (every {every}th frame, decode {decode}): decoded corner spread / ground truth's "
-          f"(fully visible, non-symmetric): median {np.median(ratios):.4f}, mean {np.mean(ratios):.4f}, "
-          f"n={len(ratios)}")
+    fit = fit_corner_spread(predictor, itertools.islice(read_samples(data), 0, None, every), min_count=1)
+    print(f"{data} (every {every}th frame, {fit.frames} frames, decode {decode}): decoded corner spread / "
+          f"ground truth's (matched, fully visible), per class:")
+    print(fit.table())
 
 
 def main() -> None:

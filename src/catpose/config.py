@@ -271,8 +271,8 @@ class DecodeConfig:
         corner_spread: per model class (``bike``, ``mug`` ...), a factor by which every corner
             keypoint's offset from the detection's centre is scaled before PnP (1 = unchanged; a
             class not listed uses its category's factor, else 1). Corrects the decoded corners'
-            pull toward the centre; fitted on training frames by ``catpose calibrate-spread``
-            (:mod:`catpose.inference.calibrate`).
+            pull toward the centre; fitted by ``catpose calibrate-spread`` on frames of neither
+            the val nor the test split (:mod:`catpose.inference.calibrate`).
         class_threshold: per model class or category, a centre-score threshold that replaces
             ``hm_threshold`` for its detections (a category's value applies to its sub-classes
             unless they have their own): fewer false alarms of a class that fires too often.
