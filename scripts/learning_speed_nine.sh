@@ -7,9 +7,11 @@
 #
 #   scripts/learning_speed_nine.sh                 # 120 minutes, then the two tables
 #   EVAL_ONLY=1 scripts/learning_speed_nine.sh     # just the tables
+#   PAIR=objectron scripts/learning_speed_nine.sh  # ImageNet Lite0 vs MediaPipe Objectron's chair
+#                                                  # encoder (model.backbone=objectron_chair), same config
 #
 # Environment (defaults): MINUTES (120), DATA (data/synth9r; generated with the command in
-# configs/cpu_nine_lite0.yaml when missing), PHOTOREAL (data/photoreal/test; `catpose photoreal`,
+# configs/cpu_nine_lite0.yaml when missing), PHOTOREAL (data/photoreal9/test; `catpose photoreal`,
 # docs/photoreal.md), TEST_FRAMES (864: evenly sampled from DATA/test), OUT (runs/ls).
 # Resumable: a run with last.pt continues (`catpose train --resume`).
 set -euo pipefail
@@ -19,11 +21,18 @@ PY=${PY:-.venv/bin/python}
 CATPOSE=${CATPOSE:-.venv/bin/catpose}
 MINUTES=${MINUTES:-120}
 DATA=${DATA:-data/synth9r}
-PHOTOREAL=${PHOTOREAL:-data/photoreal/test}
+PHOTOREAL=${PHOTOREAL:-data/photoreal9/test}
 TEST_FRAMES=${TEST_FRAMES:-864}
 OUT=${OUT:-runs/ls}
-RUNS=(ls_nine_lite0 ls_nine_r18)
-CONFIGS=(configs/cpu_nine_lite0.yaml configs/cpu_nine_r18.yaml)
+case "${PAIR:-r18}" in
+  r18) RUNS=(ls_nine_lite0 ls_nine_r18)
+       CONFIGS=(configs/cpu_nine_lite0.yaml configs/cpu_nine_r18.yaml)
+       EXTRA=(model.backbone=efficientnet_lite0 model.backbone=resnet18) ;;
+  objectron) RUNS=(ls13_nine_lite0 ls13_nine_objectron_chair)
+       CONFIGS=(configs/cpu_nine_lite0.yaml configs/cpu_nine_lite0.yaml)
+       EXTRA=(model.backbone=efficientnet_lite0 model.backbone=objectron_chair) ;;
+  *) echo "learning_speed_nine.sh: PAIR must be r18 or objectron, got '$PAIR'" >&2; exit 2 ;;
+esac
 
 if [ -z "${EVAL_ONLY:-}" ]; then
   if [ ! -d "$DATA/train" ]; then
@@ -34,7 +43,7 @@ if [ -z "${EVAL_ONLY:-}" ]; then
   for i in 0 1; do
     resume=()
     [ -f "runs/${RUNS[$i]}/last.pt" ] && resume=(--resume)
-    OMP_NUM_THREADS=1 "$CATPOSE" train --config "${CONFIGS[$i]}" "${resume[@]}" name="${RUNS[$i]}" \
+    OMP_NUM_THREADS=1 "$CATPOSE" train --config "${CONFIGS[$i]}" "${resume[@]}" name="${RUNS[$i]}" "${EXTRA[$i]}" \
       "data.train=[$DATA/train]" "data.val=[$DATA/val]" train.num_threads=1 \
       "train.time_budget_min=$MINUTES" "train.snapshot_min=[15,30,60,120]" eval.every_min=30 \
       > "runs/${RUNS[$i]}.log" 2>&1 &
@@ -44,10 +53,10 @@ fi
 
 mkdir -p "$OUT"
 "$PY" benchmarks/learning_speed.py --run "runs/${RUNS[0]}" --run "runs/${RUNS[1]}" --data "$DATA/test" \
-  --max-frames "$TEST_FRAMES" --out "$OUT/nine_test.md"
+  --max-frames "$TEST_FRAMES" --out "$OUT/${PAIR:-r18}_nine_test.md"
 if [ -d "$PHOTOREAL" ]; then
   "$PY" benchmarks/learning_speed.py --run "runs/${RUNS[0]}" --run "runs/${RUNS[1]}" --data "$PHOTOREAL" \
-    --out "$OUT/nine_photoreal.md"
+    --out "$OUT/${PAIR:-r18}_nine_photoreal.md"
 else
   echo "== no photoreal check at $PHOTOREAL (make photoreal-env && catpose photoreal ...): skipped"
 fi
