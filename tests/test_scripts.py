@@ -20,6 +20,7 @@ def test_script_parses(path):
 @pytest.mark.parametrize("script, env, message", [
     ("track_ablations.sh", {"VARIANTS": "seed bogus"}, "unknown variant 'bogus'"),
     ("gpu_recipe.sh", {"PRESET": "bogus"}, "PRESET=bogus unknown"),
+    ("learning_speed_nine.sh", {"PAIR": "bogus"}, "PAIR must be r18 or objectron, got 'bogus'"),
 ])
 def test_script_refuses_bad_settings(script, env, message, tmp_path):
     import os
