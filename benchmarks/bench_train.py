@@ -71,12 +71,18 @@ PRESETS.update({
     "lite1-nine-160x192 frozen BN + to stride 4": ({**LITE, "backbone": "efficientnet_lite1", "frozen_bn": True, "freeze_at": 4}, 16),
     "lite2-nine-160x192 frozen BN + to stride 4": ({**LITE, "backbone": "efficientnet_lite2", "frozen_bn": True, "freeze_at": 4}, 16),
     "r18s16-nine-160x192 (from scratch, nothing frozen)": ({**NINE, "backbone": "resnet18"}, 16),
+    "objectron_chair-nine-160x192 frozen BN + to stride 4": ({**LITE, "backbone": "objectron_chair", "frozen_bn": True, "freeze_at": 4}, 16),
 })
+#: The same model as another preset, but with timm's own EfficientNetFeatures forward, which runs
+#: every stage (the stride-32 ones too, though nothing uses them): what the early stop buys.
+FULL_FORWARD = {"lite0-nine-160x192 default, every stage run (timm's forward)":
+                "lite0-nine-160x192 frozen BN + to stride 4 (default)"}
 QUICK = ("r18-dla-gru-96x128", "r18-fpn-96x128", "mnv3l-fpn-96x128")
 
 
 
-def bench_config(cfg, batch: int, steps: int, warmup: int = 2, device: str = "cpu") -> dict:
+def bench_config(cfg, batch: int, steps: int, warmup: int = 2, device: str = "cpu",
+                 full_forward: bool = False) -> dict:
     frames = make_fixture_samples(batch, 2, seed=0, size=(120, 160), categories=["cup", "shoe"])
     aug = Augmenter(cfg.data, tuple(cfg.model.input_size), train=True)
     rng = np.random.default_rng(0)
@@ -91,6 +97,8 @@ def bench_config(cfg, batch: int, steps: int, warmup: int = 2, device: str = "cp
     data_ips = len(frames) / (time.perf_counter() - t0)
     b = {k: torch.stack([it[k] for it in items]).to(device) for k in items[0]}
     model = build_model(cfg.model).to(device).train()
+    if full_forward:
+        model.backbone._block_outputs = None  # timm's forward: every stage runs
     cuda = device.startswith("cuda")
     if cuda:
         model = model.to(memory_format=torch.channels_last)
@@ -125,7 +133,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="3 presets, 3 steps each")
     ap.add_argument("--config", action="append", default=[], help="benchmark these YAML configs instead")
-    ap.add_argument("--preset", action="append", default=[], help=f"only these presets: {', '.join(PRESETS)}")
+    ap.add_argument("--preset", action="append", default=[], help=f"only these presets: {', '.join((*PRESETS, *FULL_FORWARD))}")
     ap.add_argument("--nine", action="store_true",
                     help="only the nine-category Lite presets (what freezing buys on the CPU)")
     ap.add_argument("--steps", type=int, default=0)
@@ -138,18 +146,18 @@ def main() -> None:
     jobs = []
     for path in args.config:
         cfg = load_config(path)
-        jobs.append((path, cfg, args.batch or cfg.train.batch_size))
-    nine = [n for n in PRESETS if "-nine-" in n]
+        jobs.append((path, cfg, args.batch or cfg.train.batch_size, False))
+    nine = [n for n in (*PRESETS, *FULL_FORWARD) if "-nine-" in n]
     names = args.preset or (nine if args.nine else list(QUICK) if args.quick else list(PRESETS) if not args.config else [])
     for name in names:
-        over, batch = PRESETS[name]
-        jobs.append((name, config_from_dict({"model": over}), args.batch or batch))
+        over, batch = PRESETS[FULL_FORWARD.get(name, name)]
+        jobs.append((name, config_from_dict({"model": over}), args.batch or batch, name in FULL_FORWARD))
     dev = args.device
     print(f"device {dev}, torch threads {torch.get_num_threads()}, {steps} timed steps")
     print("| config | input (WxH) | batch | params (M) | step (s) | model img/s | CPU ms/img | data img/s (1 proc) |")
     print("|---|---|---|---|---|---|---|---|")
-    for name, cfg, batch in jobs:
-        r = bench_config(cfg, batch, steps, device=dev)
+    for name, cfg, batch, full_forward in jobs:
+        r = bench_config(cfg, batch, steps, device=dev, full_forward=full_forward)
         w, h = cfg.model.input_size
         print(f"| {name} | {w}x{h} | {batch} | {r['params_M']:.1f} | {r['step_s']:.3f} | "
               f"{r['model_ips']:.1f} | {r['cpu_ms_per_img']:.0f} | {r['data_ips']:.0f} |", flush=True)

@@ -41,6 +41,26 @@ def test_backbone_registry_forward(name):
         assert f.shape == (1, c, 64 // s, 96 // s)
 
 
+@pytest.mark.parametrize("name", ["efficientnet_lite0", "objectron_chair", "efficientnet_b0"])
+def test_efficientnet_backbones_stop_after_the_last_map_they_return(name):
+    """Same maps as timm's forward (which runs every stage), without running the unused ones."""
+    bb = create_backbone(name, max_stride=16).eval()
+    ran = []
+    for i, block in enumerate(bb.body.blocks):
+        block.register_forward_hook(lambda *_, i=i: ran.append(i))
+    x = torch.rand(2, 3, 64, 96)
+    with torch.no_grad():
+        ours = bb(x)
+        needed = sorted(set(ran))
+        ran.clear()
+        reference = list(bb.body(x))
+    assert needed == list(range(bb._block_outputs[-1] + 1)) and bb._block_outputs[-1] == 4
+    assert len(ours) == len(reference) == 3
+    assert all(torch.equal(a, b) for a, b in zip(ours, reference, strict=True))
+    if name != "objectron_chair":  # its builder leaves out the stride-32 stages altogether
+        assert max(ran) > 4  # timm's forward runs them
+
+
 def test_backbone_truncation_and_typo():
     assert create_backbone("resnet18", max_stride=16).strides == (4, 8, 16)
     with pytest.raises(ValueError, match="(?i)did you mean 'resnet18'"):

@@ -130,6 +130,23 @@ def imagenet_classifier(name: str) -> nn.Module:
     return model.eval()
 
 
+def _efficientnet_block_outputs(body: nn.Module) -> tuple[int, ...] | None:
+    """Indices of the blocks whose outputs an EfficientNet-style feature extractor returns, or None.
+
+    timm's ``EfficientNetFeatures`` runs every stage even when the deepest map it returns is at
+    stride 16: for Lite0 the 192- and 320-channel stride-32 stages would cost about 7 % of the
+    backbone's time for nothing. Their weights stay in the module (checkpoints keep their keys);
+    :meth:`Backbone.forward` just stops after the last block it needs.
+    """
+    from timm.models.efficientnet import EfficientNetFeatures
+
+    names = body.feature_info.module_name()
+    if not (isinstance(body, EfficientNetFeatures) and body.feature_hooks is None
+            and all(n.startswith("blocks.") and n.count(".") == 1 for n in names)):
+        return None
+    return tuple(int(n.split(".")[1]) for n in names)
+
+
 class Backbone(nn.Module):
     """A timm feature extractor.
 
@@ -175,6 +192,7 @@ class Backbone(nn.Module):
             log.info("backbone %s: ImageNet weights from %s", name, OFFLINE_WEIGHTS[name][2])
         self.name = name
         self.frozen_bn = frozen_bn
+        self._block_outputs = _efficientnet_block_outputs(self.body)
         self.channels = tuple(int(c) for c in self.body.feature_info.channels())
         self.strides = tuple(int(r) for r in self.body.feature_info.reduction())
         if self.strides[0] != 4:
@@ -212,7 +230,15 @@ class Backbone(nn.Module):
 
     def forward(self, x: torch.Tensor) -> list[torch.Tensor]:
         """x: (B, 3, H, W) → maps (B, C_i, H/s_i, W/s_i), finest first."""
-        return list(self.body(x))
+        if self._block_outputs is None:
+            return list(self.body(x))
+        body, maps = self.body, []
+        x = body.bn1(body.conv_stem(x))
+        for i in range(self._block_outputs[-1] + 1):
+            x = body.blocks[i](x)
+            if i in self._block_outputs:
+                maps.append(x)
+        return maps
 
 
 def create_backbone(name: str, pretrained: bool = False, max_stride: int = 32,
