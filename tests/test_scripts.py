@@ -121,3 +121,21 @@ def test_pool_videos_links_every_shard_once_and_refuses_a_missing_folder(tmp_pat
     r = subprocess.run(["bash", script, str(tmp_path / "pool2"), str(tmp_path / "s0"), str(tmp_path / "nope")],
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and "no such folder" in r.stderr and not (tmp_path / "pool2").exists()
+
+
+def test_prediction_sheet_draws_one_tile_per_chosen_frame(cup_shoe_shard, tmp_path, capsys):
+    import importlib.util
+
+    import cv2
+
+    path = Path(__file__).resolve().parents[1] / "scripts" / "prediction_sheet.py"
+    spec = importlib.util.spec_from_file_location("prediction_sheet", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    out = tmp_path / "sheet.png"
+    assert module.main(["--data", str(cup_shoe_shard), "--every", "2", "--cols", "2", "--out", str(out)]) == 0
+    assert "(2 frames)" in capsys.readouterr().out
+    sheet = cv2.imread(str(out))
+    assert sheet is not None and sheet.shape[1] > sheet.shape[0]  # two tiles side by side
+    assert module.main(["--data", str(tmp_path / "missing"), "--out", str(tmp_path / "x.png")]) == 1
+    assert "no Objectron Example shards" in capsys.readouterr().err
