@@ -55,12 +55,11 @@ def main(argv=None) -> int:
     try:
         from catpose.zoo import resolve_weights
 
-        weights = resolve_weights(args.weights)
-        predictor = Predictor.from_checkpoint(weights)
-        decode = decode_overrides(predictor.decode_cfg, args.decode)
+        base = Predictor.from_checkpoint(resolve_weights(args.weights))
+        decode = decode_overrides(base.decode_cfg, args.decode)
         if args.threshold is not None:
             decode = decode.replace(hm_threshold=args.threshold)
-        predictor = Predictor.from_checkpoint(weights, decode_cfg=decode)
+        predictor = Predictor(None, base.info, decode_cfg=decode, backend=base.backend)  # one load
         tiles, labels = [], []
         for shard in shards(args.data):
             for k, sample in enumerate(iter_example_shard(shard)):
