@@ -175,6 +175,9 @@ class TrainConfig:
     name, e.g. ``default``): every tensor whose name and shape match is copied (a head whose
     channels differ, e.g. other categories, keeps its initialisation); the optimizer, step and
     schedule start afresh. Ignored by ``--resume``, which restores the run's own state.
+    ``ema_decay`` (0 = off) keeps an exponential moving average of the weights
+    (:mod:`catpose.engine.ema`); validation, ``best.pt``, ``model.pt`` and snapshots then hold
+    the average, and ``model_raw.pt`` / ``snap_NNNmin_raw.pt`` the trained weights beside it.
     """
 
     batch_size: int = 32
@@ -200,6 +203,7 @@ class TrainConfig:
     tensorboard: bool = True
     loss_weights: LossWeights = field(default_factory=LossWeights)
     init_from: str = ""
+    ema_decay: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -514,6 +518,8 @@ def _train_problems(t: TrainConfig) -> list[tuple[str, str]]:
         out.append(("schedule", f"expected step, cosine or constant, got {t.schedule!r}"))
     if t.batch_size <= 0 or t.lr <= 0:
         out.append(("batch_size/lr", "must be > 0"))
+    if not 0.0 <= t.ema_decay < 1.0:
+        out.append(("ema_decay", f"expected 0 (off) or a decay in (0, 1), got {t.ema_decay}"))
     return out
 
 

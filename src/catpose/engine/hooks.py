@@ -14,7 +14,7 @@ from catpose.engine.logs import CsvLog, TensorBoard
 from catpose.engine.state import LoopState
 from catpose.engine.training_state import BEST, LAST, save_training_state
 from catpose.engine.validation import evaluate_model
-from catpose.models.checkpoint import save_checkpoint, unwrap_model
+from catpose.models.checkpoint import save_checkpoint
 
 log = logging.getLogger(__name__)
 
@@ -28,7 +28,9 @@ class CheckpointHook:
 
     def save(self, s: LoopState) -> None:
         if s.dist.is_main:
-            save_training_state(s.run_dir, LAST, s.model, s.cfg, s.optimizer, s.scaler, **s.snapshot())
+            extra = {"ema": s.ema.state_dict()} if s.ema is not None else {}
+            save_training_state(s.run_dir, LAST, s.model, s.cfg, s.optimizer, s.scaler, **s.snapshot(),
+                                **extra)
         self.last = time.monotonic()
 
     def after_step(self, s: LoopState) -> None:
@@ -46,22 +48,27 @@ class SnapshotHook:
     selection (``best.pt``, on ``data.val``) never sees the test frames. Snapshots already on
     disk are not rewritten after a resume, and minutes already behind ``start_s`` (the training
     time a resumed run starts from) are dropped, so a snapshot is never taken late under an
-    earlier minute's name.
+    earlier minute's name. With ``train.ema_decay`` set the snapshot holds the moving average
+    and ``snap_NNNmin_raw.pt`` the trained weights of the same step.
     """
 
     def __init__(self, minutes, start_s: float = 0.0) -> None:
         self.pending = sorted(float(m) for m in minutes if 60.0 * float(m) >= start_s)
 
     @staticmethod
-    def path(run_dir: Path, minute: float) -> Path:
-        return run_dir / f"snap_{minute:03.0f}min.pt"
+    def path(run_dir: Path, minute: float, raw: bool = False) -> Path:
+        return run_dir / f"snap_{minute:03.0f}min{'_raw' if raw else ''}.pt"
 
     def after_step(self, s: LoopState) -> None:
         while self.pending and s.train_time_s >= 60.0 * self.pending[0]:
             m = self.pending.pop(0)
             target = self.path(s.run_dir, m)
             if s.dist.is_main and not target.exists():
-                save_checkpoint(target, s.model, s.cfg, half=s.cfg.train.save_half, **s.snapshot())
+                if s.ema is not None:
+                    save_checkpoint(self.path(s.run_dir, m, raw=True), s.model, s.cfg,
+                                    half=s.cfg.train.save_half, **s.snapshot())
+                save_checkpoint(target, s.deployed_model(), s.cfg, half=s.cfg.train.save_half,
+                                **s.snapshot())
                 log.info("snapshot %s at %.1f train min", target.name, s.train_time_s / 60)
 
     def after_epoch(self, s: LoopState) -> None:
@@ -73,7 +80,8 @@ class ValidationHook:
 
     Runs every ``eval.every_min`` minutes of training time and/or every ``eval.every_epochs``
     epochs; skipped with a warning if ``catpose.inference`` / ``catpose.evaluation`` are not
-    importable. Writes ``val_log.csv`` and ``best.pt`` (highest ``eval.metric``).
+    importable. Writes ``val_log.csv`` and ``best.pt`` (highest ``eval.metric``). Scores the
+    moving average when ``train.ema_decay`` is set (:meth:`LoopState.deployed_model`).
     """
 
     def __init__(self, frames, csv_log: CsvLog, tb: TensorBoard) -> None:
@@ -109,7 +117,7 @@ class ValidationHook:
             return None
         self.last_step = s.step
         try:
-            metrics = evaluate_model(unwrap_model(s.model), s.cfg, self.frames, s.device)
+            metrics = evaluate_model(s.deployed_model(), s.cfg, self.frames, s.device)
         except ImportError as exc:
             log.warning("validation skipped: %s", exc)
             self.disabled = True
@@ -126,6 +134,6 @@ class ValidationHook:
                  ", ".join(f"{k}={v:.4g}" for k, v in metrics.items() if isinstance(v, float)))
         if math.isfinite(value) and value > s.best_metric:
             s.best_metric = value
-            save_checkpoint(s.run_dir / BEST, s.model, s.cfg, half=s.cfg.train.save_half,
+            save_checkpoint(s.run_dir / BEST, s.deployed_model(), s.cfg, half=s.cfg.train.save_half,
                             **s.snapshot())  # weights only
         return metrics

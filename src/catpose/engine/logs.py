@@ -28,6 +28,26 @@ class CsvLog:
             with path.open() as f:
                 self.fields = next(csv.reader(f), None)
 
+    def drop_after_step(self, step: int) -> int:
+        """Remove the rows whose ``step`` is beyond ``step`` (a resumed run writes them again);
+        the file is rewritten atomically. Returns how many rows were dropped."""
+        if self.fields is None or "step" not in self.fields:
+            return 0
+        with self.path.open(newline="") as f:
+            rows = list(csv.DictReader(f))
+        keep = [r for r in rows if not _after(r.get("step"), step)]
+        if len(keep) == len(rows):
+            return 0
+        tmp = self.path.with_name(f".{self.path.name}.tmp")
+        with tmp.open("w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=self.fields, extrasaction="ignore")
+            w.writeheader()
+            w.writerows(keep)
+        tmp.replace(self.path)
+        log.info("%s: dropped %d rows after step %d (written again by the resumed run)",
+                 self.path.name, len(rows) - len(keep), step)
+        return len(rows) - len(keep)
+
     def write(self, row: dict) -> None:
         new = self.fields is None
         if new:
@@ -37,6 +57,13 @@ class CsvLog:
             if new:
                 w.writeheader()
             w.writerow({k: _fmt(row.get(k, "")) for k in self.fields})
+
+
+def _after(value: str | None, step: int) -> bool:
+    try:
+        return int(float(value)) > step
+    except (TypeError, ValueError):
+        return False
 
 
 def _fmt(v):

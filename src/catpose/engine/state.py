@@ -37,6 +37,16 @@ class LoopState:
     best_metric: float = -math.inf
     last_metrics: dict = field(default_factory=dict)
     stop: bool = False
+    ema: Any = None  # catpose.engine.ema.ModelEMA when train.ema_decay > 0
+
+    def deployed_model(self) -> torch.nn.Module:
+        """The weights validation scores and ``best.pt`` / ``model.pt`` / snapshots hold: the
+        moving average when ``train.ema_decay`` is set, else the trained network (unwrapped)."""
+        if self.ema is not None:
+            return self.ema.module
+        from catpose.models.checkpoint import unwrap_model
+
+        return unwrap_model(self.model)
 
     def snapshot(self) -> dict:
         return {

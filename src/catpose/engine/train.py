@@ -16,11 +16,15 @@ checkpoints of the run (:mod:`~catpose.engine.training_state`) and the frames / 
     best.pt          weights only, best ``eval.metric`` so far (float16 if ``train.save_half``)
     model.pt         weights only, the final model (float16 if ``train.save_half``)
     snap_NNNmin.pt   weights only, at each ``train.snapshot_min`` minute of training time
+    model_raw.pt, snap_NNNmin_raw.pt
+                     with ``train.ema_decay`` set: the trained weights, while the files above
+                     hold their moving average (:mod:`~catpose.engine.ema`)
     tb/              TensorBoard events (if tensorboard is installed and enabled)
 
 Time is counted as *training time* (validation and checkpointing excluded), saved in the
 checkpoint, so the time budget, the cosine schedule and the validation interval survive a
-kill + ``--resume``; at most the last checkpoint interval is lost.
+kill + ``--resume``; at most the last checkpoint interval is lost (and the log rows of the
+steps after it, which the resumed run writes again, are dropped).
 """
 
 from __future__ import annotations
@@ -37,6 +41,7 @@ from torch.utils.data import DataLoader
 
 from catpose.config import ExperimentConfig
 from catpose.engine.distributed import DistInfo, all_reduce_mean, init_distributed, shutdown
+from catpose.engine.ema import ModelEMA
 from catpose.engine.hooks import CheckpointHook, SnapshotHook, ValidationHook
 from catpose.engine.logs import CsvLog, StepLogger, TensorBoard
 from catpose.engine.losses import centerpose_loss
@@ -44,9 +49,9 @@ from catpose.engine.optim import lr_factor, make_optimizer
 from catpose.engine.run_folder import graceful_sigterm, prepare_run_dir, worker_ignores_sigterm
 from catpose.engine.state import Hook, LoopState, TrainResult
 from catpose.engine.training_data import TrainingDataset, load_frames
-from catpose.engine.training_state import FINAL, LAST, check_resume, load_training_state
+from catpose.engine.training_state import FINAL, LAST, RAW_FINAL, check_resume, load_training_state
 from catpose.models import build_model
-from catpose.models.checkpoint import save_checkpoint
+from catpose.models.checkpoint import save_checkpoint, unwrap_model
 
 log = logging.getLogger(__name__)
 
@@ -97,6 +102,12 @@ def _restore(state: LoopState, path: Path) -> None:
     for k in ("step", "epoch", "images", "train_time_s", "wall_time_s", "best_metric"):
         setattr(state, k, saved.get(k, getattr(state, k)))
     state.last_metrics = saved.get("metrics") or {}
+    if state.ema is not None:
+        if saved.get("ema"):
+            state.ema.load_state_dict(saved["ema"])
+        else:  # a run started without train.ema_decay: the average starts here
+            log.warning("--resume: %s holds no moving average; train.ema_decay starts one at step %d",
+                        path, state.step)
     log.info("resumed %s at step %d, epoch %d, %.1f training minutes", path, state.step,
              state.epoch, state.train_time_s / 60)
 
@@ -118,6 +129,8 @@ def _train_step(state: LoopState, batch: dict, prec: _Precision) -> tuple[float,
         torch.nn.utils.clip_grad_norm_(state.model.parameters(), t.grad_clip)
     state.scaler.step(state.optimizer)
     state.scaler.update()
+    if state.ema is not None:
+        state.ema.update(unwrap_model(state.model))
     value = float(loss.detach())
     if not math.isfinite(value):
         raise FloatingPointError(f"loss is {value} at step {state.step}: {terms}")
@@ -156,6 +169,26 @@ def _run_epochs(state: LoopState, loader, sampler, prec: _Precision, hooks: list
         state.epoch += 1
         for h in hooks:
             h.after_epoch(state)
+
+
+def _open_logs(state: LoopState, resume: bool) -> tuple[CsvLog, CsvLog]:
+    """``train_log.csv`` and ``val_log.csv``; on ``--resume`` without the rows of steps after
+    ``last.pt`` (this run writes them again)."""
+    logs = CsvLog(state.run_dir / "train_log.csv"), CsvLog(state.run_dir / "val_log.csv")
+    if resume and state.dist.is_main:
+        for csv_log in logs:
+            csv_log.drop_after_step(state.step)
+    return logs
+
+
+def _save_final(state: LoopState) -> None:
+    """``model.pt`` (the moving average when ``train.ema_decay`` is set) and ``model_raw.pt``."""
+    cfg = state.cfg
+    save_checkpoint(state.run_dir / FINAL, state.deployed_model(), cfg, half=cfg.train.save_half,
+                    **state.snapshot())
+    if state.ema is not None:
+        save_checkpoint(state.run_dir / RAW_FINAL, state.model, cfg, half=cfg.train.save_half,
+                        **state.snapshot())
 
 
 def init_model_from(model: torch.nn.Module, spec: str) -> tuple[list[str], list[str]]:
@@ -240,6 +273,8 @@ def train(cfg: ExperimentConfig, resume: bool = False, hooks: list[Hook] | None 
     optimizer = make_optimizer(cfg, model)
     scaler = torch.amp.GradScaler("cuda", enabled=prec.amp and prec.dtype == torch.float16)
     state = LoopState(cfg, model, optimizer, scaler, device, info, run_dir, len(loader))
+    if t.ema_decay > 0:
+        state.ema = ModelEMA(model, t.ema_decay)
     if resume:
         _restore(state, run_dir / LAST)
     if info.enabled:
@@ -248,12 +283,12 @@ def train(cfg: ExperimentConfig, resume: bool = False, hooks: list[Hook] | None 
         )
 
     tb = TensorBoard(run_dir / "tb", t.tensorboard and info.is_main)
+    train_csv, val_csv = _open_logs(state, resume)
     ckpt_hook = CheckpointHook(t.checkpoint_every_min)
-    val_hook = ValidationHook(val_frames or [], CsvLog(run_dir / "val_log.csv"), tb)
+    val_hook = ValidationHook(val_frames or [], val_csv, tb)
     all_hooks: list[Hook] = [ckpt_hook, val_hook, SnapshotHook(t.snapshot_min, state.train_time_s),
                             *(hooks or [])]
-    logger = StepLogger(state, CsvLog(run_dir / "train_log.csv") if info.is_main else None, tb,
-                         len(loader))
+    logger = StepLogger(state, train_csv if info.is_main else None, tb, len(loader))
     log.info("training %s: %d frames, %d steps/epoch, batch %d, device %s, run folder %s",
              cfg.name, len(train_frames), len(loader), t.batch_size, device, run_dir)
 
@@ -272,7 +307,7 @@ def train(cfg: ExperimentConfig, resume: bool = False, hooks: list[Hook] | None 
             state.wall_time_s = time.monotonic() - wall0
             if info.is_main and state.step > 0:
                 ckpt_hook.save(state)
-                save_checkpoint(run_dir / FINAL, state.model, cfg, half=t.save_half, **state.snapshot())
+                _save_final(state)
             tb.close()
     shutdown(info)
     ips = state.images / max(state.train_time_s, 1e-9)

@@ -25,6 +25,7 @@ log = logging.getLogger(__name__)
 LAST = "last.pt"
 BEST = "best.pt"
 FINAL = "model.pt"
+RAW_FINAL = "model_raw.pt"  # the trained weights when model.pt holds their moving average
 
 
 def save_training_state(run_dir: Path, name: str, model, cfg: ExperimentConfig, optimizer,
