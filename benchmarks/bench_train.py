@@ -25,6 +25,7 @@ from catpose.data.targets import build_targets
 from catpose.data.transforms import Augmenter, image_to_tensor
 from catpose.engine.losses import centerpose_loss
 from catpose.models import build_model
+from catpose.models.backbones import keep_unused_stages
 
 CPU = {"deform": False, "head_conv": 64, "categories": ["cup", "shoe"]}
 
@@ -96,9 +97,13 @@ def bench_config(cfg, batch: int, steps: int, warmup: int = 2, device: str = "cp
         items.append(t)
     data_ips = len(frames) / (time.perf_counter() - t0)
     b = {k: torch.stack([it[k] for it in items]).to(device) for k in items[0]}
-    model = build_model(cfg.model).to(device).train()
-    if full_forward:
-        model.backbone._block_outputs = None  # timm's forward: every stage runs
+    if full_forward:  # the stages past the last map kept, and timm's forward: every stage runs
+        with keep_unused_stages():
+            model = build_model(cfg.model)
+        model.backbone._block_outputs = None
+    else:
+        model = build_model(cfg.model)
+    model = model.to(device).train()
     cuda = device.startswith("cuda")
     if cuda:
         model = model.to(memory_format=torch.channels_last)

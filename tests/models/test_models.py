@@ -42,23 +42,28 @@ def test_backbone_registry_forward(name):
 
 
 @pytest.mark.parametrize("name", ["efficientnet_lite0", "objectron_chair", "efficientnet_b0"])
-def test_efficientnet_backbones_stop_after_the_last_map_they_return(name):
-    """Same maps as timm's forward (which runs every stage), without running the unused ones."""
+def test_efficientnet_backbones_drop_the_stages_after_the_last_map_they_return(name):
+    """Same maps as timm's forward over every stage, without holding or running the unused ones."""
+    from catpose.models.backbones import keep_unused_stages
+
+    with keep_unused_stages():
+        full = create_backbone(name, max_stride=16).eval()
     bb = create_backbone(name, max_stride=16).eval()
+    bb.load_state_dict(full.state_dict())
+    assert len(bb.body.blocks) == bb._block_outputs[-1] + 1 == 5
     ran = []
-    for i, block in enumerate(bb.body.blocks):
+    for i, block in enumerate(full.body.blocks):
         block.register_forward_hook(lambda *_, i=i: ran.append(i))
     x = torch.rand(2, 3, 64, 96)
     with torch.no_grad():
         ours = bb(x)
-        needed = sorted(set(ran))
-        ran.clear()
-        reference = list(bb.body(x))
-    assert needed == list(range(bb._block_outputs[-1] + 1)) and bb._block_outputs[-1] == 4
+        reference = list(full.body(x))  # timm's forward
     assert len(ours) == len(reference) == 3
     assert all(torch.equal(a, b) for a, b in zip(ours, reference, strict=True))
     if name != "objectron_chair":  # its builder leaves out the stride-32 stages altogether
-        assert max(ran) > 4  # timm's forward runs them
+        assert max(ran) > 4 and bb.dropped  # timm's forward runs them; ours does not hold them
+    else:
+        assert bb.dropped == ()
 
 
 def test_backbone_truncation_and_typo():

@@ -29,6 +29,7 @@ steps after it, which the resumed run writes again, are dropped).
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import time
@@ -98,7 +99,12 @@ def _make_loader(cfg: ExperimentConfig, frames, info: DistInfo, device: torch.de
 def _restore(state: LoopState, path: Path) -> None:
     if not path.exists():
         raise FileNotFoundError(f"--resume: no checkpoint {path}")
-    saved = load_training_state(path, state.model, state.optimizer, state.scaler, map_location=state.device)
+    def rebuild():  # the run's network and optimiser, for a training state of an older layout
+        net = build_model(dataclasses.replace(state.cfg.model, pretrained=False))
+        return net, make_optimizer(state.cfg, net)
+
+    saved = load_training_state(path, state.model, state.optimizer, state.scaler,
+                                map_location=state.device, rebuild=rebuild)
     for k in ("step", "epoch", "images", "train_time_s", "wall_time_s", "best_metric"):
         setattr(state, k, saved.get(k, getattr(state, k)))
     state.last_metrics = saved.get("metrics") or {}

@@ -18,6 +18,9 @@ Example:
 from __future__ import annotations
 
 import logging
+from collections.abc import Iterator
+from contextlib import contextmanager
+from contextvars import ContextVar
 
 import torch
 from torch import nn
@@ -130,13 +133,33 @@ def imagenet_classifier(name: str) -> nn.Module:
     return model.eval()
 
 
+#: Set by :func:`keep_unused_stages`: build backbones with the stages past their deepest returned
+#: map still attached (the layout of checkpoints written before those stages were dropped).
+_KEEP_UNUSED: ContextVar[bool] = ContextVar("catpose_keep_unused_stages", default=False)
+
+
+@contextmanager
+def keep_unused_stages() -> Iterator[None]:
+    """Backbones built inside keep the stages they never run (the pre-2026-12-18 layout).
+
+    Only for reading old training states: their optimiser state counts those stages' parameters
+    (:func:`catpose.engine.training_state.load_training_state` maps it onto today's layout).
+    """
+    token = _KEEP_UNUSED.set(True)
+    try:
+        yield
+    finally:
+        _KEEP_UNUSED.reset(token)
+
+
 def _efficientnet_block_outputs(body: nn.Module) -> tuple[int, ...] | None:
     """Indices of the blocks whose outputs an EfficientNet-style feature extractor returns, or None.
 
-    timm's ``EfficientNetFeatures`` runs every stage even when the deepest map it returns is at
-    stride 16: for Lite0 the 192- and 320-channel stride-32 stages would cost about 7 % of the
-    backbone's time for nothing. Their weights stay in the module (checkpoints keep their keys);
-    :meth:`Backbone.forward` just stops after the last block it needs.
+    timm's ``EfficientNetFeatures`` builds and runs every stage even when the deepest map it
+    returns is at stride 16: for Lite0 the 192- and 320-channel stride-32 stages hold 2.2 M of
+    its 3.4 M parameters and would cost about 7 % of the backbone's time for nothing.
+    :class:`Backbone` drops the blocks past the last one it returns and :meth:`Backbone.forward`
+    stops there.
     """
     from timm.models.efficientnet import EfficientNetFeatures
 
@@ -193,6 +216,13 @@ class Backbone(nn.Module):
         self.name = name
         self.frozen_bn = frozen_bn
         self._block_outputs = _efficientnet_block_outputs(self.body)
+        self.dropped: tuple[str, ...] = ()
+        if self._block_outputs is not None and not _KEEP_UNUSED.get():
+            keep, total = self._block_outputs[-1] + 1, len(self.body.blocks)
+            if keep < total:  # never run: not kept (checkpoints written with them still load)
+                self.dropped = tuple(f"body.blocks.{i}." for i in range(keep, total))
+                self.body.blocks = self.body.blocks[:keep]
+                self.register_load_state_dict_pre_hook(_ignore_dropped_blocks)
         self.channels = tuple(int(c) for c in self.body.feature_info.channels())
         self.strides = tuple(int(r) for r in self.body.feature_info.reduction())
         if self.strides[0] != 4:
@@ -239,6 +269,14 @@ class Backbone(nn.Module):
             if i in self._block_outputs:
                 maps.append(x)
         return maps
+
+
+def _ignore_dropped_blocks(module: Backbone, state_dict, prefix: str, *args) -> None:
+    """Load-time hook: drop the weights of the never-run blocks that :class:`Backbone` removed
+    (checkpoints written before they were removed hold them)."""
+    dropped = tuple(prefix + d for d in module.dropped)
+    for key in [k for k in state_dict if k.startswith(dropped)]:
+        del state_dict[key]
 
 
 def create_backbone(name: str, pretrained: bool = False, max_stride: int = 32,

@@ -697,7 +697,11 @@ def _setup(cfg: TrackExperimentConfig, resume: bool, device) -> tuple[_LoopState
     if resume:
         from catpose.engine.training_state import load_training_state
 
-        st = load_training_state(run_dir / LAST, net, state.opt, None, map_location=device)
+        def rebuild():  # the run's network and optimiser, for a training state of an older layout
+            old = build_network(cfg)
+            return old, make_track_optimizer(cfg, old)
+
+        st = load_training_state(run_dir / LAST, net, state.opt, None, map_location=device, rebuild=rebuild)
         state.step, state.epoch = int(st.get("step", 0)), int(st.get("epoch", 0))
         state.train_time_s = float(st.get("train_time_s", 0.0))
         log.info("resumed %s at step %d (%.1f min)", run_dir / LAST, state.step, state.train_time_s / 60)
