@@ -99,6 +99,7 @@ def _make_loader(cfg: ExperimentConfig, frames, info: DistInfo, device: torch.de
 def _restore(state: LoopState, path: Path) -> None:
     if not path.exists():
         raise FileNotFoundError(f"--resume: no checkpoint {path}")
+
     def rebuild():  # the run's network and optimiser, for a training state of an older layout
         net = build_model(dataclasses.replace(state.cfg.model, pretrained=False))
         return net, make_optimizer(state.cfg, net)
