@@ -1,10 +1,11 @@
-name: nine_s11_anneal
+name: nine_s12_newdata
 data:
   train:
   - data/synth9r/train
   - data/synth9r_b/train
   - data/synth9r_c/train
   - data/synth9r_d/train
+  - data/synth9r_e/train
   val:
   - data/synth9r/val
   max_objects: 10
@@ -66,8 +67,8 @@ model:
 train:
   batch_size: 16
   epochs: 1000
-  max_steps: 2500
-  time_budget_min: 115.0
+  max_steps: 2400
+  time_budget_min: 110.0
   optimizer: adamw
   lr: 0.0005
   weight_decay: 0.0001
@@ -85,7 +86,7 @@ train:
   checkpoint_every_min: 5.0
   save_half: false
   snapshot_min:
-  - 55.0
+  - 60.0
   - 85.0
   log_every: 20
   tensorboard: true
@@ -122,3 +123,5 @@ decode:
   min_points: 4
   cross_category_nms: false
   flip_test: false
+  corner_spread: {}
+  class_threshold: {}

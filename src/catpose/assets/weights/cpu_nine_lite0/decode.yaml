@@ -27,29 +27,38 @@ hm_threshold: 0.33
 # Stage 6 (session 11; the same rule), at 0.33:
 #   off: synthetic val 0.2042 (FP 0.0425), photoreal val 0.3230 (FP 0.0135); mean 0.2636
 #   on:  synthetic val 0.2244 (FP 0.0299), photoreal val 0.3547 (FP 0.0091); mean 0.2896
+# Stage 8 (session 14; the same rule), at 0.33:
+#   off: synthetic val 0.1973 (FP 0.0422), photoreal val 0.3411 (FP 0.0104); mean 0.2692
+#   on:  synthetic val 0.2172 (FP 0.0302), photoreal val 0.3396 (FP 0.0109); mean 0.2784
 # A second network pass on the mirrored input (docs/results.md has the time it costs).
 flip_test: true
-# corner_spread (session 12; the stage-7 rule, docs/results.md: factors fitted on training frames
-# only, kept if they raise the mean of the two val APs by >= 0.005 without false positives above
-# 0.05), fitted with this file's other options by
-#   catpose calibrate-spread --weights default --data data/synth9r/train --every 10
+# class_threshold (stage 8, session 14; the stage-7 rule: every category above 0.05 false
+# positives per negative frame on either val set at the global threshold with the flip test gets
+# the lowest of 0.35/0.38/0.40/0.45/0.50 that brings it to <= 0.05 on both): laptop, photoreal val
+# 0.051 at 0.33 -> 0.043 at 0.35 (synthetic 0.022; its AP 0.822 / 0.354 at 0.35); no other.
+class_threshold:
+  laptop: 0.35
+# corner_spread (the stage-7 rule, docs/results.md: factors fitted on training frames only, kept
+# if they raise the mean of the two val APs by >= 0.005 without false positives above 0.05),
+# fitted for the stage-8 weights with this file's other options by
+#   catpose calibrate-spread --weights runs/nine_s12_newdata/model.pt --data data/synth9r/train \
+#       --every 10 --threshold 0.33 --decode cross_category_nms=true --decode flip_test=true \
+#       --decode 'class_threshold={laptop: 0.35}'
 # (1,383 training frames: the median ratio of the true to the decoded corner spread per class):
-#   off: synthetic val 0.2244 (FP 0.0299), photoreal val 0.3547 (FP 0.0091); mean 0.2896
-#   on:  synthetic val 0.2635 (FP 0.0299), photoreal val 0.4101 (FP 0.0091); mean 0.3368
+#   off: synthetic val 0.2168 (FP 0.0302), photoreal val 0.3396 (FP 0.0109); mean 0.2782
+#   on:  synthetic val 0.2620 (FP 0.0300), photoreal val 0.4193 (FP 0.0100); mean 0.3407
+# (stage 6 with its own factors, session 12: 0.2635 / 0.4101, mean 0.3368.)
 # Each corner keypoint's offset from the detection's centre is multiplied by its class's factor
 # before PnP (the decoded corners are pulled toward the centre; the ground-plane scale then put
 # the boxes too far away).
 corner_spread:
-  bike: 1.1199
-  book: 1.4629
-  bottle: 1.0024
-  camera: 1.0685
-  cereal_box: 0.9958
-  chair: 1.0734
-  cup: 1.0354
-  laptop: 1.0265
-  mug: 1.3057
-  shoe: 1.0633
-# class_threshold (session 12, the same rule): none — at 0.33 with the flip test every category
-# is at <= 0.05 false positives per negative frame on both val sets (highest: cereal_box 0.049
-# synthetic, laptop 0.047 photoreal; catpose eval --rescore ... --min-score 0.33 ...).
+  bike: 1.0975
+  book: 1.3957
+  bottle: 1.0127
+  camera: 1.075
+  cereal_box: 1.005
+  chair: 1.0519
+  cup: 1.0343
+  laptop: 1.0314
+  mug: 1.2568
+  shoe: 1.0531
