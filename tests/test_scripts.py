@@ -139,3 +139,21 @@ def test_prediction_sheet_draws_one_tile_per_chosen_frame(cup_shoe_shard, tmp_pa
     assert sheet is not None and sheet.shape[1] > sheet.shape[0]  # two tiles side by side
     assert module.main(["--data", str(tmp_path / "missing"), "--out", str(tmp_path / "x.png")]) == 1
     assert "no Objectron Example shards" in capsys.readouterr().err
+
+
+def test_complete_candidate_rules():
+    """scripts/complete_candidate.py's decisions (the stage rules of docs/results.md)."""
+    import doctest
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[1] / "scripts" / "complete_candidate.py"
+    spec = importlib.util.spec_from_file_location("complete_candidate", path)
+    cc = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(cc)
+    assert doctest.testmod(cc).failed == 0
+    fp = {"syn": {0.3: 0.08, 0.33: 0.06, 0.35: 0.06}, "photo": {0.3: 0.01, 0.33: 0.01, 0.35: 0.01}}
+    assert cc.lowest_within((0.3, 0.33, 0.35), fp) == 0.35  # none within: the highest
+    per = {"syn": {0.3: {"cup": 0.2}, 0.35: {"cup": 0.1}, 0.5: {"cup": 0.07}},
+           "photo": {0.3: {"cup": 0.0}, 0.35: {"cup": 0.0}, 0.5: {"cup": 0.0}}}
+    assert cc.class_thresholds(0.3, per, options=(0.35, 0.5)) == {"cup": 0.5}  # none brings it down
+    assert not cc.keep({"syn": (0.2, 0.0), "photo": (0.3, 0.0)}, {"syn": (0.204, 0.0), "photo": (0.3, 0.0)})
