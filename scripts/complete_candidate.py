@@ -24,6 +24,7 @@ Writes ``OUT/decode.yaml`` (the chosen options, ready to sit beside the weights)
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import subprocess
 import sys
@@ -87,13 +88,21 @@ def keep(off: dict[str, tuple[float, float]], on: dict[str, tuple[float, float]]
     return mean(on) >= mean(off) + gain and all(fp <= limit for _, fp in on.values())
 
 
+@functools.cache
+def _read_per_frame(per_frame: Path):
+    """A ``per_frame.jsonl``, read once however many thresholds are swept on it."""
+    from catpose.evaluation import read_per_frame_file
+
+    return read_per_frame_file(per_frame)
+
+
 def sweep(per_frame: Path, thresholds) -> dict[float, tuple[float, float, dict[str, float]]]:
     """Threshold → (mean AP@0.5, mean FP per negative frame, per-category FP per negative
     frame), from a ``catpose val`` run's ``per_frame.jsonl`` (as ``catpose eval --rescore
     --min-score``)."""
-    from catpose.evaluation import above_score, aggregate, read_per_frame_file
+    from catpose.evaluation import above_score, aggregate
 
-    frames, census = read_per_frame_file(per_frame)
+    frames, census = _read_per_frame(Path(per_frame))
     out = {}
     for t in thresholds:
         fs, cs = above_score(frames, census, t)

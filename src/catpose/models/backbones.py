@@ -156,8 +156,8 @@ def _efficientnet_block_outputs(body: nn.Module) -> tuple[int, ...] | None:
     """Indices of the blocks whose outputs an EfficientNet-style feature extractor returns, or None.
 
     timm's ``EfficientNetFeatures`` builds and runs every stage even when the deepest map it
-    returns is at stride 16: for Lite0 the 192- and 320-channel stride-32 stages hold 2.2 M of
-    its 3.4 M parameters and would cost about 7 % of the backbone's time for nothing.
+    returns is at stride 16: for Lite0 the 192- and 320-channel stride-32 stages hold 2.3 M of
+    its 3.0 M parameters and would cost about 7 % of the backbone's time for nothing.
     :class:`Backbone` drops the blocks past the last one it returns and :meth:`Backbone.forward`
     stops there.
     """
