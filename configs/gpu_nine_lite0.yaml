@@ -44,6 +44,7 @@ train:
   schedule: cosine
   warmup_steps: 300
   grad_clip: 100.0
+  ema_decay: 0.995   # a moving average of the weights: +0.008 mean val AP on the CPU recipe (docs/results.md); not measured on a GPU
   amp: true
   channels_last: true
   checkpoint_every_min: 2

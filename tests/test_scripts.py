@@ -123,6 +123,41 @@ def test_pool_videos_links_every_shard_once_and_refuses_a_missing_folder(tmp_pat
     assert r.returncode == 2 and "no such folder" in r.stderr and not (tmp_path / "pool2").exists()
 
 
+def test_make_nine_data_issues_the_documented_commands_and_refuses_an_unknown_part(tmp_path):
+    import os
+    import shlex
+
+    root = Path(__file__).resolve().parents[1]
+    calls = tmp_path / "calls.txt"
+    fake = tmp_path / "fake-catpose"
+    fake.write_text(f'#!/usr/bin/env bash\necho "$*" >> {shlex.quote(str(calls))}\n')
+    fake.chmod(0o755)
+    script = str(root / "scripts/make_nine_data.sh")
+    env = {**os.environ, "CATPOSE": str(fake), "WORKERS": "3"}
+    r = subprocess.run(["bash", script, "synth", "photoreal", "trk"], capture_output=True, text=True,
+                       timeout=60, env=env, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    lines = calls.read_text().splitlines()
+
+    def arg(line, flag):
+        words = line.split()
+        return words[words.index(flag) + 1]
+
+    got = [(line.split()[0], arg(line, "--out"), arg(line, "--seed")) for line in lines]
+    assert got == [("synth", "data/synth9r", "0"), ("synth", "data/synth9r_b", "1"),
+                   ("synth", "data/synth9r_c", "2"), ("synth", "data/synth9r_d", "3"),
+                   ("synth", "data/synth9r_e", "4"), ("synth", "data/synth9r_f", "5"),
+                   ("synth", "data/synth9r_cal", "7"), ("photoreal", "data/photoreal9_val", "1"),
+                   ("photoreal", "data/photoreal9", "0"), ("synth", "data/trk9", "0")]
+    train_only = {arg(line, "--out") for line in lines if "--split 1,0,0" in line}
+    assert train_only == {"data/synth9r_b", "data/synth9r_e", "data/synth9r_f", "data/synth9r_cal"}
+    assert all(arg(line, "--workers") == "3" for line in lines[:6])
+    assert "--sequences" in lines[-1]
+    r = subprocess.run(["bash", script, "bogus"], capture_output=True, text=True, timeout=60, env=env,
+                       cwd=tmp_path)
+    assert r.returncode == 2 and "unknown part 'bogus'" in r.stderr
+
+
 def test_prediction_sheet_draws_one_tile_per_chosen_frame(cup_shoe_shard, tmp_path, capsys):
     import importlib.util
 

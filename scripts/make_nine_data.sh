@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# Regenerate, on a new machine, every data set the nine-category stages train, select and test on
+# (docs/results.md): the synthetic shards synth9r{,_b,_c,_d,_e,_f} and synth9r_cal, the photoreal
+# val pool and the photoreal check, and optionally the tracking videos trk9. Each command is
+# deterministic given its seed. catpose synth and catpose photoreal keep what a folder already holds
+# (finished shards, rendered frames), so running this again resumes an interrupted run.
+#
+#   scripts/make_nine_data.sh [synth] [photoreal] [trk]      (default: synth photoreal)
+#
+# environment: WORKERS (synth workers, default 2), CATPOSE (default catpose).
+# photoreal needs `make photoreal-env` first.
+set -euo pipefail
+WORKERS=${WORKERS:-2}
+CATPOSE=${CATPOSE:-catpose}
+parts=("$@"); [[ ${#parts[@]} -gt 0 ]] || parts=(synth photoreal)
+synth() {  # synth OUT SEED [extra args]
+    local out=$1 seed=$2; shift 2
+    "$CATPOSE" synth --categories all --videos 160 --frames 12 --size 144,192 --max-objects 2 \
+        --annotate-distractors --workers "$WORKERS" --out "$out" --seed "$seed" "$@"
+}
+for part in "${parts[@]}"; do
+    case $part in
+    synth)
+        synth data/synth9r 0
+        synth data/synth9r_b 1 --split 1,0,0
+        synth data/synth9r_c 2
+        synth data/synth9r_d 3
+        synth data/synth9r_e 4 --split 1,0,0
+        synth data/synth9r_f 5 --split 1,0,0
+        "$CATPOSE" synth --categories all --videos 16 --frames 12 \
+            --size 144,192 --max-objects 2 --annotate-distractors --workers 1 --seed 7 \
+            --split 1,0,0 --out data/synth9r_cal ;;
+    photoreal)
+        for spec in photoreal9_val:1 photoreal9:0; do
+            out=data/${spec%%:*}; seed=${spec#*:}
+            "$CATPOSE" photoreal --out "$out" --categories all --videos-per-category 4 --frames 8 \
+                --size 240,320 --samples 4 --seed "$seed" --threads 1
+        done ;;
+    trk)
+        "$CATPOSE" synth --categories all --videos 24 --frames 24 --size 144,192 \
+            --sequences --max-objects 2 --annotate-distractors --out data/trk9 --workers 1 --seed 0 ;;
+    *) echo "unknown part '$part' (expected synth, photoreal or trk)" >&2; exit 2 ;;
+    esac
+done
