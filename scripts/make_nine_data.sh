@@ -23,8 +23,8 @@ for part in "${parts[@]}"; do
     synth)
         synth data/synth9r 0
         synth data/synth9r_b 1 --split 1,0,0
-        synth data/synth9r_c 2
-        synth data/synth9r_d 3
+        synth data/synth9r_c 2 --split 1,0,0
+        synth data/synth9r_d 3 --split 1,0,0
         synth data/synth9r_e 4 --split 1,0,0
         synth data/synth9r_f 5 --split 1,0,0
         "$CATPOSE" synth --categories all --videos 16 --frames 12 \

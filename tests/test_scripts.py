@@ -150,7 +150,7 @@ def test_make_nine_data_issues_the_documented_commands_and_refuses_an_unknown_pa
                    ("synth", "data/synth9r_cal", "7"), ("photoreal", "data/photoreal9_val", "1"),
                    ("photoreal", "data/photoreal9", "0"), ("synth", "data/trk9", "0")]
     train_only = {arg(line, "--out") for line in lines if "--split 1,0,0" in line}
-    assert train_only == {"data/synth9r_b", "data/synth9r_e", "data/synth9r_f", "data/synth9r_cal"}
+    assert train_only == {f"data/synth9r_{x}" for x in ("b", "c", "d", "e", "f", "cal")}
     assert all(arg(line, "--workers") == "3" for line in lines[:6])
     assert "--sequences" in lines[-1]
     r = subprocess.run(["bash", script, "bogus"], capture_output=True, text=True, timeout=60, env=env,
