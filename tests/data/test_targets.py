@@ -14,6 +14,7 @@ from catpose.data.fixtures import make_fixture_samples
 from catpose.data.targets import (
     build_targets,
     draw_gaussian,
+    gaussian_kernel,
     gaussian_radius,
     num_variants,
     variant_turn,
@@ -49,6 +50,22 @@ def test_draw_gaussian_peak_and_clipping():
     draw_gaussian(hm, (0, 4), 2)  # corner: clipped, no error
     assert hm[4, 0] == 1.0 and hm.max() == 1.0
     assert hm[4, 1] < 1.0 and hm[4, 3] == 0.0
+
+
+def test_gaussian_kernel_is_the_formula_cached_and_read_only():
+    r = 3
+    sigma = (2 * r + 1) / 6.0
+    ys, xs = np.mgrid[-r:r + 1, -r:r + 1]
+    expected = np.exp(-(xs ** 2 + ys ** 2) / (2 * sigma ** 2))
+    g = gaussian_kernel(r)
+    np.testing.assert_allclose(g, expected, rtol=1e-12)
+    assert g[r, r] == 1.0 and gaussian_kernel(r) is g
+    with pytest.raises(ValueError):
+        g[0, 0] = 5.0  # a shared kernel must not be changed by a caller
+    hm = np.zeros((9, 9))
+    draw_gaussian(hm, (4, 4), r)
+    np.testing.assert_array_equal(hm[1:8, 1:8], g)
+    assert hm.sum() == pytest.approx(g.sum())
 
 
 def test_round_trip_recovers_keypoints():

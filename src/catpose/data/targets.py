@@ -44,6 +44,7 @@ Variant 0 is the annotation itself (equal to the unsuffixed arrays). The centre,
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -72,14 +73,24 @@ def gaussian_radius(size: tuple[float, float], min_overlap: float = 0.7) -> floa
     return min(r1, r2, r3)
 
 
-def draw_gaussian(heatmap: np.ndarray, center: tuple[int, int], radius: int) -> None:
-    """Element-wise max of ``heatmap`` (h, w) with a Gaussian of diameter 2r+1, σ = (2r+1)/6,
-    peak 1 at the integer ``center`` (x, y). In place."""
+@functools.lru_cache(maxsize=256)
+def gaussian_kernel(radius: int) -> np.ndarray:
+    """(2r+1, 2r+1) float64 Gaussian, σ = (2r+1)/6, peak 1 at the centre, values below machine
+    epsilon × peak set to 0. Cached per radius and read-only (training draws hundreds per frame)."""
     r = int(radius)
     sigma = (2 * r + 1) / 6.0
     ys, xs = np.ogrid[-r : r + 1, -r : r + 1]
     g = np.exp(-(xs * xs + ys * ys) / (2 * sigma * sigma))
     g[g < np.finfo(g.dtype).eps * g.max()] = 0
+    g.setflags(write=False)
+    return g
+
+
+def draw_gaussian(heatmap: np.ndarray, center: tuple[int, int], radius: int) -> None:
+    """Element-wise max of ``heatmap`` (h, w) with a Gaussian of diameter 2r+1, σ = (2r+1)/6,
+    peak 1 at the integer ``center`` (x, y) (:func:`gaussian_kernel`). In place."""
+    r = int(radius)
+    g = gaussian_kernel(r)
     x, y = int(center[0]), int(center[1])
     h, w = heatmap.shape
     left, right = min(x, r), min(w - x, r + 1)
@@ -240,11 +251,13 @@ def build_targets(sample: Sample, cfg: ExperimentConfig) -> dict[str, np.ndarray
         t["scale"][k] = obj.scale / obj.scale[1]
         group = _object_group(obj, cfg)
         t["sym"][k] = float(V > 1 and group in groups)
+        kp_of_angle: dict[float, np.ndarray] = {0.0: corners}  # V variants, at most n distinct turns
         for v in range(V):
             angle = _turn(group, v, groups, cfg.data.independent_variants)
-            kp = corners if angle == 0.0 else _corners_px(obj, sample, angle, stride)
-            if kp is None:
-                kp = corners
+            if angle not in kp_of_angle:
+                turned = _corners_px(obj, sample, angle, stride)
+                kp_of_angle[angle] = corners if turned is None else turned
+            kp = kp_of_angle[angle]
             vis = (kp[:, 0] >= 0) & (kp[:, 0] < w) & (kp[:, 1] >= 0) & (kp[:, 1] < h)
             vt["hps_v"][v, k] = (kp - ci).reshape(-1)
             vt["hps_mask_v"][v, k] = np.repeat(vis, 2)
