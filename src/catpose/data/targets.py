@@ -187,6 +187,47 @@ def to_half_keep_peaks(a: np.ndarray) -> np.ndarray:
     return h
 
 
+def _corner_variants(vt: dict[str, np.ndarray], k: int, obj: ObjectAnnotation, sample: Sample,
+                     corners: np.ndarray, ci: np.ndarray, radius: int, group: str | None,
+                     groups: dict[str, int], cfg: ExperimentConfig,
+                     common: np.ndarray | None) -> np.ndarray | None:
+    """Fill object ``k``'s corner targets of every variant in ``vt`` (the ``*_v`` arrays) and draw
+    its corner Gaussians; returns ``common``, the (8, h, w) map of the Gaussians all V variants
+    share (created on first use), which :func:`build_targets` merges into each variant."""
+    V, h, w = vt["hm_hp_v"].shape[0], vt["hm_hp_v"].shape[2], vt["hm_hp_v"].shape[3]
+    stride = cfg.model.output_stride
+    # Variants with the same turn share every corner target; an object whose turn is the same
+    # in all V variants (non-symmetric) draws its corner Gaussians once, into ``common``.
+    by_angle: dict[float, list[int]] = {}
+    for v in range(V):
+        by_angle.setdefault(_turn(group, v, groups, cfg.data.independent_variants), []).append(v)
+    for angle, vs in by_angle.items():
+        kp = corners
+        if angle != 0.0:
+            turned = _corners_px(obj, sample, angle, stride)
+            kp = corners if turned is None else turned
+        vis = (kp[:, 0] >= 0) & (kp[:, 0] < w) & (kp[:, 1] >= 0) & (kp[:, 1] < h)
+        fl = np.floor(kp)
+        off = kp - fl
+        off[~vis] = 0
+        vt["hps_v"][vs, k] = (kp - ci).reshape(-1)
+        vt["hps_mask_v"][vs, k] = np.repeat(vis, 2)
+        vt["hp_offset_v"][vs, k] = off
+        if len(vs) == V:
+            if common is None:
+                common = np.zeros(vt["hm_hp_v"].shape[1:], np.float32)
+            maps = [common]
+        else:
+            maps = [vt["hm_hp_v"][v] for v in vs]
+        for j in np.flatnonzero(vis):
+            x, y = int(fl[j, 0]), int(fl[j, 1])
+            vt["hp_ind_v"][vs, k, j] = y * w + x
+            vt["hp_mask_v"][vs, k, j] = 1
+            for m in maps:
+                draw_gaussian(m[j], (x, y), radius)
+    return common
+
+
 def build_targets(sample: Sample, cfg: ExperimentConfig) -> dict[str, np.ndarray]:
     """Targets for ``sample`` whose image is the network input (see module docstring)."""
     W, H = cfg.model.input_size
@@ -220,6 +261,7 @@ def build_targets(sample: Sample, cfg: ExperimentConfig) -> dict[str, np.ndarray
         "hp_offset_v": np.zeros((V, K, n, d_off), np.float32),
         "hp_mask_v": np.zeros((V, K, n), np.float32),
     }
+    common: np.ndarray | None = None  # (8, h, w) corner Gaussians that every variant has
     k = 0
     for obj in sample.objects:
         if k >= K:
@@ -251,25 +293,10 @@ def build_targets(sample: Sample, cfg: ExperimentConfig) -> dict[str, np.ndarray
         t["scale"][k] = obj.scale / obj.scale[1]
         group = _object_group(obj, cfg)
         t["sym"][k] = float(V > 1 and group in groups)
-        kp_of_angle: dict[float, np.ndarray] = {0.0: corners}  # V variants, at most n distinct turns
-        for v in range(V):
-            angle = _turn(group, v, groups, cfg.data.independent_variants)
-            if angle not in kp_of_angle:
-                turned = _corners_px(obj, sample, angle, stride)
-                kp_of_angle[angle] = corners if turned is None else turned
-            kp = kp_of_angle[angle]
-            vis = (kp[:, 0] >= 0) & (kp[:, 0] < w) & (kp[:, 1] >= 0) & (kp[:, 1] < h)
-            vt["hps_v"][v, k] = (kp - ci).reshape(-1)
-            vt["hps_mask_v"][v, k] = np.repeat(vis, 2)
-            fl = np.floor(kp)
-            vt["hp_offset_v"][v, k] = kp - fl
-            for j in np.flatnonzero(vis):
-                x, y = int(fl[j, 0]), int(fl[j, 1])
-                vt["hp_ind_v"][v, k, j] = y * w + x
-                vt["hp_mask_v"][v, k, j] = 1
-                draw_gaussian(vt["hm_hp_v"][v, j], (x, y), radius)
-            vt["hp_offset_v"][v, k][~vis] = 0
+        common = _corner_variants(vt, k, obj, sample, corners, ci, radius, group, groups, cfg, common)
         k += 1
+    if common is not None:
+        np.maximum(vt["hm_hp_v"], common[None], out=vt["hm_hp_v"])
     for key, arr in vt.items():
         t[key[:-2]] = arr[0]
     if V > 1:
