@@ -13,6 +13,9 @@ set -euo pipefail
 WORKERS=${WORKERS:-2}
 CATPOSE=${CATPOSE:-catpose}
 parts=("$@"); [[ ${#parts[@]} -gt 0 ]] || parts=(synth photoreal)
+for part in "${parts[@]}"; do  # refuse a bad part before any work
+    case $part in synth|photoreal|trk) ;; *) echo "unknown part '$part' (expected synth, photoreal or trk)" >&2; exit 2 ;; esac
+done
 synth() {  # synth OUT SEED [extra args]
     local out=$1 seed=$2; shift 2
     "$CATPOSE" synth --categories all --videos 160 --frames 12 --size 144,192 --max-objects 2 \
@@ -39,6 +42,5 @@ for part in "${parts[@]}"; do
     trk)
         "$CATPOSE" synth --categories all --videos 24 --frames 24 --size 144,192 \
             --sequences --max-objects 2 --annotate-distractors --out data/trk9 --workers 1 --seed 0 ;;
-    *) echo "unknown part '$part' (expected synth, photoreal or trk)" >&2; exit 2 ;;
     esac
 done

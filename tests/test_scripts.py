@@ -153,9 +153,11 @@ def test_make_nine_data_issues_the_documented_commands_and_refuses_an_unknown_pa
     assert train_only == {f"data/synth9r_{x}" for x in ("b", "c", "d", "e", "f", "cal")}
     assert all(arg(line, "--workers") == "3" for line in lines[:6])
     assert "--sequences" in lines[-1]
-    r = subprocess.run(["bash", script, "bogus"], capture_output=True, text=True, timeout=60, env=env,
-                       cwd=tmp_path)
+    calls.unlink()
+    r = subprocess.run(["bash", script, "synth", "bogus"], capture_output=True, text=True, timeout=60,
+                       env=env, cwd=tmp_path)
     assert r.returncode == 2 and "unknown part 'bogus'" in r.stderr
+    assert not calls.exists()  # refused before any command ran
 
 
 def test_prediction_sheet_draws_one_tile_per_chosen_frame(cup_shoe_shard, tmp_path, capsys):

@@ -116,6 +116,24 @@ def test_symmetric_variants_are_rotated_ground_truths():
     assert not np.allclose(t["hps_v"][1], t["hps_v"][0])
 
 
+def test_variant_heatmaps_of_an_image_are_the_maxima_of_its_objects():
+    # a symmetric cup (turned per variant) and a shoe (the same Gaussians in every variant, drawn
+    # once and merged): each variant's corner heatmap is the element-wise max of the two objects'
+    shoe = _sample(("shoe",), seed=2)
+    cup = _sample(("cup",), seed=0)
+    cfg = _cfg()
+    alone = [build_targets(dataclasses.replace(shoe, objects=objs), cfg)
+             for objs in (cup.objects, shoe.objects)]
+    both = build_targets(dataclasses.replace(shoe, objects=cup.objects + shoe.objects), cfg)
+    assert both["hm_hp_v"].shape[0] == 12 and both["hp_mask_v"][:, 1].sum() > 0
+    np.testing.assert_array_equal(both["hm_hp_v"], np.maximum(alone[0]["hm_hp_v"], alone[1]["hm_hp_v"]))
+    assert not np.array_equal(both["hm_hp_v"][1], both["hm_hp_v"][0])  # the cup turns
+    assert np.all(alone[1]["hm_hp_v"] == alone[1]["hm_hp_v"][:1])        # the shoe does not
+    for v in (0, 7):
+        for j in np.flatnonzero(both["hp_mask_v"][v, 1]):
+            assert both["hm_hp_v"][v, j].reshape(-1)[both["hp_ind_v"][v, 1, j]] == 1.0
+
+
 def test_mug_has_no_variants():
     frames = make_fixture_samples(1, 1, seed=1, size=(120, 160), categories=["cup"])  # odd seed: mug
     cfg = _cfg()
