@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Regenerate, on a new machine, every data set the nine-category stages train, select and test on
 # (docs/results.md): the synthetic shards synth9r{,_b,_c,_d,_e,_f} and synth9r_cal, the photoreal
-# val pool and the photoreal check, and optionally the tracking videos trk9. Each command is
-# deterministic given its seed. catpose synth and catpose photoreal keep what a folder already holds
-# (finished shards, rendered frames), so running this again resumes an interrupted run.
+# val pools (photoreal9_val, and photoreal9_val8 twice as large) and the photoreal check, and
+# optionally the tracking videos trk9. Each command is deterministic given its seed. catpose synth
+# and catpose photoreal keep what a folder already holds (finished shards, rendered frames), so
+# running this again resumes an interrupted run.
 #
 #   scripts/make_nine_data.sh [synth] [photoreal] [trk]      (default: synth photoreal)
 #
@@ -34,9 +35,15 @@ for part in "${parts[@]}"; do
             --size 144,192 --max-objects 2 --annotate-distractors --workers 1 --seed 7 \
             --split 1,0,0 --out data/synth9r_cal ;;
     photoreal)
-        for spec in photoreal9_val:1 photoreal9:0; do
-            out=data/${spec%%:*}; seed=${spec#*:}
-            "$CATPOSE" photoreal --out "$out" --categories all --videos-per-category 4 --frames 8 \
+        # photoreal9_val8 (the val pool from stage 10 on) is photoreal9_val's seed with 8 videos per
+        # category: its videos 0-3 are photoreal9_val's scenes, whose renders are copied, not redone.
+        for spec in photoreal9_val:1:4 photoreal9:0:4 photoreal9_val8:1:8; do
+            IFS=: read -r name seed videos <<< "$spec"
+            out=data/$name
+            if [[ $name == photoreal9_val8 && -d data/photoreal9_val/render && ! -e $out/render ]]; then
+                mkdir -p "$out" && cp -r data/photoreal9_val/render "$out/render"
+            fi
+            "$CATPOSE" photoreal --out "$out" --categories all --videos-per-category "$videos" --frames 8 \
                 --size 240,320 --samples 4 --seed "$seed" --threads 1
         done ;;
     trk)

@@ -148,7 +148,10 @@ def test_make_nine_data_issues_the_documented_commands_and_refuses_an_unknown_pa
                    ("synth", "data/synth9r_c", "2"), ("synth", "data/synth9r_d", "3"),
                    ("synth", "data/synth9r_e", "4"), ("synth", "data/synth9r_f", "5"),
                    ("synth", "data/synth9r_cal", "7"), ("photoreal", "data/photoreal9_val", "1"),
-                   ("photoreal", "data/photoreal9", "0"), ("synth", "data/trk9", "0")]
+                   ("photoreal", "data/photoreal9", "0"), ("photoreal", "data/photoreal9_val8", "1"),
+                   ("synth", "data/trk9", "0")]
+    videos = {arg(line, "--out"): arg(line, "--videos-per-category") for line in lines if line.startswith("photoreal")}
+    assert videos == {"data/photoreal9_val": "4", "data/photoreal9": "4", "data/photoreal9_val8": "8"}
     train_only = {arg(line, "--out") for line in lines if "--split 1,0,0" in line}
     assert train_only == {f"data/synth9r_{x}" for x in ("b", "c", "d", "e", "f", "cal")}
     assert all(arg(line, "--workers") == "3" for line in lines[:6])
