@@ -73,6 +73,9 @@ PRESETS.update({
     "lite2-nine-160x192 frozen BN + to stride 4": ({**LITE, "backbone": "efficientnet_lite2", "frozen_bn": True, "freeze_at": 4}, 16),
     "r18s16-nine-160x192 (from scratch, nothing frozen)": ({**NINE, "backbone": "resnet18"}, 16),
     "objectron_chair-nine-160x192 frozen BN + to stride 4": ({**LITE, "backbone": "objectron_chair", "frozen_bn": True, "freeze_at": 4}, 16),
+    # the default at larger inputs (input_size is (W, H); real frames are 480x640 portrait)
+    "lite0-nine-192x256 frozen BN + to stride 4": ({**LITE, "input_size": [192, 256], "frozen_bn": True, "freeze_at": 4}, 16),
+    "lite0-nine-224x288 frozen BN + to stride 4": ({**LITE, "input_size": [224, 288], "frozen_bn": True, "freeze_at": 4}, 16),
 })
 #: The same model as another preset, but with timm's own EfficientNetFeatures forward, which runs
 #: every stage (the stride-32 ones too, though nothing uses them): what the early stop buys.
