@@ -134,6 +134,9 @@ def test_make_nine_data_issues_the_documented_commands_and_refuses_an_unknown_pa
     fake.chmod(0o755)
     script = str(root / "scripts/make_nine_data.sh")
     env = {**os.environ, "CATPOSE": str(fake), "WORKERS": "3"}
+    old_frame = tmp_path / "data/photoreal9_val/render/cup/0/frames/frame_0000.png"
+    old_frame.parent.mkdir(parents=True)
+    old_frame.write_bytes(b"png")
     r = subprocess.run(["bash", script, "synth", "photoreal", "trk"], capture_output=True, text=True,
                        timeout=60, env=env, cwd=tmp_path)
     assert r.returncode == 0, r.stderr
@@ -152,6 +155,8 @@ def test_make_nine_data_issues_the_documented_commands_and_refuses_an_unknown_pa
                    ("synth", "data/trk9", "0")]
     videos = {arg(line, "--out"): arg(line, "--videos-per-category") for line in lines if line.startswith("photoreal")}
     assert videos == {"data/photoreal9_val": "4", "data/photoreal9": "4", "data/photoreal9_val8": "8"}
+    # the larger pool reuses the 4-video pool's renders (its videos 0-3 are the same scenes)
+    assert (tmp_path / "data/photoreal9_val8/render/cup/0/frames/frame_0000.png").read_bytes() == b"png"
     train_only = {arg(line, "--out") for line in lines if "--split 1,0,0" in line}
     assert train_only == {f"data/synth9r_{x}" for x in ("b", "c", "d", "e", "f", "cal")}
     assert all(arg(line, "--workers") == "3" for line in lines[:6])
