@@ -3,11 +3,14 @@
     .venv/bin/python benchmarks/bench_latency.py             # all backbones, 256 and 512
     .venv/bin/python benchmarks/bench_latency.py --quick     # resnet18 at 256, few iterations
     .venv/bin/python benchmarks/bench_latency.py --backbones dla34 --sizes 512 --variants paper
+    .venv/bin/python benchmarks/bench_latency.py --config configs/cpu_nine_lite0.yaml \
+        --sizes 160x192,192x256                              # a project config at W x H inputs
 
 Rows: backbone × input size × model variant × runtime × device. Variants: ``paper`` = DLA-up
 neck with deformable conv, convGRU, 256-wide heads (the seed's network, any backbone);
-``cpu`` = FPN neck, plain conv, no GRU, 64-wide heads. Weights are random (latency does not
-depend on them).
+``cpu`` = FPN neck, plain conv, no GRU, 64-wide heads; with ``--config`` the model of that
+experiment config replaces the backbone x variant grid (its categories too). Weights are random
+(latency does not depend on them). A size is ``N`` (square) or ``WxH``.
 
 Stages, milliseconds per 480x640 frame (median over iterations):
 - preprocess: letterbox + normalise (``Predictor.preprocess``);
@@ -32,7 +35,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from catpose.config import DecodeConfig, config_from_dict
+from catpose.config import DecodeConfig, config_from_dict, load_config
 from catpose.data.fixtures import make_fixture_samples
 from catpose.data.targets import build_targets
 from catpose.data.transforms import affine_sample
@@ -64,6 +67,37 @@ def _timed(fn, iters: int, warmup: int) -> tuple[float, object]:
         out = fn()
         ts.append(time.perf_counter() - t0)
     return _median_ms(ts), out
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    """``"256"`` → (256, 256); ``"192x256"`` → (192, 256) (W, H)."""
+    parts = text.lower().split("x")
+    try:
+        w, h = (int(parts[0]), int(parts[0])) if len(parts) == 1 else (int(parts[0]), int(parts[1]))
+    except (ValueError, IndexError):
+        raise SystemExit(f"--sizes: expected N or WxH (e.g. 256 or 192x256), got {text!r}") from None
+    if len(parts) > 2 or w <= 0 or h <= 0 or w % 32 or h % 32:
+        raise SystemExit(f"--sizes: {text!r} must be N or WxH with positive multiples of 32")
+    return w, h
+
+
+def model_grid(args) -> list[tuple[str, str, object]]:
+    """(backbone label, variant label, ExperimentConfig) for every row group of the table."""
+    sizes = [parse_size(s) for s in args.sizes.split(",")]
+    rows = []
+    if args.config:
+        base = load_config(args.config)
+        for w, h in sizes:
+            cfg = load_config(args.config, [f"model.input_size=[{w},{h}]", "model.pretrained=false"])
+            rows.append((base.model.backbone, Path(args.config).stem, cfg))
+        return rows
+    for backbone in args.backbones.split(","):
+        for w, h in sizes:
+            for variant in args.variants.split(","):
+                cfg = config_from_dict({"model": {**VARIANTS[variant], "backbone": backbone,
+                                                  "input_size": [w, h], "categories": CATEGORIES}})
+                rows.append((backbone, variant, cfg))
+    return rows
 
 
 def bench_post(cfg, sample, iters: int) -> tuple[float, float, int]:
@@ -106,7 +140,8 @@ def bench_network(pred: Predictor, sample, iters: int, warmup: int) -> tuple[flo
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--backbones", default="resnet18,mobilenetv3_large_100,dla34")
-    ap.add_argument("--sizes", default="256,512", help="square input sizes")
+    ap.add_argument("--sizes", default="256,512", help="input sizes, N (square) or WxH")
+    ap.add_argument("--config", help="an experiment config whose model replaces --backbones/--variants")
     ap.add_argument("--variants", default="paper,cpu", help=f"model variants: {', '.join(VARIANTS)}")
     ap.add_argument("--runtimes", default="torch,onnx")
     ap.add_argument("--devices", default="auto", help="cpu, cuda or auto (cpu + cuda if available)")
@@ -134,39 +169,37 @@ def main() -> None:
     print(f"threads={args.threads}, torch {torch.__version__}, frame 480x640, 3 objects (oracle maps)")
     print(header)
     print("|" + "---|" * 11)
-    for backbone in args.backbones.split(","):
-        for size in (int(s) for s in args.sizes.split(",")):
-            for variant in args.variants.split(","):
-                cfg = config_from_dict({"model": {**VARIANTS[variant], "backbone": backbone,
-                                                  "input_size": [size, size], "categories": CATEGORIES}})
-                torch.manual_seed(0)
-                model = build_model(cfg.model).eval()
-                t_dec, t_pnp, n = bench_post(cfg, sample, max(args.iters, 5))
-                onnx_dir = tempfile.TemporaryDirectory(prefix="bench-onnx-")
-                onnx_path = None
-                for runtime in args.runtimes.split(","):
-                    for device in devices:
-                        if runtime == "torch":
-                            pred = Predictor(model, cfg, device=device)
-                        else:
-                            try:
-                                if onnx_path is None:
-                                    onnx_path = export_onnx(model.cpu(), ModelInfo.from_config(cfg),
-                                                            Path(onnx_dir.name) / "m.onnx")
-                                backend = OnnxBackend(onnx_path, device=device)
-                            except ValueError as exc:
-                                print(f"| {backbone} | {size} | {variant} | onnx | {device} | skipped: {exc} |")
-                                continue
-                            pred = Predictor(None, backend.info, backend=backend)
-                        t_pre, t_net = bench_network(pred, sample, args.iters, args.warmup)
-                        total = t_pre + t_net + t_dec + t_pnp
-                        row = (f"| {backbone} | {size} | {variant} | {runtime} | {device} | {t_pre:.1f} | "
-                               f"{t_net:.1f} | {t_dec:.2f} | {t_pnp:.2f} | {total:.1f} | {1000 / total:.1f} |")
-                        print(row, flush=True)
-                        model.cpu()
-                onnx_dir.cleanup()
-                if n != len(sample.objects):
-                    print(f"(note: {n} of {len(sample.objects)} oracle objects got a pose at {size})")
+    for backbone, variant, cfg in model_grid(args):
+        w, h = cfg.model.input_size
+        size = f"{w}x{h}" if w != h else str(w)
+        torch.manual_seed(0)
+        model = build_model(cfg.model).eval()
+        t_dec, t_pnp, n = bench_post(cfg, sample, max(args.iters, 5))
+        onnx_dir = tempfile.TemporaryDirectory(prefix="bench-onnx-")
+        onnx_path = None
+        for runtime in args.runtimes.split(","):
+            for device in devices:
+                if runtime == "torch":
+                    pred = Predictor(model, cfg, device=device)
+                else:
+                    try:
+                        if onnx_path is None:
+                            onnx_path = export_onnx(model.cpu(), ModelInfo.from_config(cfg),
+                                                    Path(onnx_dir.name) / "m.onnx")
+                        backend = OnnxBackend(onnx_path, device=device)
+                    except ValueError as exc:
+                        print(f"| {backbone} | {size} | {variant} | onnx | {device} | skipped: {exc} |")
+                        continue
+                    pred = Predictor(None, backend.info, backend=backend)
+                t_pre, t_net = bench_network(pred, sample, args.iters, args.warmup)
+                total = t_pre + t_net + t_dec + t_pnp
+                row = (f"| {backbone} | {size} | {variant} | {runtime} | {device} | {t_pre:.1f} | "
+                       f"{t_net:.1f} | {t_dec:.2f} | {t_pnp:.2f} | {total:.1f} | {1000 / total:.1f} |")
+                print(row, flush=True)
+                model.cpu()
+        onnx_dir.cleanup()
+        if n != len(sample.objects):
+            print(f"(note: {n} of {len(sample.objects)} oracle objects got a pose at {size})")
 
 
 if __name__ == "__main__":
