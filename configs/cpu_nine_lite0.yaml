@@ -8,6 +8,9 @@
 #       --annotate-distractors --out data/synth9r --workers 2 --seed 0
 # (--annotate-distractors: in a multi-category model an unannotated object of a trained category
 # would be taught as background; the clutter objects of no category are the hard negatives).
+# The bundled default's last stage (stage 11, session 17) trained this config with
+# 'model.input_size=[192,256]' (the 144x192 frames letterboxed at x1.33), which beat 160x192 on
+# both val sets (docs/results.md, "Stage 11, the result"); the command is in the bundled README.
 name: cpu_nine_lite0
 data:
   train: [data/synth9r/train]

@@ -1,4 +1,4 @@
-name: nine_s12_newdata
+name: nine_s17_256
 data:
   train:
   - data/synth9r/train
@@ -6,6 +6,7 @@ data:
   - data/synth9r_c/train
   - data/synth9r_d/train
   - data/synth9r_e/train
+  - data/synth9r_f/train
   val:
   - data/synth9r/val
   max_objects: 10
@@ -54,8 +55,8 @@ model:
   - scale
   gru: false
   input_size:
-  - 160
   - 192
+  - 256
   mean:
   - 0.5
   - 0.5
@@ -67,8 +68,8 @@ model:
 train:
   batch_size: 16
   epochs: 1000
-  max_steps: 2400
-  time_budget_min: 110.0
+  max_steps: 0
+  time_budget_min: 80.0
   optimizer: adamw
   lr: 0.0005
   weight_decay: 0.0001
@@ -80,14 +81,14 @@ train:
   grad_clip: 100.0
   amp: true
   channels_last: true
-  num_threads: 1
+  num_threads: 2
   seed: 0
   run_root: runs
   checkpoint_every_min: 5.0
   save_half: false
   snapshot_min:
+  - 30.0
   - 60.0
-  - 85.0
   log_every: 20
   tensorboard: true
   loss_weights:
@@ -98,7 +99,8 @@ train:
     hp_offset: 1.0
     hps: 1.0
     scale: 1.0
-  init_from: cpu_nine_lite0
+  init_from: runs/nine_s16/model.pt
+  ema_decay: 0.995
 eval:
   every_min: 40.0
   every_epochs: 0
