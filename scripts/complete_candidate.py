@@ -9,7 +9,9 @@ two val sets only (the synthetic val split and the nine-category photoreal val p
    <= 0.05 on both;
 3. **per-category thresholds**: each category above 0.05 false positives per negative frame on
    either set gets the lowest of 0.35 / 0.38 / 0.40 / 0.45 / 0.50 above the global threshold
-   that brings it to <= 0.05 on both (0.50 if none does);
+   that brings it to <= 0.05 on both (0.50 if none does); from stage 13 the limit of this step is
+   0.04 (``--class-fp-limit 0.04``: a margin, so that a test split of ~1,400 negative frames per
+   category stays within 0.05);
 4. **corner spread**: factors fitted on training frames (``catpose calibrate-spread --data
    data/synth9r/train --every 10``) with the options above, kept if they raise the mean by
    >= 0.005 with false positives <= 0.05 on both.
@@ -155,6 +157,8 @@ def main(argv=None) -> int:
     p.add_argument("--train", default="data/synth9r/train", help="frames the corner spread is fitted on")
     p.add_argument("--off", type=Path, help="a choose_stage.sh candidate folder (syn/, photo/) to reuse")
     p.add_argument("--threads", type=int, default=2)
+    p.add_argument("--class-fp-limit", type=float, default=FP_LIMIT,
+                   help=f"false positives per negative frame allowed per category in step 3 [{FP_LIMIT}]")
     a = p.parse_args(argv)
     a.out.mkdir(parents=True, exist_ok=True)
     data = {"syn": a.syn, "photo": a.photo}
@@ -177,8 +181,8 @@ def main(argv=None) -> int:
 
     chosen = flip if opts["flip_test"] else off
     per_cat = {s: {t: v[2] for t, v in sweep(pf, (thr, *CLASS_THRESHOLDS)).items()} for s, pf in chosen.items()}
-    opts["class_threshold"] = class_thresholds(thr, per_cat)
-    lines += [f"per-category thresholds: {opts['class_threshold'] or 'none'}"]
+    opts["class_threshold"] = class_thresholds(thr, per_cat, limit=a.class_fp_limit)
+    lines += [f"per-category thresholds (limit {a.class_fp_limit:g}): {opts['class_threshold'] or 'none'}"]
 
     spread_yaml = a.out / "spread.yaml"
     if not spread_yaml.is_file():

@@ -137,7 +137,7 @@ def test_make_nine_data_issues_the_documented_commands_and_refuses_an_unknown_pa
     old_frame = tmp_path / "data/photoreal9_val/render/cup/0/frames/frame_0000.png"
     old_frame.parent.mkdir(parents=True)
     old_frame.write_bytes(b"png")
-    r = subprocess.run(["bash", script, "synth", "photoreal", "trk"], capture_output=True, text=True,
+    r = subprocess.run(["bash", script, "synth", "photoreal", "trk", "synth13"], capture_output=True, text=True,
                        timeout=60, env=env, cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     lines = calls.read_text().splitlines()
@@ -152,15 +152,21 @@ def test_make_nine_data_issues_the_documented_commands_and_refuses_an_unknown_pa
                    ("synth", "data/synth9r_e", "4"), ("synth", "data/synth9r_f", "5"),
                    ("synth", "data/synth9r_cal", "7"), ("photoreal", "data/photoreal9_val", "1"),
                    ("photoreal", "data/photoreal9", "0"), ("photoreal", "data/photoreal9_val8", "1"),
-                   ("synth", "data/trk9", "0")]
+                   ("synth", "data/trk9", "0"), ("synth", "data/synth9p_a", "11"),
+                   ("synth", "data/synth9p_b", "12"), ("synth", "data/synth9p_c", "13")]
     videos = {arg(line, "--out"): arg(line, "--videos-per-category") for line in lines if line.startswith("photoreal")}
     assert videos == {"data/photoreal9_val": "4", "data/photoreal9": "4", "data/photoreal9_val8": "8"}
     # the larger pool reuses the 4-video pool's renders (its videos 0-3 are the same scenes)
     assert (tmp_path / "data/photoreal9_val8/render/cup/0/frames/frame_0000.png").read_bytes() == b"png"
     train_only = {arg(line, "--out") for line in lines if "--split 1,0,0" in line}
-    assert train_only == {f"data/synth9r_{x}" for x in ("b", "c", "d", "e", "f", "cal")}
+    assert train_only == {f"data/synth9r_{x}" for x in ("b", "c", "d", "e", "f", "cal")} | {
+        f"data/synth9p_{x}" for x in "abc"}
+    # stage 13's sets: rendered at the model's input, half of the surfaces plain
+    assert all(arg(line, "--size") == "192,256" and arg(line, "--plain-surfaces") == "0.5"
+               for line in lines if "synth9p_" in line)
+    assert all(arg(line, "--size") == "144,192" for line in lines if "synth9r" in line)
     assert all(arg(line, "--workers") == "3" for line in lines[:6])
-    assert "--sequences" in lines[-1]
+    assert "--sequences" in lines[-4]
     calls.unlink()
     r = subprocess.run(["bash", script, "synth", "bogus"], capture_output=True, text=True, timeout=60,
                        env=env, cwd=tmp_path)
@@ -202,3 +208,25 @@ def test_complete_candidate_rules():
            "photo": {0.3: {"cup": 0.0}, 0.35: {"cup": 0.0}, 0.5: {"cup": 0.0}}}
     assert cc.class_thresholds(0.3, per, options=(0.35, 0.5)) == {"cup": 0.5}  # none brings it down
     assert not cc.keep({"syn": (0.2, 0.0), "photo": (0.3, 0.0)}, {"syn": (0.204, 0.0), "photo": (0.3, 0.0)})
+    per = {"syn": {0.3: {"cup": 0.045}, 0.35: {"cup": 0.03}}, "photo": {0.3: {"cup": 0.0}, 0.35: {"cup": 0.0}}}
+    assert cc.class_thresholds(0.3, per, options=(0.35,)) == {}  # within 0.05
+    assert cc.class_thresholds(0.3, per, options=(0.35,), limit=0.04) == {"cup": 0.35}  # the stage-13 margin
+
+
+def test_class_margin_only_raises_thresholds(tmp_path, capsys):
+    import doctest
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[1] / "scripts" / "class_margin.py"
+    spec = importlib.util.spec_from_file_location("class_margin", path)
+    cm = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(cm)
+    assert doctest.testmod(cm).failed == 0
+    fp = {"syn": {0.3: {"cup": 0.06}, 0.45: {"cup": 0.06}, 0.5: {"cup": 0.06}},
+          "photo": {0.3: {"cup": 0.0}, 0.45: {"cup": 0.0}, 0.5: {"cup": 0.0}}}
+    assert cm.raised_thresholds({"cup": 0.45}, 0.3, fp, 0.04, options=(0.45, 0.5)) == {"cup": 0.5}
+    assert cm.raised_thresholds({"cup": 0.5}, 0.3, fp, 0.04, options=(0.45, 0.5)) == {"cup": 0.5}  # never lowered
+    decode = tmp_path / "decode.yaml"
+    decode.write_text("hm_threshold: 0.3\n")
+    assert cm.main([str(tmp_path), str(decode), "--out", str(tmp_path / "new.yaml")]) == 1
+    assert "no catpose val predictions" in capsys.readouterr().err

@@ -94,7 +94,7 @@ def run_synth(args) -> int:
             max_objects=args.max_objects, max_distractors=args.distractors, occluder_prob=args.occluder_prob,
             sequences=args.sequences, postprocess=not args.no_postprocess, meshes=meshes,
             annotate_distractors=args.annotate_distractors, max_clutter=args.clutter, shading=args.shading,
-            shadows=args.shadows, camera_effects=not args.no_camera_effects)
+            shadows=args.shadows, camera_effects=not args.no_camera_effects, plain_surfaces=args.plain_surfaces)
     except ValueError as exc:
         raise CatposeError(str(exc)) from exc
     log.info("synth: %s x %d videos x %d frames at %dx%d, seed %d, %d workers, %s -> %s",
@@ -161,6 +161,9 @@ def register(subparsers) -> None:
     p.add_argument("--no-camera-effects", action="store_true",
                    help="only mild blur and noise (no motion blur, defocus, exposure, white balance, "
                         "vignetting, tone curve, JPEG re-compression)")
+    p.add_argument("--plain-surfaces", type=float, default=0.0, metavar="P",
+                   help="probability of a plain floor / table top (one muted colour, a faint low-frequency "
+                        "variation) instead of a textured one [0: older data sets unchanged]")
     p.add_argument("--annotate-distractors", action="store_true",
                    help="annotate distractors of the nine categories as instances of their own category "
                         "(hard negatives become positives for a multi-category model)")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import os
@@ -128,6 +129,20 @@ def test_a_different_config_in_the_same_folder_is_refused(tmp_path, renderer):
         generate_dataset(other, tmp_path, workers=1, progress=False)
     generate_dataset(other, tmp_path, workers=1, progress=False, overwrite=True)
     assert sum(1 for _ in read_samples(tmp_path / "train" / "cup")) == 2
+
+
+def test_an_older_manifest_without_a_new_option_resumes(tmp_path, renderer):
+    """A folder made before an option existed (its manifest lacks the key) resumes with the
+    option at its default, and is refused with any other value."""
+    cfg = SynthConfig(categories=("cup",), videos=1, frames=1, size=(48, 64), max_distractors=0)
+    generate_dataset(cfg, tmp_path, workers=1, progress=False)
+    path = tmp_path / "manifest.json"
+    manifest = json.loads(path.read_text())
+    del manifest["config"]["plain_surfaces"]
+    path.write_text(json.dumps(manifest))
+    assert generate_dataset(cfg, tmp_path, workers=1, progress=False)["written"] == 0
+    with pytest.raises(ValueError, match="plain_surfaces: 0.0 there, 0.5 now"):
+        generate_dataset(dataclasses.replace(cfg, plain_surfaces=0.5), tmp_path, workers=1, progress=False)
 
 
 def test_split_counts():

@@ -207,6 +207,31 @@ def test_scene_options_are_validated_and_reach_the_scene():
     assert light.pbr and light.shadow_map and light.shadow_softness > 0
 
 
+def test_plain_surfaces_are_plain_and_off_by_default_draw_nothing():
+    from catpose.data.synth.materials import surface_texture
+
+    with pytest.raises(ValueError, match="plain_surfaces"):
+        SynthConfig(plain_surfaces=1.5)
+    with pytest.raises(ValueError, match="plain_surfaces"):
+        SceneOptions(plain_surfaces=-0.1)
+    assert _scene_options(SynthConfig(plain_surfaces=0.4)).plain_surfaces == 0.4
+    # plain = 0 consumes no random numbers: the textures (and so older data sets) are unchanged
+    a, b = np.random.default_rng(3), np.random.default_rng(3)
+    assert np.array_equal(surface_texture(a), surface_texture(b, plain=0.0))
+    assert a.random() == b.random()
+    plain = [surface_texture(np.random.default_rng(s), plain=1.0).astype(np.float32) for s in range(6)]
+    textured = [surface_texture(np.random.default_rng(s)).astype(np.float32) for s in range(6)]
+    # one colour with a faint variation: far less contrast than the textured surfaces
+    spread = lambda im: float(np.percentile(im.mean(-1), 99) - np.percentile(im.mean(-1), 1))  # noqa: E731
+    assert max(spread(t) for t in plain) < 40 and np.median([spread(t) for t in textured]) > max(spread(t) for t in plain)
+    ground = {}
+    for p in (0.0, 1.0):
+        scene = build_scene(VideoSpec("cup", (0,), 0, 2, (64, 80), options=SceneOptions(plain_surfaces=p)))
+        tex = [m.texture for d in scene.scenery if d.mode == "ground" for m in d.materials]
+        ground[p] = spread(tex[0].astype(np.float32))
+    assert ground[1.0] < 40
+
+
 def test_workers_fork_only_without_a_gl_context(renderer, monkeypatch):
     assert _start_method() == "spawn"  # this process holds a context (the fixture)
     monkeypatch.setattr(render_mod, "_CONTEXT", None)

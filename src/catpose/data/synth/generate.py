@@ -91,6 +91,8 @@ class SynthConfig:
         shadows: ``"map"`` or ``"footprint"``.
         camera_effects: motion blur, defocus, exposure, white balance, vignetting, tone, noise
             and JPEG re-compression (with ``postprocess``).
+        plain_surfaces: probability of a plain floor / table top
+            (:class:`~catpose.data.synth.scene.SceneOptions`); 0 keeps older data sets' bytes.
     """
 
     categories: tuple[str, ...] = CATEGORIES
@@ -112,8 +114,11 @@ class SynthConfig:
     shading: str = "pbr"
     shadows: str = "map"
     camera_effects: bool = True
+    plain_surfaces: float = 0.0
 
     def __post_init__(self) -> None:
+        if not 0.0 <= self.plain_surfaces <= 1.0:
+            raise ValueError(f"plain_surfaces: expected a probability in [0, 1], got {self.plain_surfaces}")
         if self.shading not in ("pbr", "phong"):
             raise ValueError(f"shading: expected 'pbr' or 'phong', got {self.shading!r}")
         if self.shadows not in ("map", "footprint"):
@@ -252,7 +257,8 @@ def plan(config: SynthConfig) -> list[ShardJob]:
 def _scene_options(config: SynthConfig) -> SceneOptions:
     return SceneOptions(max_distractors=config.max_distractors, occluder_prob=config.occluder_prob,
                         shading=config.shading, shadows=config.shadows, max_clutter=config.max_clutter,
-                        annotate_distractors=config.annotate_distractors, camera_effects=config.camera_effects)
+                        annotate_distractors=config.annotate_distractors, camera_effects=config.camera_effects,
+                        plain_surfaces=config.plain_surfaces)
 
 
 def render_video_job(config: SynthConfig, job: VideoJob) -> list[Sample]:
@@ -306,7 +312,10 @@ def _check_manifest(out: Path, config: SynthConfig, overwrite: bool) -> None:
         except (json.JSONDecodeError, KeyError) as exc:
             raise ValueError(f"{path}: not a catpose synth manifest ({exc}); use another --out") from exc
         new = config.to_json()
-        diff = [k for k in sorted(set(old) | set(new)) if old.get(k) != new.get(k)]
+        # A key an older manifest lacks had its default then (options are added defaulting to
+        # the old behaviour), so such a folder resumes.
+        defaults = SynthConfig().to_json()
+        diff = [k for k in sorted(set(old) | set(new)) if old.get(k, defaults.get(k)) != new.get(k)]
         if diff:
             k = diff[0]
             raise ValueError(

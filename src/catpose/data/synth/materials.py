@@ -285,9 +285,22 @@ def page_texture(rng: np.random.Generator, size: int = TEXTURE_SIZE) -> np.ndarr
     return _two_tone(m.astype(np.float32), np.clip(paper, 0, 1), paper * 0.6)
 
 
-def surface_texture(rng: np.random.Generator, size: int = TEXTURE_SIZE, muted: bool = True) -> np.ndarray:
+def plain_surface(rng: np.random.Generator, size: int = TEXTURE_SIZE) -> np.ndarray:
+    """(size, size, 3) uint8: a plain surface of a real room — one low-saturation colour with a
+    faint, low-frequency variation of 3–15 % (laminate, painted wood, linoleum, a tablecloth,
+    concrete), not a repeated pattern."""
+    a = random_color(rng, *MUTED)
+    return _two_tone(value_noise(rng, size, 3, 2), a, np.clip(a * rng.uniform(0.85, 0.97), 0, 1))
+
+
+def surface_texture(rng: np.random.Generator, size: int = TEXTURE_SIZE, muted: bool = True,
+                    plain: float = 0.0) -> np.ndarray:
     """A ground/table surface: colourised photo texture, wood, tiles, carpet noise or a photo
-    (``muted``: the colours of real floors and table tops; else any colour)."""
+    (``muted``: the colours of real floors and table tops; else any colour); with probability
+    ``plain`` a :func:`plain_surface` instead (``plain`` = 0 draws nothing extra from ``rng``,
+    so older data sets regenerate byte for byte)."""
+    if plain > 0.0 and rng.random() < plain:
+        return plain_surface(rng, size)
     kind = rng.random()
     if kind < 0.35:
         return photo_crop(rng, size, grey=True, muted=muted)

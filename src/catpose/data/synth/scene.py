@@ -145,6 +145,10 @@ class SceneOptions:
             noise only.
         muted_scenery: floors, table tops and procedural walls in the low-saturation colours
             of real rooms (wood, tiles, carpet, plaster); ``False``: any colour.
+        plain_surfaces: probability that a floor or table top is a plain surface (one muted
+            colour, a faint low-frequency variation: :func:`~catpose.data.synth.materials.plain_surface`)
+            instead of a textured one; 0 (the default) leaves the random draws, and so older
+            data sets, unchanged.
     """
 
     max_distractors: int = 2
@@ -159,8 +163,11 @@ class SceneOptions:
     object_occluders: bool = True
     muted_scenery: bool = True
     camera_effects: bool = True
+    plain_surfaces: float = 0.0
 
     def __post_init__(self) -> None:
+        if not 0.0 <= self.plain_surfaces <= 1.0:
+            raise ValueError(f"SceneOptions.plain_surfaces: expected a probability in [0, 1], got {self.plain_surfaces}")
         if self.shading not in ("pbr", "phong"):
             raise ValueError(f"SceneOptions.shading: expected 'pbr' or 'phong', got {self.shading!r}")
         if self.shadows not in ("map", "footprint"):
@@ -171,18 +178,18 @@ class SceneOptions:
 
 
 def _ground(rng: np.random.Generator, center: np.ndarray, half: float = 20.0, floor_y: float = 0.0,
-            muted: bool = True) -> Drawable:
+            muted: bool = True, plain: float = 0.0) -> Drawable:
     tile = rng.uniform(0.25, 1.5)
     pos = np.array([[-half, 0, -half], [half, 0, -half], [-half, 0, half], [half, 0, half]], np.float64)
     uv = (pos[:, [0, 2]] + half) / (2 * half)
     mesh = make_mesh(pos, grid_faces(2, 2), uv, 0, normals=np.tile([0.0, 1.0, 0.0], (4, 1)))
-    mat = Material(np.ones(3), surface_texture(rng, muted=muted), 1.0, 2 * half / tile, rng.uniform(0.0, 0.4), rng.uniform(4, 40))
+    mat = Material(np.ones(3), surface_texture(rng, muted=muted, plain=plain), 1.0, 2 * half / tile, rng.uniform(0.0, 0.4), rng.uniform(4, 40))
     T = rigid_transform(translation=[center[0], floor_y, center[2]])
     return Drawable(mesh, (mat,), T, 0, "ground" if floor_y == 0.0 else "lit")
 
 
 def _table(rng: np.random.Generator, placed: list[PlacedObject], target: np.ndarray,
-           muted: bool = True) -> tuple[Drawable, ...]:
+           muted: bool = True, plain: float = 0.0) -> tuple[Drawable, ...]:
     """A table whose top (y = 0, receiving the shadows) holds every placed object, its legs, and
     a floor below it."""
     xz = np.array([[p.box_center_world[0], p.box_center_world[2]] for p in placed])
@@ -192,14 +199,14 @@ def _table(rng: np.random.Generator, placed: list[PlacedObject], target: np.ndar
     size = np.maximum(hi - lo, 0.3)
     center = (lo + hi) / 2
     height, thick = rng.uniform(0.45, 0.8), rng.uniform(0.02, 0.05)
-    top_mat = Material(np.ones(3), surface_texture(rng, muted=muted), 1.0, float(rng.choice([1.0, 2.0])), rng.uniform(0.0, 0.5),
+    top_mat = Material(np.ones(3), surface_texture(rng, muted=muted, plain=plain), 1.0, float(rng.choice([1.0, 2.0])), rng.uniform(0.0, 0.5),
                        rng.uniform(8, 60))
     top = rounded_box([size[0], thick, size[1]], min(0.01, thick / 3), 0, center=[0, -thick / 2, 0])
     legs = [cylinder(rng.uniform(0.015, 0.035), height - thick, 0, 12, y0=-height)
             .translated([sx * (size[0] / 2 - 0.05), 0, sz * (size[1] / 2 - 0.05)]) for sx in (-1, 1) for sz in (-1, 1)]
     T = rigid_transform(translation=[center[0], 0.0, center[1]])
     leg_mat = sample_material(rng, "legs")
-    floor = _ground(rng, target, floor_y=-height, muted=muted)
+    floor = _ground(rng, target, floor_y=-height, muted=muted, plain=plain)
     return (Drawable(top, (top_mat,), T, 0, "ground"), Drawable(merge(legs), (leg_mat,), T, 0, "lit"), floor)
 
 
@@ -358,9 +365,9 @@ def compose_scene(rng: np.random.Generator, targets: list[tuple[ObjectModel, tup
     backdrop_r = max(rng.uniform(3.0, 8.0), 1.5 * max_eye + 0.5)
     if rng.random() < options.table_prob and radius < 0.35:  # chairs and bikes stand on the floor
         mu = options.muted_scenery
-        scenery = _table(rng, placed, target, mu) + (_backdrop(rng, target, backdrop_r, floor_y=-0.9, muted=mu),)
+        scenery = _table(rng, placed, target, mu, options.plain_surfaces) + (_backdrop(rng, target, backdrop_r, floor_y=-0.9, muted=mu),)
     else:
-        scenery = (_ground(rng, target, muted=options.muted_scenery),
+        scenery = (_ground(rng, target, muted=options.muted_scenery, plain=options.plain_surfaces),
                    _backdrop(rng, target, backdrop_r, muted=options.muted_scenery))
     return Scene(tuple(placed), scenery, random_lighting(rng, options, radius), path)
 

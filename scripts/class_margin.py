@@ -1,0 +1,106 @@
+"""Raise a model's per-category thresholds until every category's false positives per negative
+frame are within a limit on both val sets (step 3 of the decode rule, docs/results.md, with the
+stage-13 margin), from val predictions already made with the model's current options.
+
+    python scripts/class_margin.py runs/s18_default src/catpose/assets/weights/cpu_nine_lite0/decode.yaml \\
+        --limit 0.04 --out runs/s19_margin/decode.yaml
+
+``RUN/syn`` and ``RUN/photo`` are ``catpose val`` folders scored with the options of ``DECODE``
+(so a category's predictions below its current threshold are already gone: thresholds can only
+be raised). A category above ``--limit`` on either set gets the lowest of 0.35 / 0.38 / 0.40 /
+0.45 / 0.50 above its current threshold that brings it within on both (0.50 if none does).
+Writes the options with the new ``class_threshold`` to ``--out`` and prints, per set, the mean
+AP@0.5 before and after (exact: a category's AP and false positives depend only on its own
+predictions, which the higher threshold filters).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import sys
+from pathlib import Path
+
+import yaml
+
+_cc_path = Path(__file__).with_name("complete_candidate.py")
+_spec = importlib.util.spec_from_file_location("complete_candidate", _cc_path)
+cc = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(cc)
+
+
+def raised_thresholds(current: dict[str, float], global_thr: float,
+                      fp: dict[str, dict[float, dict[str, float]]], limit: float,
+                      options=cc.CLASS_THRESHOLDS) -> dict[str, float]:
+    """New per-category thresholds: ``current`` (category → threshold; others at ``global_thr``)
+    raised where a category's false positives exceed ``limit`` on any set.
+
+    ``fp[set][t][category]``: false positives per negative frame with every prediction below
+    ``t`` dropped; it must hold ``global_thr`` and every option.
+
+    >>> fp = {"syn": {0.3: {"cup": 0.045, "shoe": 0.01}, 0.35: {"cup": 0.042, "shoe": 0.0},
+    ...               0.38: {"cup": 0.03, "shoe": 0.0}},
+    ...       "photo": {0.3: {"cup": 0.0, "shoe": 0.0}, 0.35: {"cup": 0.0, "shoe": 0.0},
+    ...                 0.38: {"cup": 0.0, "shoe": 0.0}}}
+    >>> raised_thresholds({"shoe": 0.35}, 0.3, fp, 0.04, options=(0.35, 0.38))
+    {'shoe': 0.35, 'cup': 0.38}
+    """
+    out = dict(current)
+    cats = sorted({c for per in fp.values() for c in per[global_thr]})
+    for c in cats:
+        now = current.get(c, global_thr)
+        if all(per[now].get(c, 0.0) <= limit for per in fp.values()):
+            continue
+        above = [t for t in options if t > now]
+        ok = [t for t in above if all(per[t].get(c, 0.0) <= limit for per in fp.values())]
+        out[c] = min(ok) if ok else (max(above) if above else now)
+    return out
+
+
+def _per_category_ap(per_frame: Path, t: float) -> dict[str, float]:
+    from catpose.evaluation import above_score, aggregate
+
+    frames, census = cc._read_per_frame(per_frame)
+    fs, cs = above_score(frames, census, t)
+    ap = aggregate(fs, census=cs, fp_threshold=t).ap("iou3d")
+    return {k: float(v) for k, v in ap.items() if k != "mean"}
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("run", type=Path, help="folder with syn/ and photo/ catpose val runs")
+    p.add_argument("decode", type=Path, help="the options those runs were scored with (decode.yaml)")
+    p.add_argument("--limit", type=float, default=0.04)
+    p.add_argument("--out", type=Path, required=True, help="decode.yaml to write")
+    a = p.parse_args(argv)
+    try:
+        opts = yaml.safe_load(a.decode.read_text())
+        pfs = {s: a.run / s / "disp_heatmap" / "per_frame.jsonl" for s in cc.SETS}
+        missing = [str(f) for f in pfs.values() if not f.is_file()]
+        if missing:
+            raise FileNotFoundError(f"no catpose val predictions: {', '.join(missing)}")
+    except (OSError, yaml.YAMLError) as exc:
+        print(f"class_margin.py: {exc}", file=sys.stderr)
+        return 1
+    thr = float(opts["hm_threshold"])
+    current = {k: float(v) for k, v in (opts.get("class_threshold") or {}).items()}
+    ts = sorted({thr, *current.values(), *cc.CLASS_THRESHOLDS})
+    fp = {s: {t: v[2] for t, v in cc.sweep(pf, ts).items()} for s, pf in pfs.items()}
+    new = raised_thresholds(current, thr, fp, a.limit)
+    lines = [f"class thresholds (limit {a.limit:g}): {current or 'none'} -> {new}"]
+    for s, pf in pfs.items():
+        per_t = {t: _per_category_ap(pf, t) for t in ts}
+        before = {c: per_t[current.get(c, thr)][c] for c in per_t[thr]}
+        after = {c: per_t[new.get(c, thr)][c] for c in per_t[thr]}
+        fp_after = {c: fp[s][new.get(c, thr)].get(c, 0.0) for c in fp[s][thr]}
+        lines.append(f"{s}: mean AP {sum(before.values()) / len(before):.4f} -> {sum(after.values()) / len(after):.4f}; "
+                     "FP per negative frame " + ", ".join(f"{c} {v:.3f}" for c, v in sorted(fp_after.items())))
+    opts["class_threshold"] = dict(sorted(new.items()))
+    a.out.parent.mkdir(parents=True, exist_ok=True)
+    a.out.write_text(yaml.safe_dump(opts, sort_keys=False))
+    print("\n".join(lines))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
