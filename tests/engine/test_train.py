@@ -136,3 +136,25 @@ def test_init_from_copies_matching_tensors_and_refuses_another_backbone(painted,
               train_frames=frames)
     _, saved, _ = load_checkpoint(r.run_dir / "last.pt")
     assert r.steps == 1 and saved.train.init_from == str(tmp_path / "src.pt")
+
+
+def test_a_time_budget_bar_stays_within_its_total():
+    """The last step of a time budget ends past it; the bar must not overshoot (tqdm warns)."""
+    import types
+    import warnings
+
+    from catpose.engine.distributed import DistInfo
+    from catpose.engine.logs import StepLogger
+
+    cfg = config_from_dict({"train": {"time_budget_min": 1.0, "max_steps": 0, "log_every": 1000}})
+    state = types.SimpleNamespace(cfg=cfg, train_time_s=0.0, step=0, images=0, epoch=0, wall_time_s=0.0,
+                                  dist=DistInfo(), device=torch.device("cpu"))
+    logger = StepLogger(state, None, types.SimpleNamespace(scalars=lambda *a: None), 10)
+    logger.bar.disable = False
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for _ in range(3):
+            logger.record(2, 25.0, 1.0, {}, 1e-3, 0.0)  # 75 s of a 60-s budget
+        logger.bar.refresh()
+    assert logger.bar.n == pytest.approx(1.0) and state.train_time_s == pytest.approx(75.0)
+    logger.close()

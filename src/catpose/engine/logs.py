@@ -129,7 +129,10 @@ class StepLogger:
             self.tb.scalars("train", {k: v for k, v in row.items() if k != "step"}, s.step)
             self.window_imgs, self.window_t = 0, 0.0
         if self.bar is not None:
-            self.bar.update(dt / 60.0 if self.by_time else 1)
+            # the last step of a time budget ends past it: keep the bar within its total (tqdm
+            # warns "clamping frac to range [0, 1]" otherwise)
+            step = dt / 60.0 if self.by_time else 1
+            self.bar.update(max(0.0, min(step, self.bar.total - self.bar.n)) if self.by_time else step)
             self.bar.set_postfix({"loss": f"{self.loss:.3f}", "ep": s.epoch, "step": s.step}, refresh=False)
 
     def close(self) -> None:
