@@ -1,12 +1,9 @@
-name: nine_s17_256
+name: nine_s19_data
 data:
   train:
-  - data/synth9r/train
-  - data/synth9r_b/train
-  - data/synth9r_c/train
-  - data/synth9r_d/train
-  - data/synth9r_e/train
-  - data/synth9r_f/train
+  - data/synth9p_a/train
+  - data/synth9p_b/train
+  - data/synth9p_c/train
   val:
   - data/synth9r/val
   max_objects: 10
@@ -69,7 +66,7 @@ train:
   batch_size: 16
   epochs: 1000
   max_steps: 0
-  time_budget_min: 80.0
+  time_budget_min: 60.0
   optimizer: adamw
   lr: 0.0005
   weight_decay: 0.0001
@@ -88,7 +85,7 @@ train:
   save_half: false
   snapshot_min:
   - 30.0
-  - 60.0
+  - 45.0
   log_every: 20
   tensorboard: true
   loss_weights:
@@ -99,10 +96,10 @@ train:
     hp_offset: 1.0
     hps: 1.0
     scale: 1.0
-  init_from: runs/nine_s16/model.pt
+  init_from: src/catpose/assets/weights/cpu_nine_lite0/best.pt
   ema_decay: 0.995
 eval:
-  every_min: 40.0
+  every_min: 30.0
   every_epochs: 0
   iou_threshold: 0.5
   metric: ap_iou50
