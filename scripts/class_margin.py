@@ -75,11 +75,13 @@ def main(argv=None) -> int:
     a = p.parse_args(argv)
     try:
         opts = yaml.safe_load(a.decode.read_text())
+        if not isinstance(opts, dict) or not isinstance(opts.get("hm_threshold"), (int, float)):
+            raise ValueError(f"{a.decode}: expected a decode.yaml mapping with a numeric hm_threshold")
         pfs = {s: a.run / s / "disp_heatmap" / "per_frame.jsonl" for s in cc.SETS}
         missing = [str(f) for f in pfs.values() if not f.is_file()]
         if missing:
             raise FileNotFoundError(f"no catpose val predictions: {', '.join(missing)}")
-    except (OSError, yaml.YAMLError) as exc:
+    except (OSError, ValueError, yaml.YAMLError) as exc:
         print(f"class_margin.py: {exc}", file=sys.stderr)
         return 1
     thr = float(opts["hm_threshold"])

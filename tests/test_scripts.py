@@ -230,3 +230,6 @@ def test_class_margin_only_raises_thresholds(tmp_path, capsys):
     decode.write_text("hm_threshold: 0.3\n")
     assert cm.main([str(tmp_path), str(decode), "--out", str(tmp_path / "new.yaml")]) == 1
     assert "no catpose val predictions" in capsys.readouterr().err
+    decode.write_text("flip_test: true\n")
+    assert cm.main([str(tmp_path), str(decode), "--out", str(tmp_path / "new.yaml")]) == 1
+    assert "numeric hm_threshold" in capsys.readouterr().err
