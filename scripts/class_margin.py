@@ -29,43 +29,6 @@ cc = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(cc)
 
 
-def raised_thresholds(current: dict[str, float], global_thr: float,
-                      fp: dict[str, dict[float, dict[str, float]]], limit: float,
-                      options=cc.CLASS_THRESHOLDS) -> dict[str, float]:
-    """New per-category thresholds: ``current`` (category → threshold; others at ``global_thr``)
-    raised where a category's false positives exceed ``limit`` on any set.
-
-    ``fp[set][t][category]``: false positives per negative frame with every prediction below
-    ``t`` dropped; it must hold ``global_thr`` and every option.
-
-    >>> fp = {"syn": {0.3: {"cup": 0.045, "shoe": 0.01}, 0.35: {"cup": 0.042, "shoe": 0.0},
-    ...               0.38: {"cup": 0.03, "shoe": 0.0}},
-    ...       "photo": {0.3: {"cup": 0.0, "shoe": 0.0}, 0.35: {"cup": 0.0, "shoe": 0.0},
-    ...                 0.38: {"cup": 0.0, "shoe": 0.0}}}
-    >>> raised_thresholds({"shoe": 0.35}, 0.3, fp, 0.04, options=(0.35, 0.38))
-    {'shoe': 0.35, 'cup': 0.38}
-    """
-    out = dict(current)
-    cats = sorted({c for per in fp.values() for c in per[global_thr]})
-    for c in cats:
-        now = current.get(c, global_thr)
-        if all(per[now].get(c, 0.0) <= limit for per in fp.values()):
-            continue
-        above = [t for t in options if t > now]
-        ok = [t for t in above if all(per[t].get(c, 0.0) <= limit for per in fp.values())]
-        out[c] = min(ok) if ok else (max(above) if above else now)
-    return out
-
-
-def _per_category_ap(per_frame: Path, t: float) -> dict[str, float]:
-    from catpose.evaluation import above_score, aggregate
-
-    frames, census = cc._read_per_frame(per_frame)
-    fs, cs = above_score(frames, census, t)
-    ap = aggregate(fs, census=cs, fp_threshold=t).ap("iou3d")
-    return {k: float(v) for k, v in ap.items() if k != "mean"}
-
-
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("run", type=Path, help="folder with syn/ and photo/ catpose val runs")
@@ -87,11 +50,12 @@ def main(argv=None) -> int:
     thr = float(opts["hm_threshold"])
     current = {k: float(v) for k, v in (opts.get("class_threshold") or {}).items()}
     ts = sorted({thr, *current.values(), *cc.CLASS_THRESHOLDS})
-    fp = {s: {t: v[2] for t, v in cc.sweep(pf, ts).items()} for s, pf in pfs.items()}
-    new = raised_thresholds(current, thr, fp, a.limit)
+    table = {s: cc.sweep(pf, ts) for s, pf in pfs.items()}
+    fp = {s: {t: v[2] for t, v in tab.items()} for s, tab in table.items()}
+    new = cc.class_thresholds(thr, fp, limit=a.limit, current=current)
     lines = [f"class thresholds (limit {a.limit:g}): {current or 'none'} -> {new}"]
-    for s, pf in pfs.items():
-        per_t = {t: _per_category_ap(pf, t) for t in ts}
+    for s, tab in table.items():
+        per_t = {t: v[3] for t, v in tab.items()}
         before = {c: per_t[current.get(c, thr)][c] for c in per_t[thr]}
         after = {c: per_t[new.get(c, thr)][c] for c in per_t[thr]}
         fp_after = {c: fp[s][new.get(c, thr)].get(c, 0.0) for c in fp[s][thr]}

@@ -53,25 +53,33 @@ def lowest_within(thresholds, fp_by_set: dict[str, dict[float, float]], limit: f
 
 
 def class_thresholds(global_thr: float, fp_by_set: dict[str, dict[float, dict[str, float]]],
-                     options=CLASS_THRESHOLDS, limit: float = FP_LIMIT) -> dict[str, float]:
-    """Per-category thresholds for the categories above ``limit`` at ``global_thr`` on any set.
+                     options=CLASS_THRESHOLDS, limit: float = FP_LIMIT,
+                     current: dict[str, float] | None = None) -> dict[str, float]:
+    """Per-category thresholds for the categories above ``limit`` at their threshold on any set:
+    ``current`` (category → threshold; the others at ``global_thr``) raised where needed, never
+    lowered.
 
     ``fp_by_set[set][threshold][category]``: false positives per negative frame; it must hold
-    ``global_thr`` and every option above it.
+    ``global_thr``, every current threshold and every option above them.
 
     >>> fp = {"syn": {0.33: {"laptop": 0.02, "cup": 0.01}, 0.35: {"laptop": 0.02, "cup": 0.0}},
     ...       "photo": {0.33: {"laptop": 0.051, "cup": 0.0}, 0.35: {"laptop": 0.043, "cup": 0.0}}}
     >>> class_thresholds(0.33, fp, options=(0.35,))
     {'laptop': 0.35}
+    >>> fp["syn"][0.38] = {"laptop": 0.03, "cup": 0.0}; fp["photo"][0.38] = {"laptop": 0.0, "cup": 0.0}
+    >>> class_thresholds(0.33, fp, options=(0.35, 0.38), limit=0.04, current={"cup": 0.35})
+    {'cup': 0.35, 'laptop': 0.38}
     """
+    current = dict(current or {})
     cats = sorted({c for per in fp_by_set.values() for c in per[global_thr]})
-    out = {}
+    out = dict(current)
     for c in cats:
-        if all(per[global_thr].get(c, 0.0) <= limit for per in fp_by_set.values()):
+        now = current.get(c, global_thr)
+        if all(per[now].get(c, 0.0) <= limit for per in fp_by_set.values()):
             continue
-        above = [t for t in options if t > global_thr]
+        above = [t for t in options if t > now]
         ok = [t for t in above if all(per[t].get(c, 0.0) <= limit for per in fp_by_set.values())]
-        out[c] = min(ok) if ok else max(above)
+        out[c] = min(ok) if ok else (max(above) if above else now)
     return out
 
 
@@ -98,10 +106,10 @@ def _read_per_frame(per_frame: Path):
     return read_per_frame_file(per_frame)
 
 
-def sweep(per_frame: Path, thresholds) -> dict[float, tuple[float, float, dict[str, float]]]:
+def sweep(per_frame: Path, thresholds) -> dict[float, tuple[float, float, dict[str, float], dict[str, float]]]:
     """Threshold → (mean AP@0.5, mean FP per negative frame, per-category FP per negative
-    frame), from a ``catpose val`` run's ``per_frame.jsonl`` (as ``catpose eval --rescore
-    --min-score``)."""
+    frame, per-category AP@0.5), from a ``catpose val`` run's ``per_frame.jsonl`` (as ``catpose
+    eval --rescore --min-score``)."""
     from catpose.evaluation import above_score, aggregate
 
     frames, census = _read_per_frame(Path(per_frame))
@@ -109,8 +117,9 @@ def sweep(per_frame: Path, thresholds) -> dict[float, tuple[float, float, dict[s
     for t in thresholds:
         fs, cs = above_score(frames, census, t)
         r = aggregate(fs, census=cs, fp_threshold=t)
-        fp = r.fp_rate("negative")
-        out[t] = (float(r.ap("iou3d")["mean"]), float(fp["mean"]), {k: float(v) for k, v in fp.items() if k != "mean"})
+        fp, ap = r.fp_rate("negative"), r.ap("iou3d")
+        out[t] = (float(ap["mean"]), float(fp["mean"]), {k: float(v) for k, v in fp.items() if k != "mean"},
+                  {k: float(v) for k, v in ap.items() if k != "mean"})
     return out
 
 

@@ -224,8 +224,9 @@ def test_class_margin_only_raises_thresholds(tmp_path, capsys):
     assert doctest.testmod(cm).failed == 0
     fp = {"syn": {0.3: {"cup": 0.06}, 0.45: {"cup": 0.06}, 0.5: {"cup": 0.06}},
           "photo": {0.3: {"cup": 0.0}, 0.45: {"cup": 0.0}, 0.5: {"cup": 0.0}}}
-    assert cm.raised_thresholds({"cup": 0.45}, 0.3, fp, 0.04, options=(0.45, 0.5)) == {"cup": 0.5}
-    assert cm.raised_thresholds({"cup": 0.5}, 0.3, fp, 0.04, options=(0.45, 0.5)) == {"cup": 0.5}  # never lowered
+    raise_ = cm.cc.class_thresholds
+    assert raise_(0.3, fp, options=(0.45, 0.5), limit=0.04, current={"cup": 0.45}) == {"cup": 0.5}
+    assert raise_(0.3, fp, options=(0.45, 0.5), limit=0.04, current={"cup": 0.5}) == {"cup": 0.5}  # never lowered
     decode = tmp_path / "decode.yaml"
     decode.write_text("hm_threshold: 0.3\n")
     assert cm.main([str(tmp_path), str(decode), "--out", str(tmp_path / "new.yaml")]) == 1

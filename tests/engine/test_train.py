@@ -150,7 +150,6 @@ def test_a_time_budget_bar_stays_within_its_total():
     state = types.SimpleNamespace(cfg=cfg, train_time_s=0.0, step=0, images=0, epoch=0, wall_time_s=0.0,
                                   dist=DistInfo(), device=torch.device("cpu"))
     logger = StepLogger(state, None, types.SimpleNamespace(scalars=lambda *a: None), 10)
-    logger.bar.disable = False
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         for _ in range(3):

@@ -131,8 +131,7 @@ class StepLogger:
         if self.bar is not None:
             # the last step of a time budget ends past it: keep the bar within its total (tqdm
             # warns "clamping frac to range [0, 1]" otherwise)
-            step = dt / 60.0 if self.by_time else 1
-            self.bar.update(max(0.0, min(step, self.bar.total - self.bar.n)) if self.by_time else step)
+            self.bar.update(max(0.0, min(dt / 60.0, self.bar.total - self.bar.n)) if self.by_time else 1)
             self.bar.set_postfix({"loss": f"{self.loss:.3f}", "ep": s.epoch, "step": s.step}, refresh=False)
 
     def close(self) -> None:

@@ -224,12 +224,10 @@ def test_plain_surfaces_are_plain_and_off_by_default_draw_nothing():
     # one colour with a faint variation: far less contrast than the textured surfaces
     spread = lambda im: float(np.percentile(im.mean(-1), 99) - np.percentile(im.mean(-1), 1))  # noqa: E731
     assert max(spread(t) for t in plain) < 40 and np.median([spread(t) for t in textured]) > max(spread(t) for t in plain)
-    ground = {}
-    for p in (0.0, 1.0):
-        scene = build_scene(VideoSpec("cup", (0,), 0, 2, (64, 80), options=SceneOptions(plain_surfaces=p)))
-        tex = [m.texture for d in scene.scenery if d.mode == "ground" for m in d.materials]
-        ground[p] = spread(tex[0].astype(np.float32))
-    assert ground[1.0] < 40
+    # the option reaches the scene: its ground is plain
+    scene = build_scene(VideoSpec("cup", (0,), 0, 2, (64, 80), options=SceneOptions(plain_surfaces=1.0)))
+    ground = [m.texture for d in scene.scenery if d.mode == "ground" for m in d.materials][0]
+    assert spread(ground.astype(np.float32)) < 40
 
 
 def test_workers_fork_only_without_a_gl_context(renderer, monkeypatch):
