@@ -6,10 +6,11 @@
 # and catpose photoreal keep what a folder already holds (finished shards, rendered frames), so
 # running this again resumes an interrupted run.
 #
-#   scripts/make_nine_data.sh [synth] [synth13] [photoreal] [trk]      (default: synth photoreal)
+#   scripts/make_nine_data.sh [synth] [synth13] [synth15] [photoreal] [trk]   (default: synth photoreal)
 #
 # synth13: stage 13's training sets synth9p_{a,b,c} (rendered at the model's 192x256, half of the
 # floors and table tops plain).
+# synth15: stage 15's synth9q_{a,b} (the older textured floors and table tops, at 192x256).
 #
 # environment: WORKERS (synth workers, default 2), CATPOSE (default catpose).
 # photoreal needs `make photoreal-env` first.
@@ -18,7 +19,7 @@ WORKERS=${WORKERS:-2}
 CATPOSE=${CATPOSE:-catpose}
 parts=("$@"); [[ ${#parts[@]} -gt 0 ]] || parts=(synth photoreal)
 for part in "${parts[@]}"; do  # refuse a bad part before any work
-    case $part in synth|synth13|photoreal|trk) ;; *) echo "unknown part '$part' (expected synth, synth13, photoreal or trk)" >&2; exit 2 ;; esac
+    case $part in synth|synth13|synth15|photoreal|trk) ;; *) echo "unknown part '$part' (expected synth, synth13, synth15, photoreal or trk)" >&2; exit 2 ;; esac
 done
 synth() {  # synth OUT SEED [extra args]
     local out=$1 seed=$2; shift 2
@@ -40,6 +41,10 @@ for part in "${parts[@]}"; do
     synth13)
         for spec in a:11 b:12 c:13; do
             SIZE=192,256 synth "data/synth9p_${spec%%:*}" "${spec##*:}" --split 1,0,0 --plain-surfaces 0.5
+        done ;;
+    synth15)
+        for spec in a:14 b:15; do
+            SIZE=192,256 synth "data/synth9q_${spec%%:*}" "${spec##*:}" --split 1,0,0
         done ;;
     photoreal)
         # photoreal9_val8 (the val pool from stage 10 on) is photoreal9_val's seed with 8 videos per

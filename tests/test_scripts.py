@@ -137,7 +137,7 @@ def test_make_nine_data_issues_the_documented_commands_and_refuses_an_unknown_pa
     old_frame = tmp_path / "data/photoreal9_val/render/cup/0/frames/frame_0000.png"
     old_frame.parent.mkdir(parents=True)
     old_frame.write_bytes(b"png")
-    r = subprocess.run(["bash", script, "synth", "photoreal", "trk", "synth13"], capture_output=True, text=True,
+    r = subprocess.run(["bash", script, "synth", "photoreal", "trk", "synth13", "synth15"], capture_output=True, text=True,
                        timeout=60, env=env, cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     lines = calls.read_text().splitlines()
@@ -153,20 +153,24 @@ def test_make_nine_data_issues_the_documented_commands_and_refuses_an_unknown_pa
                    ("synth", "data/synth9r_cal", "7"), ("photoreal", "data/photoreal9_val", "1"),
                    ("photoreal", "data/photoreal9", "0"), ("photoreal", "data/photoreal9_val8", "1"),
                    ("synth", "data/trk9", "0"), ("synth", "data/synth9p_a", "11"),
-                   ("synth", "data/synth9p_b", "12"), ("synth", "data/synth9p_c", "13")]
+                   ("synth", "data/synth9p_b", "12"), ("synth", "data/synth9p_c", "13"),
+                   ("synth", "data/synth9q_a", "14"), ("synth", "data/synth9q_b", "15")]
     videos = {arg(line, "--out"): arg(line, "--videos-per-category") for line in lines if line.startswith("photoreal")}
     assert videos == {"data/photoreal9_val": "4", "data/photoreal9": "4", "data/photoreal9_val8": "8"}
     # the larger pool reuses the 4-video pool's renders (its videos 0-3 are the same scenes)
     assert (tmp_path / "data/photoreal9_val8/render/cup/0/frames/frame_0000.png").read_bytes() == b"png"
     train_only = {arg(line, "--out") for line in lines if "--split 1,0,0" in line}
     assert train_only == {f"data/synth9r_{x}" for x in ("b", "c", "d", "e", "f", "cal")} | {
-        f"data/synth9p_{x}" for x in "abc"}
+        f"data/synth9p_{x}" for x in "abc"} | {f"data/synth9q_{x}" for x in "ab"}
     # stage 13's sets: rendered at the model's input, half of the surfaces plain
     assert all(arg(line, "--size") == "192,256" and arg(line, "--plain-surfaces") == "0.5"
                for line in lines if "synth9p_" in line)
+    # stage 15's: the same size, the older textured surfaces
+    assert all(arg(line, "--size") == "192,256" and "--plain-surfaces" not in line
+               for line in lines if "synth9q_" in line)
     assert all(arg(line, "--size") == "144,192" for line in lines if "synth9r" in line)
     assert all(arg(line, "--workers") == "3" for line in lines[:6])
-    assert "--sequences" in lines[-4]
+    assert "--sequences" in lines[-6]
     calls.unlink()
     r = subprocess.run(["bash", script, "synth", "bogus"], capture_output=True, text=True, timeout=60,
                        env=env, cwd=tmp_path)
