@@ -4,6 +4,8 @@ Example::
 
     catpose eval --gt gt.jsonl --pred pred.jsonl --out runs/eval/exp1
     catpose eval --rescore runs/eval/exp1/per_frame.jsonl --ap official
+    catpose eval --compare A/per_frame.jsonl B/per_frame.jsonl --compare C/per_frame.jsonl \
+        D/per_frame.jsonl --names a,b --bootstrap 1000      # paired bootstrap over videos
 """
 
 from __future__ import annotations
@@ -93,7 +95,26 @@ def register(subparsers) -> None:
         "catpose.evaluation.budget); with --out also budget.md",
     )
     p.add_argument(
-        "--out", type=Path, help="write metrics.md/.csv/.json, per_frame.jsonl, ap_curves.png here"
+        "--compare",
+        type=Path,
+        nargs="+",
+        action="append",
+        metavar="PER_FRAME",
+        help="paired bootstrap over videos instead of a report: the per_frame.jsonl files of "
+        "runs scored on one data set (the first is the base); repeat for another data set "
+        "(the same runs in the same order) to also get the mean over the sets "
+        "(catpose.evaluation.bootstrap)",
+    )
+    p.add_argument("--names", help="with --compare: comma list of run names (default run0,run1,...)")
+    p.add_argument("--set-names", help="with --compare: comma list of data set names (default set1,set2,...)")
+    p.add_argument("--bootstrap", type=int, default=1000, metavar="N",
+                   help="with --compare: bootstrap draws (default 1000)")
+    p.add_argument("--seed", type=int, default=0, help="with --compare: seed of the draws (default 0)")
+    p.add_argument("--level", type=float, default=0.95,
+                   help="with --compare: level of the percentile intervals (default 0.95)")
+    p.add_argument(
+        "--out", type=Path, help="write metrics.md/.csv/.json, per_frame.jsonl, ap_curves.png here "
+        "(with --compare: bootstrap.md)"
     )
     p.set_defaults(func=run)
 
@@ -111,6 +132,8 @@ def run(args: argparse.Namespace) -> int:
     from catpose.io import staged_dir
 
     out = check_out_dir(args.out) if args.out is not None else None
+    if args.compare is not None:
+        return _compare(args, out)
     oracles = _oracles(args.budget) if args.budget is not None else None
     if oracles is not None and args.min_score:
         raise CatposeError("--budget scores every prediction in the file; leave out --min-score")
@@ -173,6 +196,55 @@ def run(args: argparse.Namespace) -> int:
         names = [p.name for p in paths.values()] + (["budget.md"] if budget is not None else [])
         print(f"wrote {', '.join(names)} to {out}")
     return 0
+
+
+def _compare(args: argparse.Namespace, out: Path | None) -> int:
+    """``--compare``: the paired bootstrap table of every data set (and their mean)."""
+    from catpose.evaluation import read_per_frame
+    from catpose.evaluation.bootstrap import format_bootstrap, paired_bootstrap
+
+    if args.gt or args.pred or args.rescore or args.budget or args.min_score:
+        raise CatposeError("--compare takes per_frame.jsonl files only; leave out --gt/--pred/--rescore/--budget/--min-score")
+    if args.ap != "ranked":
+        raise CatposeError("--compare resamples the ranked AP only; leave out --ap official")
+    sizes = {len(files) for files in args.compare}
+    if len(sizes) != 1:
+        raise CatposeError(f"--compare: every data set needs the same runs, got {[len(f) for f in args.compare]} files")
+    num_runs = sizes.pop()
+    names = _names(args.names, num_runs, "--names", "run{}", 0)
+    set_names = _names(args.set_names, len(args.compare), "--set-names", "set{}", 1)
+    if args.bootstrap < 1:
+        raise CatposeError(f"--bootstrap: expected an integer >= 1, got {args.bootstrap}")
+    if not 0.0 < args.level < 1.0:
+        raise CatposeError(f"--level: expected a number in (0, 1), got {args.level}")
+    sets = []
+    for label, files in zip(set_names, args.compare, strict=True):
+        runs = [_read(read_per_frame, check_in_file(f, "--compare")) for f in files]
+        try:
+            res = paired_bootstrap(runs, names, num_samples=args.bootstrap, seed=args.seed)
+        except ValueError as exc:
+            raise CatposeError(f"--compare {' '.join(map(str, files))}: {exc}") from None
+        sets.append((label, res))
+    text = (f"paired bootstrap over videos: AP@0.5 3D IoU (ranked), mean over categories; "
+            f"{args.bootstrap} draws, seed {args.seed}, videos resampled within strata of the "
+            f"categories they show\n\n" + format_bootstrap(sets, args.level))
+    print(text)
+    if out is not None:
+        from catpose.io import staged_dir
+
+        with staged_dir(out) as stage:
+            (stage / "bootstrap.md").write_text(text + "\n", encoding="utf-8")
+        print(f"wrote bootstrap.md to {out}")
+    return 0
+
+
+def _names(text: str | None, n: int, flag: str, pattern: str, start: int) -> list[str]:
+    if text is None:
+        return [pattern.format(i + start) for i in range(n)]
+    names = [t.strip() for t in text.split(",")]
+    if len(names) != n or not all(names):
+        raise CatposeError(f"{flag}: expected {n} comma-separated names, got {text!r}")
+    return names
 
 
 def _oracles(text: str) -> list[str]:

@@ -9,6 +9,7 @@ Example:
 """
 
 from catpose.evaluation.ap import first_hits, official_ap, official_recall, ranked_ap, voc_ap
+from catpose.evaluation.bootstrap import BootstrapResult, mean_over_sets, paired_bootstrap
 from catpose.evaluation.evaluator import (
     RESCALE_MODES,
     EvalSettings,
@@ -51,6 +52,7 @@ from catpose.evaluation.results import (
 )
 
 __all__ = [
+    "BootstrapResult",
     "METRICS",
     "RESCALE_MODES",
     "VARIANTS",
@@ -82,6 +84,8 @@ __all__ = [
     "parse_lines",
     "ranked_ap",
     "read_jsonl",
+    "mean_over_sets",
+    "paired_bootstrap",
     "read_per_frame",
     "read_per_frame_file",
     "summary_text",
