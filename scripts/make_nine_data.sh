@@ -47,13 +47,15 @@ for part in "${parts[@]}"; do
             SIZE=192,256 synth "data/synth9q_${spec%%:*}" "${spec##*:}" --split 1,0,0
         done ;;
     photoreal)
-        # photoreal9_val8 (the val pool from stage 10 on) is photoreal9_val's seed with 8 videos per
-        # category: its videos 0-3 are photoreal9_val's scenes, whose renders are copied, not redone.
-        for spec in photoreal9_val:1:4 photoreal9:0:4 photoreal9_val8:1:8; do
+        # photoreal9_val8 (the val pool of stages 10-14) is photoreal9_val's seed with 8 videos per
+        # category, photoreal9_val16 (from stage 15 on) the same seed with 16: their first videos
+        # are the smaller pool's scenes, whose renders are copied, not redone.
+        for spec in photoreal9_val:1:4 photoreal9:0:4 photoreal9_val8:1:8 photoreal9_val16:1:16; do
             IFS=: read -r name seed videos <<< "$spec"
             out=data/$name
-            if [[ $name == photoreal9_val8 && -d data/photoreal9_val/render && ! -e $out/render ]]; then
-                mkdir -p "$out" && cp -r data/photoreal9_val/render "$out/render"
+            case $name in photoreal9_val8) prev=data/photoreal9_val ;; photoreal9_val16) prev=data/photoreal9_val8 ;; *) prev="" ;; esac
+            if [[ -n $prev && -d $prev/render && ! -e $out/render ]]; then
+                mkdir -p "$out" && cp -r "$prev/render" "$out/render"
             fi
             "$CATPOSE" photoreal --out "$out" --categories all --videos-per-category "$videos" --frames 8 \
                 --size 240,320 --samples 4 --seed "$seed" --threads 1

@@ -152,13 +152,16 @@ def test_make_nine_data_issues_the_documented_commands_and_refuses_an_unknown_pa
                    ("synth", "data/synth9r_e", "4"), ("synth", "data/synth9r_f", "5"),
                    ("synth", "data/synth9r_cal", "7"), ("photoreal", "data/photoreal9_val", "1"),
                    ("photoreal", "data/photoreal9", "0"), ("photoreal", "data/photoreal9_val8", "1"),
+                   ("photoreal", "data/photoreal9_val16", "1"),
                    ("synth", "data/trk9", "0"), ("synth", "data/synth9p_a", "11"),
                    ("synth", "data/synth9p_b", "12"), ("synth", "data/synth9p_c", "13"),
                    ("synth", "data/synth9q_a", "14"), ("synth", "data/synth9q_b", "15")]
     videos = {arg(line, "--out"): arg(line, "--videos-per-category") for line in lines if line.startswith("photoreal")}
-    assert videos == {"data/photoreal9_val": "4", "data/photoreal9": "4", "data/photoreal9_val8": "8"}
-    # the larger pool reuses the 4-video pool's renders (its videos 0-3 are the same scenes)
+    assert videos == {"data/photoreal9_val": "4", "data/photoreal9": "4", "data/photoreal9_val8": "8",
+                      "data/photoreal9_val16": "16"}
+    # each larger pool reuses the smaller one's renders (its first videos are the same scenes)
     assert (tmp_path / "data/photoreal9_val8/render/cup/0/frames/frame_0000.png").read_bytes() == b"png"
+    assert (tmp_path / "data/photoreal9_val16/render/cup/0/frames/frame_0000.png").read_bytes() == b"png"
     train_only = {arg(line, "--out") for line in lines if "--split 1,0,0" in line}
     assert train_only == {f"data/synth9r_{x}" for x in ("b", "c", "d", "e", "f", "cal")} | {
         f"data/synth9p_{x}" for x in "abc"} | {f"data/synth9q_{x}" for x in "ab"}
