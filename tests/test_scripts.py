@@ -241,3 +241,22 @@ def test_class_margin_only_raises_thresholds(tmp_path, capsys):
     decode.write_text("flip_test: true\n")
     assert cm.main([str(tmp_path), str(decode), "--out", str(tmp_path / "new.yaml")]) == 1
     assert "numeric hm_threshold" in capsys.readouterr().err
+
+
+def test_apply_stage_rule_refuses_missing_inputs_before_any_work(tmp_path):
+    root = Path(__file__).resolve().parents[1]
+    script = str(root / "scripts/apply_stage_rule.sh")
+    r = subprocess.run(["bash", script, "a", "b"], capture_output=True, text=True, timeout=60, cwd=tmp_path)
+    assert r.returncode == 2 and "usage:" in r.stderr
+    r = subprocess.run(["bash", script, "runs/x", "runs/o", "d/syn", "d/photo"], capture_output=True, text=True,
+                       timeout=60, cwd=tmp_path)
+    assert r.returncode == 2 and "no d/syn/disp_heatmap/per_frame.jsonl" in r.stderr
+    for s in ("syn", "photo"):
+        (tmp_path / "d" / s / "disp_heatmap").mkdir(parents=True)
+        (tmp_path / "d" / s / "disp_heatmap/per_frame.jsonl").write_text("")
+    (tmp_path / "runs/x").mkdir(parents=True)
+    (tmp_path / "runs/x/snap_030min.pt").write_bytes(b"")
+    r = subprocess.run(["bash", script, "runs/x", "runs/o", "d/syn", "d/photo"], capture_output=True, text=True,
+                       timeout=60, cwd=tmp_path)
+    assert r.returncode == 2 and "no runs/x/snap_045min.pt: has the run finished?" in r.stderr
+    assert not (tmp_path / "runs/o_sel").exists()
