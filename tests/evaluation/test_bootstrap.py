@@ -13,7 +13,12 @@ from hypothesis import strategies as st
 from catpose.evaluation import aggregate
 from catpose.evaluation.bootstrap import _pool, mean_over_sets, paired_bootstrap
 from catpose.evaluation.report import write_per_frame
-from catpose.evaluation.results import FrameEvaluation, PredictionErrors, default_metric_specs
+from catpose.evaluation.results import (
+    FrameCensus,
+    FrameEvaluation,
+    PredictionErrors,
+    default_metric_specs,
+)
 
 CATS = ("bottle", "cup", "shoe")
 
@@ -37,6 +42,14 @@ def _frames(seed: int, num_seqs: int = 6, frames_per_seq: int = 3, skill: float 
                 preds.append(PredictionErrors(float(rng.random())))
             out.append(FrameEvaluation(f"{cat}/v{s}", k, cat, n, tuple(preds), tuple(range(n))))
     return out
+
+
+def _census(frames, seed: int) -> list[FrameCensus]:
+    """One census line per frame: its category present, false positives of the others."""
+    rng = np.random.default_rng(seed)
+    return [FrameCensus(f.sequence_id, f.frame_id, (f.category,),
+                        {c: tuple(rng.random(int(rng.integers(0, 2)))) for c in CATS if c != f.category})
+            for f in frames]
 
 
 def _ap(frames) -> dict[str, float]:
@@ -109,6 +122,30 @@ def test_runs_on_other_ground_truth_are_refused():
         paired_bootstrap([])
 
 
+def test_false_positives_per_negative_frame_are_the_evaluators_and_resampled():
+    a = _frames(3, num_seqs=9)
+    census = _census(a, 0)
+    for thr in (None, 0.5):
+        res = paired_bootstrap([a, a], num_samples=100, census=[census, census], fp_threshold=thr)
+        want = aggregate(a, census=census, fp_threshold=thr).fp_rate("negative")
+        for i, c in enumerate(res.categories):
+            assert res.fp_point[0, i] == pytest.approx(want[c], abs=1e-12)
+        assert res.fp_point[0, -1] == pytest.approx(want["mean"], abs=1e-12)
+        point, low, high = res.fp_interval(0)
+        assert low <= point <= high and low < high
+        assert np.array_equal(res.fp_draws[:, 0], res.fp_draws[:, 1])
+    other = _census(a, 1)  # other false positives, the same ground truth: accepted
+    paired_bootstrap([a, a], num_samples=2, census=[census, other])
+    first = census[0]
+    extra = next(c for c in CATS if c not in first.present)
+    moved = [FrameCensus(first.sequence_id, first.frame_id, (*first.present, extra),
+                         {c: v for c, v in first.negative_scores.items() if c != extra}), *census[1:]]
+    with pytest.raises(ValueError, match="frame census differs"):
+        paired_bootstrap([a, a], num_samples=2, census=[census, moved])
+    with pytest.raises(ValueError, match="without the frame census"):
+        paired_bootstrap([a], num_samples=2).fp_interval(0)
+
+
 def test_mean_over_sets_averages_the_draws():
     r1 = paired_bootstrap([_frames(0), _frames(0)], num_samples=20, seed=0)
     r2 = paired_bootstrap([_frames(5), _frames(5)], num_samples=20, seed=1)
@@ -125,12 +162,13 @@ def test_cli_compare_prints_the_table_and_refuses_uneven_sets(tmp_path, capsys):
     paths = {}
     for name, frames in (("a1", _frames(0)), ("b1", _frames(0)), ("a2", _frames(7)), ("b2", _frames(7))):
         paths[name] = tmp_path / f"{name}.jsonl"
-        write_per_frame(tuple(frames), paths[name])
+        write_per_frame(tuple(frames), paths[name], tuple(_census(frames, 0)))
     rc = main(["eval", "--compare", str(paths["a1"]), str(paths["b1"]), "--compare", str(paths["a2"]),
                str(paths["b2"]), "--names", "old,new", "--bootstrap", "30", "--out", str(tmp_path / "out")])
     out = capsys.readouterr().out
     assert rc == 0
     assert "| mean of the sets |" in out and "new − old" in out and "+0.0000 [+0.0000, +0.0000]" in out
+    assert "false positives per negative frame, set1 [95 %]" in out
     assert (tmp_path / "out/bootstrap.md").read_text().startswith("paired bootstrap over videos")
     rc = main(["eval", "--compare", str(paths["a1"]), str(paths["b1"]), "--compare", str(paths["a2"])])
     assert rc != 0

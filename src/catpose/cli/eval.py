@@ -200,7 +200,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _compare(args: argparse.Namespace, out: Path | None) -> int:
     """``--compare``: the paired bootstrap table of every data set (and their mean)."""
-    from catpose.evaluation import read_per_frame
+    from catpose.evaluation import read_per_frame_file
     from catpose.evaluation.bootstrap import format_bootstrap, paired_bootstrap
 
     if args.gt or args.pred or args.rescore or args.budget or args.min_score:
@@ -219,9 +219,14 @@ def _compare(args: argparse.Namespace, out: Path | None) -> int:
         raise CatposeError(f"--level: expected a number in (0, 1), got {args.level}")
     sets = []
     for label, files in zip(set_names, args.compare, strict=True):
-        runs = [_read(read_per_frame, check_in_file(f, "--compare")) for f in files]
+        read = [_read(read_per_frame_file, check_in_file(f, "--compare")) for f in files]
+        runs, census = [r[0] for r in read], [r[1] for r in read]
+        if not all(census):
+            log.warning("%s: a per-frame file without a frame census (older version): no false positives", label)
+            census = None
         try:
-            res = paired_bootstrap(runs, names, num_samples=args.bootstrap, seed=args.seed)
+            res = paired_bootstrap(runs, names, num_samples=args.bootstrap, seed=args.seed, census=census,
+                                   fp_threshold=args.fp_threshold)
         except ValueError as exc:
             raise CatposeError(f"--compare {' '.join(map(str, files))}: {exc}") from None
         sets.append((label, res))

@@ -14,7 +14,9 @@ run's bootstrap centre is the number its ``metrics.json`` reports. :func:`mean_o
 data sets scored independently (e.g. the synthetic and the photoreal val set, whose mean the
 stage rules of docs/results.md compare) by averaging their draws index by index.
 
-Only the AP is resampled; false positives on negative frames (frame census) are not.
+Given the frame census of each run (the ``"kind": "frame"`` lines of ``per_frame.jsonl``), the
+same draws also give each category's false positives per negative frame (the issue's limit of
+0.05 is a rate over a few hundred frames; its interval says how far a measured 0.055 is from it).
 
 Example:
     >>> a = read_per_frame("runs/a/syn/disp_heatmap/per_frame.jsonl")
@@ -34,6 +36,7 @@ import numpy as np
 from catpose.evaluation.ap import ranked_ap
 from catpose.evaluation.results import (
     _RELATIVE,
+    FrameCensus,
     FrameEvaluation,
     MetricSpec,
     _hits,
@@ -114,6 +117,9 @@ class BootstrapResult:
         draws: (N, R, C + 1) the same for every bootstrap draw.
         num_sequences: sequences (videos) resampled; 0 for a mean over sets.
         strata: number of strata they were resampled within.
+        fp_point, fp_draws: (R, C + 1) and (N, R, C + 1) false positives per negative frame
+            (last column the mean over categories with negative frames), when the census was
+            given; else None.
     """
 
     runs: tuple[str, ...]
@@ -122,6 +128,8 @@ class BootstrapResult:
     draws: np.ndarray
     num_sequences: int = 0
     strata: int = 0
+    fp_point: np.ndarray | None = None
+    fp_draws: np.ndarray | None = None
 
     def _col(self, category: str | None) -> int:
         if category is None or category == "mean":
@@ -137,6 +145,15 @@ class BootstrapResult:
         c = self._col(category)
         lo, hi = _percentiles(self.draws[:, run, c], level)
         return float(self.point[run, c]), lo, hi
+
+    def fp_interval(self, run: int, category: str | None = None, level: float = 0.95) -> tuple[float, float, float]:
+        """(point, low, high) of the run's false positives per negative frame (mean over
+        categories by default)."""
+        if self.fp_point is None or self.fp_draws is None:
+            raise ValueError("no false positives: the bootstrap was run without the frame census")
+        c = self._col(category)
+        lo, hi = _percentiles(self.fp_draws[:, run, c], level)
+        return float(self.fp_point[run, c]), lo, hi
 
     def difference(
         self, run: int, base: int, category: str | None = None, level: float = 0.95
@@ -171,6 +188,8 @@ def paired_bootstrap(
     seed: int = 0,
     metric: str = "iou3d",
     specs: Mapping[str, MetricSpec] | None = None,
+    census: Sequence[Sequence[FrameCensus]] | None = None,
+    fp_threshold: float | None = None,
 ) -> BootstrapResult:
     """Resample the sequences of one data set and re-score every run on each draw.
 
@@ -182,6 +201,9 @@ def paired_bootstrap(
         seed: seed of the draws (the same seed and frames give the same draws for any runs).
         metric: the metric whose ranked AP at its headline threshold is resampled.
         specs: metric thresholds (default :func:`default_metric_specs`).
+        census: R runs' frame census (``read_per_frame_file``), for the false positives per
+            negative frame; None: no false positives.
+        fp_threshold: count false positives with ``score >= fp_threshold`` (None: all).
 
     Returns:
         A :class:`BootstrapResult`.
@@ -190,6 +212,55 @@ def paired_bootstrap(
         ValueError: no runs, runs on different ground truth, no counted instance, a bad
             ``num_samples`` or an unknown metric.
     """
+    names = _check_runs(runs, names, num_samples)
+    specs = dict(specs or default_metric_specs())
+    if metric not in specs:
+        raise ValueError(f"metric: expected one of {sorted(specs)}, got {metric!r}")
+    keys = _keys(runs[0])
+    categories = tuple(category_order({k[2] for k in keys}))
+    if census is not None:
+        _check_census(census, names)
+    seqs = sorted({k[0] for k in keys} | ({f.sequence_id for f in census[0]} if census else set()))
+    pools = [_pools(frames, seqs, categories, specs[metric]) for frames in runs]  # [run][category]
+    groups = _strata(keys, seqs, categories)
+    fp_counts = None if census is None else [_fp_counts(c, seqs, categories, fp_threshold) for c in census]
+
+    def score(copies: np.ndarray) -> np.ndarray:
+        return _with_mean(np.array([[pool.ap(copies) for pool in row] for row in pools]))
+
+    def fp_rate(copies: np.ndarray) -> np.ndarray:
+        rates = []
+        for neg, fp in fp_counts:
+            n, k = copies @ neg, copies @ fp
+            rates.append(np.divide(k, n, out=np.full(len(categories), math.nan), where=n > 0))
+        return _with_mean(np.array(rates))
+
+    rng = np.random.default_rng(seed)
+    ones = np.ones(len(seqs), dtype=np.int64)
+    point = score(ones)
+    draws = np.empty((int(num_samples), *point.shape))
+    fp_draws = None if fp_counts is None else np.empty_like(draws)
+    for n in range(int(num_samples)):
+        chosen = np.concatenate([g[rng.integers(0, len(g), len(g))] for g in groups])
+        copies = np.bincount(chosen, minlength=len(seqs))
+        draws[n] = score(copies)
+        if fp_draws is not None:
+            fp_draws[n] = fp_rate(copies)
+    return BootstrapResult(names, categories, point, draws, len(seqs), len(groups),
+                           None if fp_counts is None else fp_rate(ones), fp_draws)
+
+
+def _with_mean(values: np.ndarray) -> np.ndarray:
+    """(R, C) → (R, C + 1): the mean over each row's finite values appended (NaN if none)."""
+    finite = np.isfinite(values)
+    total = np.where(finite, values, 0.0).sum(axis=1)
+    count = finite.sum(axis=1)
+    mean = np.divide(total, count, out=np.full(len(values), math.nan), where=count > 0)
+    return np.concatenate([values, mean[:, None]], axis=1)
+
+
+def _check_runs(runs, names, num_samples) -> tuple[str, ...]:
+    """The run names; raises ValueError unless the runs share their ground truth."""
     if not runs:
         raise ValueError("paired_bootstrap: no runs given")
     names = tuple(names) if names is not None else tuple(f"run{i}" for i in range(len(runs)))
@@ -197,9 +268,6 @@ def paired_bootstrap(
         raise ValueError(f"{len(names)} names for {len(runs)} runs")
     if int(num_samples) != num_samples or num_samples < 1:
         raise ValueError(f"num_samples: expected an integer >= 1, got {num_samples}")
-    specs = dict(specs or default_metric_specs())
-    if metric not in specs:
-        raise ValueError(f"metric: expected one of {sorted(specs)}, got {metric!r}")
     keys = _keys(runs[0])
     if not keys:
         raise ValueError("no frame has a counted ground-truth instance")
@@ -211,36 +279,53 @@ def paired_bootstrap(
                 f"run {name!r} was not scored on the same ground truth as {names[0]!r}: "
                 f"{len(keys ^ other)} (sequence, frame, category, instances) entries differ, e.g. {diff}"
             )
-    categories = tuple(category_order({k[2] for k in keys}))
-    seqs = sorted({k[0] for k in keys})
-    pools: list[list[_Pool]] = []  # [run][category]
-    for frames in runs:
-        by: dict[tuple[str, str], list[FrameEvaluation]] = {}
-        for f in frames:
-            if f.num_instances > 0:
-                by.setdefault((f.category, f.sequence_id), []).append(f)
-        pools.append([_pool([by.get((c, s), []) for s in seqs], specs[metric]) for c in categories])
+    return names
+
+
+def _pools(frames: Sequence[FrameEvaluation], seqs: Sequence[str], categories: Sequence[str],
+           spec: MetricSpec) -> list[_Pool]:
+    """One run's pool per category."""
+    by: dict[tuple[str, str], list[FrameEvaluation]] = {}
+    for f in frames:
+        if f.num_instances > 0:
+            by.setdefault((f.category, f.sequence_id), []).append(f)
+    return [_pool([by.get((c, s), []) for s in seqs], spec) for c in categories]
+
+
+def _strata(keys, seqs: Sequence[str], categories: Sequence[str]) -> list[np.ndarray]:
+    """Indices of ``seqs`` grouped by the categories each sequence shows (counted instances)."""
     present = {(k[0], k[2]) for k in keys}
     strata: dict[tuple[str, ...], list[int]] = {}
     for i, s in enumerate(seqs):
         strata.setdefault(tuple(c for c in categories if (s, c) in present), []).append(i)
-    groups = [np.array(v) for _, v in sorted(strata.items())]
+    return [np.array(v) for _, v in sorted(strata.items())]
 
-    def score(copies: np.ndarray) -> np.ndarray:
-        out = np.empty((len(runs), len(categories) + 1))
-        for r in range(len(runs)):
-            out[r, :-1] = [pool.ap(copies) for pool in pools[r]]
-            vals = out[r, :-1][np.isfinite(out[r, :-1])]
-            out[r, -1] = float(np.mean(vals)) if vals.size else math.nan
-        return out
 
-    rng = np.random.default_rng(seed)
-    point = score(np.ones(len(seqs), dtype=np.int64))
-    draws = np.empty((int(num_samples), *point.shape))
-    for n in range(int(num_samples)):
-        chosen = np.concatenate([g[rng.integers(0, len(g), len(g))] for g in groups])
-        draws[n] = score(np.bincount(chosen, minlength=len(seqs)))
-    return BootstrapResult(names, categories, point, draws, len(seqs), len(groups))
+def _check_census(census: Sequence[Sequence[FrameCensus]], names: Sequence[str]) -> None:
+    if len(census) != len(names):
+        raise ValueError(f"{len(census)} frame censuses for {len(names)} runs")
+    frames = [{(f.sequence_id, f.frame_id, f.present) for f in c} for c in census]
+    if not frames[0]:
+        raise ValueError(f"run {names[0]!r} has no frame census (a per-frame file of an older version?)")
+    for name, other in zip(names[1:], frames[1:], strict=True):
+        if other != frames[0]:
+            raise ValueError(f"run {name!r}'s frame census differs from {names[0]!r}'s: not the same ground truth")
+
+
+def _fp_counts(
+    census: Sequence[FrameCensus], seqs: Sequence[str], categories: Sequence[str], threshold: float | None
+) -> tuple[np.ndarray, np.ndarray]:
+    """(S, C) negative frames and false positives on them, per sequence and category."""
+    thr = -math.inf if threshold is None else float(threshold)
+    row = {s: i for i, s in enumerate(seqs)}
+    neg = np.zeros((len(seqs), len(categories)), dtype=np.int64)
+    fp = np.zeros_like(neg)
+    for f in census:
+        for j, c in enumerate(categories):
+            if c not in f.present:
+                neg[row[f.sequence_id], j] += 1
+                fp[row[f.sequence_id], j] += int(np.sum(np.asarray(f.negative_scores.get(c, ())) >= thr))
+    return neg, fp
 
 
 def mean_over_sets(results: Sequence[BootstrapResult]) -> BootstrapResult:
@@ -282,6 +367,18 @@ def format_bootstrap(
         cells += [f"{p:+.4f} [{lo:+.4f}, {hi:+.4f}]" for p, lo, hi, _ in diffs]
         cells += [f"{share:.2f}" for *_, share in diffs]
         lines.append("| " + " | ".join(cells) + " |")
+    for label, res in sets:
+        if res.fp_point is None:
+            continue
+        lines += ["", f"false positives per negative frame, {label} [{pct}]", ""]
+        lines.append("| run | " + " | ".join(res.categories) + " | mean |")
+        lines.append("|---|" + "---:|" * (len(res.categories) + 1))
+        for i, name in enumerate(runs):
+            cells = []
+            for c in (*res.categories, "mean"):
+                p, lo, hi = res.fp_interval(i, c, level)
+                cells.append(f"{p:.3f} [{lo:.3f}, {hi:.3f}]")
+            lines.append(f"| {name} | " + " | ".join(cells) + " |")
     if per_category and len(runs) > 1:
         for label, res in sets:
             lines += ["", f"per category, {label}: {runs[-1]} − {runs[0]} [{pct}]", ""]
