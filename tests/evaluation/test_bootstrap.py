@@ -170,6 +170,7 @@ def test_cli_compare_prints_the_table_and_refuses_uneven_sets(tmp_path, capsys):
     assert "| mean of the sets |" in out and "new − old" in out and "+0.0000 [+0.0000, +0.0000]" in out
     assert "false positives per negative frame, set1 [95 %]" in out
     assert (tmp_path / "out/bootstrap.md").read_text().startswith("paired bootstrap over videos")
+    assert (tmp_path / "out/bootstrap.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     rc = main(["eval", "--compare", str(paths["a1"]), str(paths["b1"]), "--compare", str(paths["a2"])])
     assert rc != 0
     assert "every data set needs the same runs" in capsys.readouterr().err

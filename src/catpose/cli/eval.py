@@ -114,7 +114,7 @@ def register(subparsers) -> None:
                    help="with --compare: level of the percentile intervals (default 0.95)")
     p.add_argument(
         "--out", type=Path, help="write metrics.md/.csv/.json, per_frame.jsonl, ap_curves.png here "
-        "(with --compare: bootstrap.md)"
+        "(with --compare: bootstrap.md, bootstrap.png)"
     )
     p.set_defaults(func=run)
 
@@ -235,11 +235,13 @@ def _compare(args: argparse.Namespace, out: Path | None) -> int:
             f"categories they show\n\n" + format_bootstrap(sets, args.level))
     print(text)
     if out is not None:
+        from catpose.evaluation.bootstrap import plot_bootstrap
         from catpose.io import staged_dir
 
         with staged_dir(out) as stage:
             (stage / "bootstrap.md").write_text(text + "\n", encoding="utf-8")
-        print(f"wrote bootstrap.md to {out}")
+            plot_bootstrap(sets, stage / "bootstrap.png", args.level)
+        print(f"wrote bootstrap.md, bootstrap.png to {out}")
     return 0
 
 

@@ -390,3 +390,37 @@ def format_bootstrap(
                 cells.append(f"{p:+.3f} [{lo:+.3f}, {hi:+.3f}]")
             lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
+
+
+def plot_bootstrap(sets: Sequence[tuple[str, BootstrapResult]], path, level: float = 0.95) -> None:
+    """One panel per set (and the mean of the sets): the draws of each later run's mean AP
+    minus the base run's (one run: that run's mean AP), with the point estimate and interval."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    rows = list(sets)
+    if len(sets) > 1:
+        rows.append(("mean of the sets", mean_over_sets([r for _, r in sets])))
+    runs = rows[0][1].runs
+    fig, axes = plt.subplots(1, len(rows), figsize=(4.5 * len(rows), 3.4), squeeze=False)
+    for ax, (label, res) in zip(axes[0], rows, strict=True):
+        if len(runs) == 1:
+            series = [(runs[0], res.draws[:, 0, -1], res.interval(0, level=level))]
+            ax.set_xlabel("mean AP@0.5 3D IoU")
+        else:
+            series = [(f"{runs[i]} − {runs[0]}", res.draws[:, i, -1] - res.draws[:, 0, -1],
+                       res.difference(i, 0, level=level)[:3]) for i in range(1, len(runs))]
+            ax.axvline(0.0, color="k", lw=0.8)
+            ax.set_xlabel("difference of mean AP@0.5 3D IoU")
+        for name, x, (p, lo, hi) in series:
+            line = ax.hist(x[np.isfinite(x)], bins=40, alpha=0.5, label=f"{name}: {p:+.3f} [{lo:+.3f}, {hi:+.3f}]")[2][0]
+            ax.axvline(p, color=line.get_facecolor(), lw=1.5)
+            ax.axvspan(lo, hi, color=line.get_facecolor(), alpha=0.12)
+        ax.set_title(label if not res.num_sequences else f"{label} ({res.num_sequences} videos)")
+        ax.legend(fontsize=7)
+    fig.suptitle(f"paired bootstrap over videos ({rows[0][1].draws.shape[0]} draws, {100 * level:g} % intervals)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
