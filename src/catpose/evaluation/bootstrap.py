@@ -35,7 +35,6 @@ import numpy as np
 
 from catpose.evaluation.ap import ranked_ap
 from catpose.evaluation.results import (
-    _RELATIVE,
     FrameCensus,
     FrameEvaluation,
     MetricSpec,
@@ -87,9 +86,7 @@ def _pool(by_seq: list[list[FrameEvaluation]], spec: MetricSpec) -> _Pool:
         if not preds:
             continue
         matched = np.array([p.matched for p in preds], dtype=bool)
-        raw = np.fromiter((getattr(p, spec.name) for p in preds), np.float64, len(preds))
-        if spec.name in _RELATIVE:
-            raw = raw / np.fromiter((p.diagonal for p in preds), np.float64, len(preds))
+        raw = np.fromiter((p.value(spec.name) for p in preds), np.float64, len(preds))
         ids, cnt = _instance_ids(frames)
         seq.append(np.full(len(preds), s))
         scores.append(np.where(matched, [p.score for p in preds], 0.0))
@@ -212,11 +209,10 @@ def paired_bootstrap(
         ValueError: no runs, runs on different ground truth, no counted instance, a bad
             ``num_samples`` or an unknown metric.
     """
-    names = _check_runs(runs, names, num_samples)
+    names, keys = _check_runs(runs, names, num_samples)
     specs = dict(specs or default_metric_specs())
     if metric not in specs:
         raise ValueError(f"metric: expected one of {sorted(specs)}, got {metric!r}")
-    keys = _keys(runs[0])
     categories = tuple(category_order({k[2] for k in keys}))
     if census is not None:
         _check_census(census, names)
@@ -259,8 +255,9 @@ def _with_mean(values: np.ndarray) -> np.ndarray:
     return np.concatenate([values, mean[:, None]], axis=1)
 
 
-def _check_runs(runs, names, num_samples) -> tuple[str, ...]:
-    """The run names; raises ValueError unless the runs share their ground truth."""
+def _check_runs(runs, names, num_samples) -> tuple[tuple[str, ...], set[tuple[str, int, str, int]]]:
+    """The run names and the ground truth's keys (:func:`_keys`); raises ValueError unless the
+    runs share their ground truth."""
     if not runs:
         raise ValueError("paired_bootstrap: no runs given")
     names = tuple(names) if names is not None else tuple(f"run{i}" for i in range(len(runs)))
@@ -279,7 +276,7 @@ def _check_runs(runs, names, num_samples) -> tuple[str, ...]:
                 f"run {name!r} was not scored on the same ground truth as {names[0]!r}: "
                 f"{len(keys ^ other)} (sequence, frame, category, instances) entries differ, e.g. {diff}"
             )
-    return names
+    return names, keys
 
 
 def _pools(frames: Sequence[FrameEvaluation], seqs: Sequence[str], categories: Sequence[str],
