@@ -280,6 +280,13 @@ class DecodeConfig:
         class_threshold: per model class or category, a centre-score threshold that replaces
             ``hm_threshold`` for its detections (a category's value applies to its sub-classes
             unless they have their own): fewer false alarms of a class that fires too often.
+        upright: where the frame has a ground plane, fit each box standing on it (yaw,
+            footprint and size: :func:`catpose.inference.pose.solve_upright`) after the free
+            PnP, as Objectron's boxes stand on its annotated plane; without a plane, or when the
+            fit is rejected, the free pose is kept.
+        upright_tolerance: the upright fit is kept when its mean reprojection error exceeds the
+            free pose's by at most this fraction of the detection's 2D size (its corners' span);
+            a tilted object explains its keypoints worse standing upright and keeps its free pose.
     """
 
     max_objects: int = 100
@@ -302,12 +309,14 @@ class DecodeConfig:
     flip_test: bool = False
     corner_spread: dict[str, float] = field(default_factory=dict)
     class_threshold: dict[str, float] = field(default_factory=dict)
+    upright: bool = False
+    upright_tolerance: float = 0.05
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "corner_spread", _check_class_table(self.corner_spread, "corner_spread", SPREAD_RANGE))
         object.__setattr__(self, "class_threshold",
                            _check_class_table(self.class_threshold, "class_threshold", (0.0, 1.0), open_high=True))
-        for name in ("cross_category_nms", "flip_test"):
+        for name in ("cross_category_nms", "flip_test", "upright"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"DecodeConfig.{name}: expected true or false, got {getattr(self, name)!r}")
         _check_choice("strategy", self.strategy, KEYPOINT_STRATEGIES)
@@ -322,7 +331,7 @@ class DecodeConfig:
             v = getattr(self, name)
             if not 0.0 <= v < 1.0:
                 raise ValueError(f"DecodeConfig.{name}: expected a value in [0, 1), got {v}")
-        for name in ("box_margin", "max_hp_distance", "distance_sigma", "inlier_fraction"):
+        for name in ("box_margin", "max_hp_distance", "distance_sigma", "inlier_fraction", "upright_tolerance"):
             if getattr(self, name) < 0:
                 raise ValueError(f"DecodeConfig.{name}: expected >= 0, got {getattr(self, name)}")
         if self.sample_window < 0:

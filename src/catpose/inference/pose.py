@@ -16,7 +16,7 @@ import cv2
 import numpy as np
 
 from catpose.geometry.box import NUM_KEYPOINTS, UNIT_KEYPOINTS, fit_box_parameters
-from catpose.geometry.camera import Camera, cv_to_gl
+from catpose.geometry.camera import Camera, cv_to_gl, gl_to_cv
 from catpose.geometry.metrics import plane_scale
 from catpose.structures import Plane, ScaleSource
 
@@ -293,6 +293,130 @@ def _barycentric(points: np.ndarray) -> np.ndarray:
     """(N, 4) coordinates of unit-box ``points`` (N, 3) w.r.t. control points 0, e_x, e_y, e_z."""
     p = np.asarray(points, dtype=np.float64)
     return np.concatenate([1.0 - p.sum(axis=1, keepdims=True), p], axis=1)
+
+
+def plane_basis_cv(plane: Plane) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The ground plane in the OpenCV camera frame: (centre, up normal, e1, e2), each (3,).
+
+    The normal is oriented toward the camera (the side the objects are seen from: the camera
+    origin has a positive distance), and ``e1``, ``e2`` complete it to a right-handed orthonormal
+    basis ``(e1, e2, normal)`` of directions in the plane.
+    """
+    c = gl_to_cv(plane.center_gl)
+    n = gl_to_cv(plane.normal_gl)
+    if float(-c @ n) < 0:
+        n = -n
+    helper = np.eye(3)[int(np.argmin(np.abs(n)))]
+    e1 = np.cross(helper, n)
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(n, e1)
+    return c, n, e1, e2
+
+
+def _upright_pose(params: np.ndarray, dims: np.ndarray, basis) -> tuple[np.ndarray, np.ndarray]:
+    """(R_cv, t_cv) of a box of metric dims ``exp(params[3]) * dims`` standing on the plane."""
+    c, n, e1, e2 = basis
+    theta, a, b, log_s = params
+    x = np.cos(theta) * e1 + np.sin(theta) * e2
+    z = np.cross(x, n)
+    R = np.stack([x, n, z], axis=1)
+    s = np.exp(log_s)
+    t = c + a * e1 + b * e2 + 0.5 * s * dims[1] * n
+    return R, t
+
+
+def solve_upright(
+    points_2d: np.ndarray,
+    corner_ids: np.ndarray,
+    dims: np.ndarray,
+    camera: Camera,
+    plane: Plane,
+    init: PoseSolution,
+) -> PoseSolution | None:
+    """The box standing on the ground plane that best explains the 2D keypoints.
+
+    Objectron's boxes (and the generator's) stand on the annotated plane: their y axis is its
+    normal and their bottom face lies in it. With the plane known, a box has 4 unknowns — the
+    yaw about the normal, the footprint's position in the plane (2) and the size (the relative
+    ``dims`` fixed) — instead of PnP's 6 plus the ground-plane rescaling, which uses only the
+    4 lowest corners. All keypoints then fix the box's position along the camera ray. Solved by
+    Levenberg–Marquardt (``scipy.optimize.least_squares``) on the pixel reprojection error,
+    started from the free pose ``init`` (rescaled onto the plane, its x axis projected into it).
+
+    Args:
+        points_2d: (M, 2) keypoints, pixels of ``camera``'s image; corner_ids: (M,) in 0..8.
+        dims: (3,) relative dims [sx/sy, 1, sz/sy].
+        camera: intrinsics; plane: the ground plane (Objectron camera frame).
+        init: the free PnP pose of the same keypoints (height-1 units).
+
+    Returns:
+        The upright pose in height-1 units (``method`` ``"upright"``), or None when the fit
+        fails or puts the box behind the camera.
+    """
+    from scipy.optimize import least_squares
+
+    pts, ids = _check_inputs(points_2d, corner_ids)
+    dims = np.asarray(dims, dtype=np.float64).reshape(3)
+    if pts.shape[0] < 3:
+        return None
+    basis = plane_basis_cv(plane)
+    c, n, e1, e2 = basis
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s0 = plane_scale(cv_to_gl(init.keypoints_3d_cv), plane.center_gl, plane.normal_gl)
+    if not np.isfinite(s0) or s0 <= 0:
+        return None
+    x0 = init.rotation_cv[:, 0] - (init.rotation_cv[:, 0] @ n) * n
+    if np.linalg.norm(x0) < 1e-6:  # the free box lies on its side: start from its z axis
+        x0 = np.cross(n, init.rotation_cv[:, 2])
+    foot = s0 * init.translation_cv - c
+    start = np.array([np.arctan2(x0 @ e2, x0 @ e1), foot @ e1, foot @ e2, np.log(s0)])
+    obj = cuboid_keypoints(dims)[ids]
+    f, pp = np.array([camera.fx, camera.fy]), np.array([camera.cx, camera.cy])
+
+    def residuals(p: np.ndarray) -> np.ndarray:
+        R, t = _upright_pose(p, dims, basis)
+        cam = np.exp(p[3]) * obj @ R.T + t
+        z = np.maximum(cam[:, 2], 1e-6)
+        return (cam[:, :2] / z[:, None] * f + pp - pts).ravel()
+
+    try:
+        fit = least_squares(residuals, start, method="lm", x_scale="jac", max_nfev=200)
+    except (ValueError, np.linalg.LinAlgError) as exc:
+        log.debug("upright fit failed: %s", exc)
+        return None
+    R, t = _upright_pose(fit.x, dims, basis)
+    s = float(np.exp(fit.x[3]))
+    if not (fit.success and np.all(np.isfinite(t)) and np.isfinite(s)) or s <= 0:
+        return None
+    t_rel = t / s
+    err = reprojection_errors(R, t_rel, obj, pts, camera)
+    if not np.all(np.isfinite(err)):  # a keypoint behind the camera
+        return None
+    return PoseSolution(R, t_rel, dims.copy(), float(np.mean(err)), int(pts.shape[0]), "upright")
+
+
+def upright_or_free(
+    free: PoseSolution,
+    points_2d: np.ndarray,
+    corner_ids: np.ndarray,
+    camera: Camera,
+    plane: Plane,
+    tolerance_px: float,
+) -> PoseSolution:
+    """:func:`solve_upright` of the keypoints, unless it explains them worse than ``free`` does.
+
+    The upright pose is kept when its mean reprojection error exceeds the free pose's by at most
+    ``tolerance_px`` (a tilted object — a book leaning on a shelf — does not fit standing on
+    the plane, and keeps its free pose); otherwise, or when the fit fails, ``free`` is returned.
+    """
+    up = solve_upright(points_2d, corner_ids, free.dims, camera, plane, free)
+    if up is None:
+        return free
+    if up.reprojection_error_px - free.reprojection_error_px > tolerance_px:
+        log.debug("upright fit rejected: %.2f px vs %.2f px free", up.reprojection_error_px,
+                  free.reprojection_error_px)
+        return free
+    return up
 
 
 def ground_plane_scale(keypoints_3d_gl: np.ndarray, plane: Plane) -> float:

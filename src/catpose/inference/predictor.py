@@ -37,6 +37,7 @@ from catpose.inference.pose import (
     metric_scale,
     solve_pnp,
     solve_pose_sampling,
+    upright_or_free,
 )
 from catpose.structures import SUBCLASSES, ObjectPose, Plane, class_category
 
@@ -313,6 +314,8 @@ class Predictor:
         poses = []
         for i, corr in enumerate(corrs):
             sol = self._solve(dets, i, corr, camera)
+            if sol is not None and plane is not None and self.decode_cfg.upright:
+                sol = self._upright(sol, corr, camera, plane)
             if sol is None:
                 log.debug("detection %d (score %.3f): no valid pose", i, dets.scores[i])
                 continue
@@ -358,6 +361,12 @@ class Predictor:
                 seed=cfg.seed,
             )
         return solve_pnp(corr.points_2d, corr.corner_ids, dims, camera, method=cfg.pnp_method)
+
+    def _upright(self, free: PoseSolution, corr: Correspondences, camera: Camera, plane: Plane) -> PoseSolution:
+        """The upright fit of ``free``'s keypoints (``decode.upright``), if it explains them well enough."""
+        span = float(np.max(np.ptp(corr.keypoints_2d, axis=0)))
+        return upright_or_free(free, corr.points_2d, corr.corner_ids, camera, plane,
+                               self.decode_cfg.upright_tolerance * span)
 
     def _check_input(self, image_rgb, camera, object_height, plane) -> None:
         check_image(image_rgb)
