@@ -233,6 +233,8 @@ def test_predict_bad_options_are_one_line_errors(tmp_path, tiny_checkpoint, caps
         ("--device", "gpu"): "--device 'gpu': expected cpu, cuda or cuda:N",
         ("--out", str(tmp_path / "file")): "is an existing file; expected a folder",
         ("--max-frames", "-1"): "--max-frames: expected 0 (all) or a positive number, got -1",
+        ("--plane", "0,0,-1,0,0"): "--plane: expected cx,cy,cz,nx,ny,nz (6 numbers, a non-zero normal)",
+        ("--plane", "0,0,-1,0,0,0"): "--plane: expected cx,cy,cz,nx,ny,nz (6 numbers, a non-zero normal)",
     }
     for extra, message in cases.items():
         argv = ["predict", str(src), "--weights", str(tiny_checkpoint), "--intrinsics", INTR,
@@ -272,3 +274,22 @@ def test_export_onnx_carries_the_checkpoint_decoding_options(tmp_path, tiny_chec
     assert Predictor.from_checkpoint(onnx_path, backend="onnx").decode_cfg == want.replace(hm_threshold=0.4)
     got = Predictor.from_checkpoint(onnx_path, backend="onnx", decode_cfg={"hm_threshold": 0.5}).decode_cfg
     assert got.hm_threshold == 0.5 and got.corner_spread == {"shoe": 1.1}
+
+
+def test_predict_plane_reaches_the_predictor(tmp_path, tiny_checkpoint, monkeypatch):
+    from catpose.inference.predictor import Predictor
+
+    seen = []
+    real = Predictor.predict
+
+    def spy(self, image, camera, object_height=None, plane=None):
+        seen.append(plane)
+        return real(self, image, camera, object_height, plane)
+
+    monkeypatch.setattr(Predictor, "predict", spy)
+    src = _write_images(tmp_path / "imgs", 1)
+    assert main(["predict", str(src), "--weights", str(tiny_checkpoint), "--intrinsics", INTR,
+                 "--plane", "0,-0.3,-1.5,0,2,0", "--out", str(tmp_path / "o")]) == 0
+    assert len(seen) == 1
+    np.testing.assert_allclose(seen[0].center_gl, [0, -0.3, -1.5])
+    np.testing.assert_allclose(seen[0].normal_gl, [0, 1, 0])  # normalised

@@ -65,6 +65,21 @@ def parse_intrinsics(text: str) -> tuple[float, float, float, float]:
     return vals  # type: ignore[return-value]
 
 
+def parse_plane(text: str | None):
+    """``"cx,cy,cz,nx,ny,nz"`` (Objectron camera frame, metres) → a Plane, or None; clear errors."""
+    from catpose.structures import Plane
+
+    if text is None:
+        return None
+    try:
+        vals = [float(p) for p in text.split(",")]
+    except ValueError:
+        vals = []
+    if len(vals) != 6 or not all(np.isfinite(vals)) or np.linalg.norm(vals[3:]) < 1e-9:
+        raise CatposeError(f"--plane: expected cx,cy,cz,nx,ny,nz (6 numbers, a non-zero normal), got {text!r}")
+    return Plane(np.array(vals[:3]), np.array(vals[3:]))
+
+
 def parse_pair(text: str | None, name: str) -> tuple[int, int] | None:
     if text is None:
         return None
@@ -104,6 +119,10 @@ def register(subparsers) -> None:
                         "(default: the first image's size, and every image must have it)")
     p.add_argument("--object-height", type=float, metavar="H",
                    help="known object height in metres (metric poses); default: relative (height 1)")
+    p.add_argument("--plane", metavar="CX,CY,CZ,NX,NY,NZ",
+                   help="the ground plane the objects stand on, for a fixed camera: a point and the "
+                        "normal in the Objectron camera frame (x right, y up, z toward the viewer; "
+                        "metres): metric poses, and with decode.upright boxes standing on it")
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument("--backend", choices=("torch", "onnx"), default="torch",
                    help="network runtime: torch (default) or onnx (needed for .onnx weights; with a "
@@ -308,6 +327,7 @@ def run(args: argparse.Namespace) -> int:
                        parse_pair(args.intrinsics_size, "--intrinsics-size"))
     if args.object_height is not None and not (args.object_height > 0 and np.isfinite(args.object_height)):
         raise CatposeError(f"--object-height: expected a positive number of metres, got {args.object_height}")
+    plane = parse_plane(args.plane)
     check_count(args.max_frames, "--max-frames")
     check_in_file(args.weights, "--weights")
     if not args.source.exists():
@@ -321,8 +341,8 @@ def run(args: argparse.Namespace) -> int:
     predictor = Predictor.from_checkpoint(args.weights, backend=args.backend, device=device,
                                           decode_cfg=changes)
     seq = args.sequence_id or args.source.stem
-    if args.object_height is None:
-        log.info("no --object-height: poses are relative (object height 1, scale_source 'none')")
+    if args.object_height is None and plane is None:
+        log.info("no --object-height or --plane: poses are relative (object height 1, scale_source 'none')")
     skips = SkipLog()
     n, n_obj, t0 = 0, 0, time.perf_counter()
     with staged_dir(out, replace_dirs=("overlays",)) as stage:
@@ -330,7 +350,7 @@ def run(args: argparse.Namespace) -> int:
         for frame in iter_frames(args.source, args.max_frames, skip_bad=args.skip_bad, skips=skips,
                                  exclude=(out,)):
             camera = cameras(frame)
-            poses = predictor.predict(frame.image, camera, object_height=args.object_height)
+            poses = predictor.predict(frame.image, camera, object_height=args.object_height, plane=plane)
             n_obj += len(poses)
             record = frame_record_from_poses(FrameRecord(seq, frame.frame_id, (), camera), poses)
             lines.append(json.dumps(prediction_line(record, frame, poses), separators=(",", ":")))

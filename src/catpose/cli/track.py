@@ -58,6 +58,9 @@ def register(subparsers) -> None:
                    help="--bag-out: prefix of the pose topics (default /catpose: /catpose/poses, "
                         "/catpose/markers, ROS 2 also /catpose/detections)")
     p.add_argument("--object-height", type=float, metavar="H", help="known object height in metres (metric poses)")
+    p.add_argument("--no-plane", action="store_true",
+                   help="ignore the ground plane of Objectron input (used by default for metric scale and "
+                        "decode.upright, as catpose val does)")
     p.add_argument("--smoothing", choices=("kalman", "none"), default="kalman",
                    help="kalman (default): filtered corners + fused scale; none: single-frame poses with ids")
     p.add_argument("--association", choices=("greedy", "hungarian"), default="greedy", help="matching (default greedy)")
@@ -257,7 +260,8 @@ def run(args: argparse.Namespace) -> int:
             if frame.sequence_id != seq:
                 tracker.reset()
                 seq = frame.sequence_id
-            tracked = tracker.update(frame.image, frame.camera, object_height=args.object_height)
+            plane = None if frame.sample is None or args.no_plane else frame.sample.plane
+            tracked = tracker.update(frame.image, frame.camera, object_height=args.object_height, plane=plane)
             n_obj += len(tracked)
             ids.update((seq, t.track_id) for t in tracked)
             preds.append(prediction_line(frame, tracked))
