@@ -312,3 +312,30 @@ def test_the_corner_spread_decode_option_reaches_the_tracker_measurements(smooth
     assert set(plain) == set(wide) == {"cup", "shoe"}
     assert wide["shoe"] / plain["shoe"] == pytest.approx(1.2, rel=0.03)
     assert wide["cup"] == pytest.approx(plain["cup"], rel=1e-6)
+
+
+def test_the_upright_decode_option_reaches_the_tracker_poses():
+    """A plane the cup stands on (frame 0): upright cup poses; the tilted shoe keeps its free pose."""
+    from catpose.config import DecodeConfig
+    from catpose.geometry.camera import cv_to_gl
+    from catpose.structures import Plane
+
+    shoe = _sample(0).objects[1]
+    R = Rotation.from_euler("xyz", (200, 30, 0), degrees=True).as_matrix()  # up (+y) toward the camera
+    cup = ObjectAnnotation.from_pose("cup", R, np.array([-0.3, 0.05, 2.0]), np.array([0.3, 0.35, 0.3]), CAM,
+                                     object_id=0)
+    gt = Sample(np.zeros((128, 160, 3), np.uint8), CAM, (cup, shoe), frame_id=0)
+    bottom = cup.translation_cv - 0.5 * cup.scale[1] * cup.rotation_cv[:, 1]
+    plane = Plane(cv_to_gl(bottom), cv_to_gl(cup.rotation_cv[:, 1]))
+
+    def poses(**decode):
+        backend = OracleBackend(noise=0.3)
+        backend.sample = gt
+        pred = Predictor(None, ModelInfo.from_config(backend.cfg), decode_cfg=DecodeConfig(**decode), backend=backend)
+        return {r.pose.category: r.pose for r in Tracker(pred, TrackerConfig()).update(gt.image, CAM, plane=plane)}
+
+    free, up, forced = poses(), poses(upright=True), poses(upright=True, upright_tolerance=1e9)
+    assert abs(float(up["cup"].rotation_cv[:, 1] @ cup.rotation_cv[:, 1])) == pytest.approx(1.0, abs=1e-9)
+    assert abs(float(free["cup"].rotation_cv[:, 1] @ cup.rotation_cv[:, 1])) < 1.0 - 1e-9
+    np.testing.assert_allclose(up["shoe"].keypoints_3d_cv, free["shoe"].keypoints_3d_cv)  # too tilted: free
+    assert np.abs(forced["shoe"].keypoints_3d_cv - free["shoe"].keypoints_3d_cv).max() > 1e-3
