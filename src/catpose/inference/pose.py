@@ -315,14 +315,56 @@ def plane_basis_cv(plane: Plane) -> tuple[np.ndarray, np.ndarray, np.ndarray, np
 
 def _upright_pose(params: np.ndarray, dims: np.ndarray, basis) -> tuple[np.ndarray, np.ndarray]:
     """(R_cv, t_cv) of a box of metric dims ``exp(params[3]) * dims`` standing on the plane."""
+    R, t = _upright_poses(np.asarray(params, dtype=np.float64)[None], dims, basis)
+    return R[0], t[0]
+
+
+def _upright_poses(params: np.ndarray, dims: np.ndarray, basis) -> tuple[np.ndarray, np.ndarray]:
+    """Batched :func:`_upright_pose`: params (K, 4) = (yaw, a, b, log size) → R (K, 3, 3), t (K, 3).
+
+    The box's x axis is ``cos(yaw) e1 + sin(yaw) e2``, its y axis the plane normal, and the centre
+    of its bottom face the plane point ``c + a e1 + b e2``.
+    """
     c, n, e1, e2 = basis
-    theta, a, b, log_s = params
-    x = np.cos(theta) * e1 + np.sin(theta) * e2
-    z = np.cross(x, n)
-    R = np.stack([x, n, z], axis=1)
-    s = np.exp(log_s)
-    t = c + a * e1 + b * e2 + 0.5 * s * dims[1] * n
+    theta, a, b, log_s = params.T
+    cos, sin = np.cos(theta)[:, None], np.sin(theta)[:, None]
+    x = cos * e1 + sin * e2
+    z = sin * e1 - cos * e2  # x × n, as (e1, e2, n) is right-handed
+    R = np.stack([x, np.broadcast_to(n, x.shape), z], axis=2)
+    t = c + a[:, None] * e1 + b[:, None] * e2 + (0.5 * np.exp(log_s) * dims[1])[:, None] * n
     return R, t
+
+
+def _levenberg_marquardt(residuals, start: np.ndarray, max_iter: int = 100) -> tuple[np.ndarray, float]:
+    """Minimise ``|residuals(p)|²`` from ``start`` (forward-difference Jacobian, Marquardt damping).
+
+    ``residuals`` maps parameter sets (K, P) to residual vectors (K, N) in one call, so the
+    Jacobian costs one batched evaluation. Returns the parameters and their cost.
+    """
+    p = np.asarray(start, dtype=np.float64).copy()
+    r = residuals(p[None])[0]
+    cost, lam = float(r @ r), 1e-3
+    step = 1e-7 * np.maximum(1.0, np.abs(p))
+    for _ in range(max_iter):
+        J = ((residuals(p[None] + np.diag(step)) - r) / step[:, None]).T  # (N, P)
+        A, g = J.T @ J, J.T @ r
+        for _ in range(12):
+            try:
+                d = np.linalg.solve(A + lam * np.diag(np.diag(A) + 1e-12), -g)
+            except np.linalg.LinAlgError:
+                return p, cost
+            r_new = residuals((p + d)[None])[0]
+            cost_new = float(r_new @ r_new)
+            if np.isfinite(cost_new) and cost_new < cost:
+                break
+            lam *= 4.0
+        else:
+            return p, cost  # no step lowers the cost: a minimum
+        p, r, gain, cost = p + d, r_new, cost - cost_new, cost_new
+        lam = max(lam / 3.0, 1e-12)
+        if gain <= 1e-12 * cost_new or np.linalg.norm(d) <= 1e-12 * (1.0 + np.linalg.norm(p)):
+            break
+    return p, cost
 
 
 def solve_upright(
@@ -340,8 +382,8 @@ def solve_upright(
     yaw about the normal, the footprint's position in the plane (2) and the size (the relative
     ``dims`` fixed) — instead of PnP's 6 plus the ground-plane rescaling, which uses only the
     4 lowest corners. All keypoints then fix the box's position along the camera ray. Solved by
-    Levenberg–Marquardt (``scipy.optimize.least_squares``) on the pixel reprojection error,
-    started from the free pose ``init`` (rescaled onto the plane, its x axis projected into it).
+    Levenberg–Marquardt on the pixel reprojection error, started from the free pose ``init``
+    (rescaled onto the plane, its x axis projected into it).
 
     Args:
         points_2d: (M, 2) keypoints, pixels of ``camera``'s image; corner_ids: (M,) in 0..8.
@@ -353,8 +395,6 @@ def solve_upright(
         The upright pose in height-1 units (``method`` ``"upright"``), or None when the fit
         fails or puts the box behind the camera.
     """
-    from scipy.optimize import least_squares
-
     pts, ids = _check_inputs(points_2d, corner_ids)
     dims = np.asarray(dims, dtype=np.float64).reshape(3)
     if pts.shape[0] < 3:
@@ -373,20 +413,16 @@ def solve_upright(
     obj = cuboid_keypoints(dims)[ids]
     f, pp = np.array([camera.fx, camera.fy]), np.array([camera.cx, camera.cy])
 
-    def residuals(p: np.ndarray) -> np.ndarray:
-        R, t = _upright_pose(p, dims, basis)
-        cam = np.exp(p[3]) * obj @ R.T + t
-        z = np.maximum(cam[:, 2], 1e-6)
-        return (cam[:, :2] / z[:, None] * f + pp - pts).ravel()
+    def residuals(params: np.ndarray) -> np.ndarray:  # (K, 4) -> (K, 2M) pixels
+        R, t = _upright_poses(params, dims, basis)
+        cam = np.exp(params[:, 3])[:, None, None] * (obj @ R.transpose(0, 2, 1)) + t[:, None, :]
+        z = np.maximum(cam[..., 2], 1e-9)
+        return (cam[..., :2] / z[..., None] * f + pp - pts).reshape(params.shape[0], -1)
 
-    try:
-        fit = least_squares(residuals, start, method="lm", x_scale="jac", max_nfev=200)
-    except (ValueError, np.linalg.LinAlgError) as exc:
-        log.debug("upright fit failed: %s", exc)
-        return None
-    R, t = _upright_pose(fit.x, dims, basis)
-    s = float(np.exp(fit.x[3]))
-    if not (fit.success and np.all(np.isfinite(t)) and np.isfinite(s)) or s <= 0:
+    best, _ = _levenberg_marquardt(residuals, start)
+    R, t = _upright_pose(best, dims, basis)
+    s = float(np.exp(best[3]))
+    if not (np.all(np.isfinite(t)) and np.isfinite(s)) or s <= 0:
         return None
     t_rel = t / s
     err = reprojection_errors(R, t_rel, obj, pts, camera)

@@ -1,0 +1,90 @@
+"""Free PnP (+ ground-plane scale) vs the upright fit on the plane: time and accuracy per box.
+
+    .venv/bin/python benchmarks/bench_upright.py            # 400 boxes per noise level
+    .venv/bin/python benchmarks/bench_upright.py --boxes 100
+
+Boxes of random size and yaw stand on a plane seen from 15-75 degrees above it, 0.6-3 m away,
+480x640 portrait intrinsics. Their 8 projected corners get Gaussian pixel noise and optionally
+the measured pull toward the centre (``--shrink``: the decoded corners' spread is ~0.9 of the
+truth, docs/results.md "Where the AP goes"). Both solvers get the same keypoints and the true
+relative dims; the free pose is rescaled onto the plane, as the evaluator does. Printed per noise
+level: milliseconds per box (median), median rotation error (degrees), median |depth ratio - 1|
+of the box centre, and the mean 3D IoU with the truth (``catpose.geometry.iou``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from catpose.geometry.box import Box
+from catpose.geometry.camera import Camera, cv_to_gl
+from catpose.geometry.iou import iou3d
+from catpose.inference.pose import metric_scale, solve_pnp, solve_upright
+from catpose.structures import Plane
+
+CAM = Camera(520.0, 520.0, 240.0, 320.0, 480, 640)
+IDS = np.arange(1, 9)
+
+
+def scene(rng: np.random.Generator) -> tuple[Box, Plane]:
+    """A box standing on a plane in front of the camera (OpenCV frame)."""
+    elev = rng.uniform(15, 75)
+    tip = Rotation.from_euler("x", elev, degrees=True).as_matrix()
+    up = tip @ np.array([0.0, -1.0, 0.0])  # image up, tipped toward the camera
+    R = tip @ Rotation.from_euler("x", 180, degrees=True).as_matrix()
+    R = R @ Rotation.from_euler("y", rng.uniform(-180, 180), degrees=True).as_matrix()
+    scale = rng.uniform(0.1, 0.6, 3)
+    dist = rng.uniform(0.6, 3.0)
+    foot = dist * np.array([rng.uniform(-0.15, 0.15), rng.uniform(-0.1, 0.2), 1.0])
+    box = Box(R, foot + 0.5 * scale[1] * up, scale)
+    return box, Plane(cv_to_gl(foot), cv_to_gl(up))
+
+
+def run(boxes: int, noise: float, shrink: float, seed: int = 0) -> dict[str, list[float]]:
+    rng = np.random.default_rng(seed)
+    out: dict[str, list[float]] = {f"{k}_{m}": [] for k in ("ms", "rot", "depth", "iou") for m in ("free", "upright")}
+    for _ in range(boxes):
+        box, plane = scene(rng)
+        uv = CAM.project(box.keypoints)
+        uv = uv[0] + (uv[1:] - uv[0]) * shrink + rng.normal(0, noise, (8, 2))
+        dims = box.scale / box.scale[1]
+        t0 = time.perf_counter()
+        free = solve_pnp(uv, IDS, dims, CAM)
+        t1 = time.perf_counter()
+        up = solve_upright(uv, IDS, dims, CAM, plane, free) if free is not None else None
+        t2 = time.perf_counter()
+        if free is None or up is None:
+            continue
+        for name, sol, dt in (("free", free, t1 - t0), ("upright", up, t2 - t1 + t1 - t0)):
+            factor, _ = metric_scale(sol.keypoints_3d_cv, plane=plane)
+            est = Box(sol.rotation_cv, sol.translation_cv * factor, sol.dims * factor)
+            out[f"ms_{name}"].append(1e3 * dt)
+            out[f"rot_{name}"].append(float(np.degrees(Rotation.from_matrix(est.rotation.T @ box.rotation).magnitude())))
+            out[f"depth_{name}"].append(abs(np.linalg.norm(est.translation) / np.linalg.norm(box.translation) - 1))
+            out[f"iou_{name}"].append(float(iou3d(est.keypoints, box.keypoints)))
+    return out
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--boxes", type=int, default=400)
+    p.add_argument("--seed", type=int, default=0)
+    a = p.parse_args()
+    print("| corner noise | solver | ms / box (median) | rotation error, ° (median) | |depth ratio − 1| (median) | mean 3D IoU |")
+    print("|---|---|---:|---:|---:|---:|")
+    for noise, shrink in ((1.0, 1.0), (3.0, 1.0), (6.0, 1.0), (3.0, 0.9)):
+        r = run(a.boxes, noise, shrink, a.seed)
+        label = f"σ = {noise:g} px" + ("" if shrink == 1.0 else f", spread × {shrink:g}")
+        for m in ("free", "upright"):
+            name = "free PnP + plane scale" if m == "free" else "free PnP, then upright fit"
+            print(f"| {label} | {name} | {statistics.median(r[f'ms_{m}']):.2f} | {statistics.median(r[f'rot_{m}']):.2f} "
+                  f"| {statistics.median(r[f'depth_{m}']):.4f} | {np.mean(r[f'iou_{m}']):.3f} |")
+
+
+if __name__ == "__main__":
+    main()
