@@ -1,7 +1,7 @@
 """Free PnP (+ ground-plane scale) vs the upright fit on the plane: time and accuracy per box.
 
     .venv/bin/python benchmarks/bench_upright.py            # 400 boxes per noise level
-    .venv/bin/python benchmarks/bench_upright.py --boxes 100
+    .venv/bin/python benchmarks/bench_upright.py --quick    # 100 boxes
 
 Boxes of random size and yaw stand on a plane seen from 15-75 degrees above it, 0.6-3 m away,
 480x640 portrait intrinsics. Their 8 projected corners get Gaussian pixel noise and optionally
@@ -74,7 +74,10 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--boxes", type=int, default=400)
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--quick", action="store_true", help="100 boxes per noise level")
     a = p.parse_args()
+    if a.quick:
+        a.boxes = 100
     print("| corner noise | solver | ms / box (median) | rotation error, ° (median) | |depth ratio − 1| (median) | mean 3D IoU |")
     print("|---|---|---:|---:|---:|---:|")
     for noise, shrink in ((1.0, 1.0), (3.0, 1.0), (6.0, 1.0), (3.0, 0.9)):

@@ -1,9 +1,11 @@
-name: nine_s19_data
+name: nine_s20_q
 data:
   train:
   - data/synth9p_a/train
   - data/synth9p_b/train
   - data/synth9p_c/train
+  - data/synth9q_a/train
+  - data/synth9q_b/train
   val:
   - data/synth9r/val
   max_objects: 10
@@ -96,7 +98,7 @@ train:
     hp_offset: 1.0
     hps: 1.0
     scale: 1.0
-  init_from: src/catpose/assets/weights/cpu_nine_lite0/best.pt
+  init_from: runs/nine_s19_data/model.pt
   ema_decay: 0.995
 eval:
   every_min: 30.0

@@ -1,52 +1,57 @@
-# Decoding options of the bundled cpu_nine_lite0 (stage 13, session 19, 2026-12-24), chosen after
+# Decoding options of the bundled cpu_nine_lite0 (stage 15, session 21, 2026-12-24), chosen after
 # training on *validation* data only (data/synth9r/val, 1,728 frames, and the photoreal val pool
-# data/photoreal9_val8/test, 576 frames; never a test split), 2-core CPU machine, by
-#   python scripts/complete_candidate.py runs/s19_full runs/nine_s19_data/model.pt \
-#       --off runs/s19_sel/last --photo data/photoreal9_val8/test --class-fp-limit 0.04
-# which applies the stage rules of docs/results.md in order (with stage 13's false-positive
-# margin). They override the decode section of the checkpoint's config
-# (catpose.inference.predictor.beside_decode). The previous default's options (stage 11) are in
-# git, revision b26c252.
+# data/photoreal9_val16/test, 1,152 frames; never a test split), 2-core CPU machine, by
+#   PHOTO=data/photoreal9_val16/test scripts/apply_stage_rule.sh runs/nine_s20_q runs/s21 \
+#       runs/s19_full/full_on/syn runs/s20_default16/photo
+# (choose_stage.sh, then scripts/complete_candidate.py runs/s21_full runs/nine_s20_q/snap_045min.pt
+# --off runs/s21_sel/s45 --photo data/photoreal9_val16/test --class-fp-limit 0.04), which applies
+# the stage rules of docs/results.md in order, and then the session-21 rule "Boxes standing on the
+# ground plane" (upright). They override the decode section of the checkpoint's config
+# (catpose.inference.predictor.beside_decode). The previous default's options (stage 13) are in
+# git, revision 63df99d.
 #
-# cross_category_nms (stage 1): one detection per object where two categories fire on it (a
-# third fewer false alarms for -0.001 AP on synthetic val, session 5).
+# cross_category_nms (stage 1): one detection per object where two categories fire on it.
 cross_category_nms: true
 # hm_threshold: the lowest of 0.30/0.33/0.35/0.38/0.40/0.45 whose false positives per negative
 # frame are <= 0.05 on both val sets (flip test off):
-#   0.30: synthetic val AP 0.2295 at 0.0454 FP / negative frame; photoreal val 0.4078 at 0.0271
-#   0.33: synthetic val AP 0.2281 at 0.0363;                       photoreal val 0.4042 at 0.0215
+#   0.30: synthetic val AP 0.2329 at 0.0433 FP / negative frame; photoreal val 0.4146 at 0.0231
 hm_threshold: 0.3
 # flip_test: on if it raises the mean of the two val APs by >= 0.005 at the chosen threshold with
 # false positives <= 0.05 on both; at 0.30:
-#   off: synthetic val 0.2295 (FP 0.0454), photoreal val 0.4078 (FP 0.0271); mean 0.3186
-#   on:  synthetic val 0.2445 (FP 0.0350), photoreal val 0.4418 (FP 0.0182); mean 0.3431
-# A second network pass on the mirrored input (docs/results.md has the time it costs).
+#   off: synthetic val 0.2329 (FP 0.0433), photoreal val 0.4146 (FP 0.0231); mean 0.3238
+#   on:  synthetic val 0.2461 (FP 0.0352), photoreal val 0.4218 (FP 0.0166); mean 0.3340
 flip_test: true
 # class_threshold (the stage-7 rule with stage 13's margin: every category above 0.04 false
 # positives per negative frame on either val set at the global threshold with the flip test gets
 # the lowest of 0.35/0.38/0.40/0.45/0.50 that brings it to <= 0.04 on both).
 class_threshold:
-  book: 0.38
+  book: 0.35
   bottle: 0.35
-  cereal_box: 0.4
-  laptop: 0.4
+  cereal_box: 0.38
+  cup: 0.35
+  laptop: 0.38
 # corner_spread (the stage-7 rule: factors fitted on training frames only, kept if they raise the
 # mean of the two val APs by >= 0.005 without false positives above 0.05), fitted with this
-# file's other options by catpose calibrate-spread on data/synth9r/train (every 10th frame; the
-# median ratio of the true to the decoded corner spread per class):
-#   off: synthetic val 0.2397 (FP 0.0259), photoreal val 0.4324 (FP 0.0135); mean 0.3360
-#   on:  synthetic val 0.2777 (FP 0.0259), photoreal val 0.4741 (FP 0.0135); mean 0.3759
-# Each corner keypoint's offset from the detection's centre is multiplied by its class's factor
-# before PnP (the decoded corners are pulled toward the centre; the ground-plane scale then put
-# the boxes too far away).
+# file's other options by catpose calibrate-spread on data/synth9r/train:
+#   off: synthetic val 0.2417 (FP 0.0259), photoreal val 0.4164 (FP 0.0127); mean 0.3290
+#   on:  synthetic val 0.2894 (FP 0.0259), photoreal val 0.4622 (FP 0.0127); mean 0.3758
 corner_spread:
-  bike: 1.1448
-  book: 1.6577
-  bottle: 1.0101
-  camera: 1.094
-  cereal_box: 0.9978
-  chair: 1.0862
-  cup: 1.037
-  laptop: 1.0254
-  mug: 1.2835
-  shoe: 1.0641
+  bike: 1.1359
+  book: 1.751
+  bottle: 1.0095
+  camera: 1.1059
+  cereal_box: 1.0037
+  chair: 1.098
+  cup: 1.0325
+  laptop: 1.0277
+  mug: 1.3152
+  shoe: 1.0562
+# upright (session 21): with a ground plane (Objectron input, --plane), each box is fitted
+# standing on it — yaw, footprint and size — and keeps its free PnP pose when that explains the
+# keypoints better by more than upright_tolerance x its 2D size. All the options above, plus:
+#   U1 upright:                       synthetic val 0.3105, photoreal val 0.4765; mean 0.3935
+#   U2 upright, corner spread off:    synthetic val 0.2649, photoreal val 0.4351; mean 0.3500
+#   (without upright:                 synthetic val 0.2894, photoreal val 0.4622; mean 0.3758)
+# Without a plane the boxes are decoded exactly as without this option.
+upright: true
+upright_tolerance: 0.05
