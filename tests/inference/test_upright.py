@@ -12,6 +12,7 @@ from catpose.config import DecodeConfig
 from catpose.geometry.box import Box
 from catpose.geometry.camera import Camera, cv_to_gl
 from catpose.inference.pose import (
+    keypoint_size,
     metric_scale,
     plane_basis_cv,
     solve_pnp,
@@ -94,11 +95,17 @@ def test_a_tilted_box_keeps_its_free_pose():
     uv = CAM.project(box.keypoints)[1:]
     dims = box.scale / box.scale[1]
     free = solve_pnp(uv, IDS, dims, CAM)
-    span = float(np.max(np.ptp(uv, axis=0)))
+    span = keypoint_size(uv)
+    assert span == pytest.approx(float(np.max(np.ptp(uv, axis=0))))
     kept = upright_or_free(free, uv, IDS, CAM, plane, 0.05 * span)
     assert kept is free and _rot_err_deg(kept.rotation_cv, box.rotation) < 1e-4
     forced = upright_or_free(free, uv, IDS, CAM, plane, np.inf)
     assert forced.method == "upright" and forced.reprojection_error_px > 0.05 * span
+    # a missing keypoint (NaN row) does not make the size NaN (which would accept any fit)
+    holed = uv.copy()
+    holed[2] = np.nan
+    assert np.isfinite(keypoint_size(holed)) and keypoint_size(np.full((3, 2), np.nan)) == 0.0
+    assert upright_or_free(free, holed, IDS, CAM, plane, 0.05 * keypoint_size(holed)) is free
 
 
 def test_upright_decode_options_are_validated():

@@ -431,6 +431,13 @@ def solve_upright(
     return PoseSolution(R, t_rel, dims.copy(), float(np.mean(err)), int(pts.shape[0]), "upright")
 
 
+def keypoint_size(points_2d: np.ndarray) -> float:
+    """The larger side of the 2D bounding box of the finite rows of ``points_2d`` (M, 2); 0 if none."""
+    pts = np.asarray(points_2d, dtype=np.float64).reshape(-1, 2)
+    pts = pts[np.all(np.isfinite(pts), axis=1)]
+    return float(np.max(pts.max(axis=0) - pts.min(axis=0))) if pts.shape[0] else 0.0
+
+
 def upright_or_free(
     free: PoseSolution,
     points_2d: np.ndarray,
@@ -442,8 +449,9 @@ def upright_or_free(
     """:func:`solve_upright` of the keypoints, unless it explains them worse than ``free`` does.
 
     The upright pose is kept when its mean reprojection error exceeds the free pose's by at most
-    ``tolerance_px`` (a tilted object — a book leaning on a shelf — does not fit standing on
-    the plane, and keeps its free pose); otherwise, or when the fit fails, ``free`` is returned.
+    ``tolerance_px`` (callers: ``decode.upright_tolerance`` × :func:`keypoint_size` of the
+    detection's corners): a tilted object — a book leaning on a shelf — does not fit standing on
+    the plane, and keeps its free pose; so it does when the fit fails.
     """
     up = solve_upright(points_2d, corner_ids, free.dims, camera, plane, free)
     if up is None:

@@ -33,6 +33,7 @@ from catpose.inference.keypoints import Correspondences, corner_spread_factor, s
 from catpose.inference.model_info import ModelInfo
 from catpose.inference.pose import (
     PoseSolution,
+    keypoint_size,
     lift_keypoints,
     metric_scale,
     solve_pnp,
@@ -364,9 +365,8 @@ class Predictor:
 
     def _upright(self, free: PoseSolution, corr: Correspondences, camera: Camera, plane: Plane) -> PoseSolution:
         """The upright fit of ``free``'s keypoints (``decode.upright``), if it explains them well enough."""
-        span = float(np.max(np.ptp(corr.keypoints_2d, axis=0)))
-        return upright_or_free(free, corr.points_2d, corr.corner_ids, camera, plane,
-                               self.decode_cfg.upright_tolerance * span)
+        tolerance_px = self.decode_cfg.upright_tolerance * keypoint_size(corr.keypoints_2d)
+        return upright_or_free(free, corr.points_2d, corr.corner_ids, camera, plane, tolerance_px)
 
     def _check_input(self, image_rgb, camera, object_height, plane) -> None:
         check_image(image_rgb)

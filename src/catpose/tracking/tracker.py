@@ -53,7 +53,7 @@ from catpose.inference.keypoints import (
     select_keypoints,
     spread_points,
 )
-from catpose.inference.pose import metric_scale, solve_pnp, upright_or_free
+from catpose.inference.pose import keypoint_size, metric_scale, solve_pnp, upright_or_free
 from catpose.inference.predictor import Predictor, check_image, output_to_image, sanitize_dims
 from catpose.structures import SUBCLASSES, SYMMETRIC_CATEGORIES, ObjectPose, Plane, class_category
 from catpose.tracking.associate import AssociationConfig, TrackBook
@@ -592,8 +592,8 @@ class Tracker:
         if sol is None:
             return None
         if dcfg.upright and plane is not None:  # as the predictor does (decode.upright)
-            span = float(np.max(np.nanmax(tr.kalman.positions, axis=0) - np.nanmin(tr.kalman.positions, axis=0)))
-            sol = upright_or_free(sol, tr.kalman.positions, CORNER_IDS, camera, plane, dcfg.upright_tolerance * span)
+            tolerance_px = dcfg.upright_tolerance * keypoint_size(tr.kalman.positions)
+            sol = upright_or_free(sol, tr.kalman.positions, CORNER_IDS, camera, plane, tolerance_px)
         factor, src = metric_scale(sol.keypoints_3d_cv, object_height, plane)
         kp3 = sol.keypoints_3d_cv * factor
         return ObjectPose(
