@@ -38,3 +38,13 @@ def test_cli_start_up_does_not_import_torch():
     code = "import sys, catpose.cli; catpose.cli.build_parser(); print('torch' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_the_bundled_decode_yaml_is_what_the_default_decodes_with():
+    import yaml
+
+    p = Predictor.pretrained()
+    options = yaml.safe_load((resolve_weights("default").parent / "decode.yaml").read_text(encoding="utf-8"))
+    assert options, "the default ships its decoding options"
+    for key, value in options.items():
+        assert getattr(p.decode_cfg, key) == value, key
