@@ -60,7 +60,7 @@ def run(boxes: int, noise: float, shrink: float, seed: int = 0) -> dict[str, lis
         t2 = time.perf_counter()
         if free is None or up is None:
             continue
-        for name, sol, dt in (("free", free, t1 - t0), ("upright", up, t2 - t1 + t1 - t0)):
+        for name, sol, dt in (("free", free, t1 - t0), ("upright", up, t2 - t0)):  # upright = PnP + fit
             factor, _ = metric_scale(sol.keypoints_3d_cv, plane=plane)
             est = Box(sol.rotation_cv, sol.translation_cv * factor, sol.dims * factor)
             out[f"ms_{name}"].append(1e3 * dt)

@@ -402,7 +402,7 @@ def solve_upright(
     basis = plane_basis_cv(plane)
     c, n, e1, e2 = basis
     with np.errstate(divide="ignore", invalid="ignore"):
-        s0 = plane_scale(cv_to_gl(init.keypoints_3d_cv), plane.center_gl, plane.normal_gl)
+        s0 = ground_plane_scale(cv_to_gl(init.keypoints_3d_cv), plane)
     if not np.isfinite(s0) or s0 <= 0:
         return None
     x0 = init.rotation_cv[:, 0] - (init.rotation_cv[:, 0] @ n) * n
