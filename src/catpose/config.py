@@ -287,6 +287,11 @@ class DecodeConfig:
         upright_tolerance: the upright fit is kept when its mean reprojection error exceeds the
             free pose's by at most this fraction of the detection's 2D size (its corners' span);
             a tilted object explains its keypoints worse standing upright and keeps its free pose.
+        upright_robust: 0 = the upright fit minimises squared pixel errors; > 0 = the Cauchy loss
+            of each keypoint's error with this fraction of the detection's 2D size as its scale
+            (a keypoint far off pulls the box less).
+        upright_yaw_starts: the upright fit starts from the free pose's yaw and, for k > 1, from
+            it plus every multiple of 360°/k, keeping the lowest cost.
     """
 
     max_objects: int = 100
@@ -311,6 +316,8 @@ class DecodeConfig:
     class_threshold: dict[str, float] = field(default_factory=dict)
     upright: bool = False
     upright_tolerance: float = 0.05
+    upright_robust: float = 0.0
+    upright_yaw_starts: int = 1
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "corner_spread", _check_class_table(self.corner_spread, "corner_spread", SPREAD_RANGE))
@@ -322,7 +329,7 @@ class DecodeConfig:
         _check_choice("strategy", self.strategy, KEYPOINT_STRATEGIES)
         _check_choice("pnp_method", self.pnp_method, PNP_METHODS)
         _check_choice("dims_mode", self.dims_mode, DIMS_MODES)
-        for name in ("max_objects", "hp_topk", "num_samples"):
+        for name in ("max_objects", "hp_topk", "num_samples", "upright_yaw_starts"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"DecodeConfig.{name}: expected >= 1, got {getattr(self, name)}")
         if self.nms_kernel < 1 or self.nms_kernel % 2 == 0:
@@ -331,7 +338,8 @@ class DecodeConfig:
             v = getattr(self, name)
             if not 0.0 <= v < 1.0:
                 raise ValueError(f"DecodeConfig.{name}: expected a value in [0, 1), got {v}")
-        for name in ("box_margin", "max_hp_distance", "distance_sigma", "inlier_fraction", "upright_tolerance"):
+        for name in ("box_margin", "max_hp_distance", "distance_sigma", "inlier_fraction", "upright_tolerance",
+                     "upright_robust"):
             if getattr(self, name) < 0:
                 raise ValueError(f"DecodeConfig.{name}: expected >= 0, got {getattr(self, name)}")
         if self.sample_window < 0:

@@ -12,6 +12,7 @@ from catpose.config import DecodeConfig
 from catpose.geometry.box import Box
 from catpose.geometry.camera import Camera, cv_to_gl
 from catpose.inference.pose import (
+    PoseSolution,
     keypoint_size,
     metric_scale,
     plane_basis_cv,
@@ -115,3 +116,43 @@ def test_upright_decode_options_are_validated():
         DecodeConfig(upright="yes")
     with pytest.raises(ValueError, match="upright_tolerance"):
         DecodeConfig(upright_tolerance=-0.1)
+    with pytest.raises(ValueError, match="upright_robust"):
+        DecodeConfig(upright_robust=-0.05)
+    with pytest.raises(ValueError, match="upright_yaw_starts"):
+        DecodeConfig(upright_yaw_starts=0)
+    box, plane = _standing_box(35, 30)
+    uv = CAM.project(box.keypoints)[1:]
+    free = solve_pnp(uv, IDS, box.scale / box.scale[1], CAM)
+    with pytest.raises(ValueError, match="robust_scale_px"):
+        solve_upright(uv, IDS, free.dims, CAM, plane, free, robust_scale_px=0.0)
+    with pytest.raises(ValueError, match="yaw_starts"):
+        solve_upright(uv, IDS, free.dims, CAM, plane, free, yaw_starts=0)
+
+
+def test_the_robust_fit_is_pulled_less_by_one_misplaced_corner():
+    rng = np.random.default_rng(1)
+    err = {"squares": [], "cauchy": []}
+    for k in range(12):
+        box, plane = _standing_box(25 + 3 * k, 17 * k)
+        uv = CAM.project(box.keypoints)[1:] + rng.normal(0, 0.5, (8, 2))
+        uv[k % 8] += 0.3 * keypoint_size(uv) * np.array([1.0, -0.6])  # one corner far off
+        dims = box.scale / box.scale[1]
+        free = solve_pnp(uv, IDS, dims, CAM)
+        for name, c in (("squares", None), ("cauchy", 0.05 * keypoint_size(uv))):
+            up = solve_upright(uv, IDS, dims, CAM, plane, free, robust_scale_px=c)
+            factor, _ = metric_scale(up.keypoints_3d_cv, plane=plane)
+            err[name].append(np.linalg.norm(up.translation_cv * factor - box.translation))
+    assert np.median(err["cauchy"]) < 0.5 * np.median(err["squares"])
+
+
+def test_more_yaw_starts_find_the_box_from_a_free_pose_half_a_turn_off():
+    box, plane = _standing_box(40, 20, (0.3, 0.4, 0.4))
+    uv = CAM.project(box.keypoints)[1:]
+    dims = box.scale / box.scale[1]
+    exact = solve_pnp(uv, IDS, dims, CAM)
+    turn = Rotation.from_euler("y", 180, degrees=True).as_matrix()
+    wrong = PoseSolution(exact.rotation_cv @ turn, exact.translation_cv, dims, 0.0, 8, "iterative")
+    one = solve_upright(uv, IDS, dims, CAM, plane, wrong)
+    four = solve_upright(uv, IDS, dims, CAM, plane, wrong, yaw_starts=4)
+    assert four.reprojection_error_px < 1e-3 and _rot_err_deg(four.rotation_cv, box.rotation) < 1e-2
+    assert one.reprojection_error_px > 10.0  # one start: stuck in the wrong basin

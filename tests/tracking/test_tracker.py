@@ -339,3 +339,48 @@ def test_the_upright_decode_option_reaches_the_tracker_poses():
     assert abs(float(free["cup"].rotation_cv[:, 1] @ cup.rotation_cv[:, 1])) < 1.0 - 1e-9
     np.testing.assert_allclose(up["shoe"].keypoints_3d_cv, free["shoe"].keypoints_3d_cv)  # too tilted: free
     assert np.abs(forced["shoe"].keypoints_3d_cv - free["shoe"].keypoints_3d_cv).max() > 1e-3
+
+
+def test_upright_hold_changes_a_tracks_choice_only_after_consecutive_frames():
+    from types import SimpleNamespace
+
+    def choices(hold, decisions):
+        tracker = Tracker(Predictor(None, ModelInfo.from_config(OracleBackend().cfg), backend=OracleBackend()),
+                          TrackerConfig(upright_hold=hold))
+        tr = SimpleNamespace(upright=None, upright_streak=0)
+        return [tracker._hold_upright(tr, d) for d in decisions]
+
+    seq = [True, False, False, True, False, False, False, True, True]
+    assert choices(1, seq) == seq
+    assert choices(3, seq) == [True, True, True, True, True, True, False, False, False]
+    assert choices(3, [False, True, True, True]) == [False, False, False, True]
+    with pytest.raises(ValueError, match="upright_hold"):
+        TrackerConfig(upright_hold=0)
+
+
+def test_upright_hold_keeps_a_track_standing_through_one_rejected_frame():
+    """Frame 1's plane is tilted 30° under the cup: the frame rejects the upright fit, the held track does not."""
+    from catpose.config import DecodeConfig
+    from catpose.geometry.camera import cv_to_gl
+    from catpose.structures import Plane
+
+    R = Rotation.from_euler("xyz", (200, 30, 0), degrees=True).as_matrix()
+    cup = ObjectAnnotation.from_pose("cup", R, np.array([-0.3, 0.05, 2.0]), np.array([0.3, 0.35, 0.3]), CAM,
+                                     object_id=0)
+    gt = Sample(np.zeros((128, 160, 3), np.uint8), CAM, (cup,), frame_id=0)
+    bottom = cup.translation_cv - 0.5 * cup.scale[1] * cup.rotation_cv[:, 1]
+    tilted = Rotation.from_rotvec(np.radians(30) * cup.rotation_cv[:, 0]).as_matrix() @ cup.rotation_cv[:, 1]
+    planes = [Plane(cv_to_gl(bottom), cv_to_gl(n)) for n in (cup.rotation_cv[:, 1], tilted)]
+
+    def second_up_axis(hold):
+        backend = OracleBackend(noise=0.3)
+        backend.sample = gt
+        pred = Predictor(None, ModelInfo.from_config(backend.cfg), decode_cfg=DecodeConfig(upright=True),
+                         backend=backend)
+        tracker = Tracker(pred, TrackerConfig(upright_hold=hold))
+        out = [tracker.update(gt.image, CAM, plane=p) for p in planes]
+        assert [len(o) for o in out] == [1, 1]
+        return out[1][0].pose.rotation_cv[:, 1]
+
+    assert abs(float(second_up_axis(3) @ tilted)) == pytest.approx(1.0, abs=1e-9)  # held: stands on it
+    assert abs(float(second_up_axis(1) @ tilted)) < 0.99  # decided by the frame: free

@@ -353,8 +353,9 @@ def _levenberg_marquardt(residuals, start: np.ndarray, max_iter: int = 100) -> t
                 d = np.linalg.solve(A + lam * np.diag(np.diag(A) + 1e-12), -g)
             except np.linalg.LinAlgError:
                 return p, cost
-            r_new = residuals((p + d)[None])[0]
-            cost_new = float(r_new @ r_new)
+            with np.errstate(over="ignore", invalid="ignore"):  # a wild step: rejected below
+                r_new = residuals((p + d)[None])[0]
+                cost_new = float(r_new @ r_new)
             if np.isfinite(cost_new) and cost_new < cost:
                 break
             lam *= 4.0
@@ -374,6 +375,8 @@ def solve_upright(
     camera: Camera,
     plane: Plane,
     init: PoseSolution,
+    robust_scale_px: float | None = None,
+    yaw_starts: int = 1,
 ) -> PoseSolution | None:
     """The box standing on the ground plane that best explains the 2D keypoints.
 
@@ -390,13 +393,24 @@ def solve_upright(
         dims: (3,) relative dims [sx/sy, 1, sz/sy].
         camera: intrinsics; plane: the ground plane (Objectron camera frame).
         init: the free PnP pose of the same keypoints (height-1 units).
+        robust_scale_px: None = least squares; a scale c > 0 (pixels) = the Cauchy loss
+            ``c² log(1 + (|r|/c)²)`` of each keypoint's reprojection error ``|r|``, so a keypoint
+            far off (an occluded corner placed wrongly) pulls the box less than under squares.
+        yaw_starts: 1 = start from the free pose's yaw only; k > 1 = also from that yaw plus
+            every multiple of 2π/k, keeping the fit of lowest cost (the free pose's yaw may sit
+            in the wrong basin, e.g. a quarter turn off for a box of near-square footprint).
 
     Returns:
         The upright pose in height-1 units (``method`` ``"upright"``), or None when the fit
-        fails or puts the box behind the camera.
+        fails or puts the box behind the camera. Its ``reprojection_error_px`` is the mean
+        pixel error whatever the loss.
     """
     pts, ids = _check_inputs(points_2d, corner_ids)
     dims = np.asarray(dims, dtype=np.float64).reshape(3)
+    if robust_scale_px is not None and not (np.isfinite(robust_scale_px) and robust_scale_px > 0):
+        raise ValueError(f"solve_upright: robust_scale_px must be None or > 0, got {robust_scale_px}")
+    if int(yaw_starts) != yaw_starts or yaw_starts < 1:
+        raise ValueError(f"solve_upright: yaw_starts must be an integer >= 1, got {yaw_starts}")
     if pts.shape[0] < 3:
         return None
     basis = plane_basis_cv(plane)
@@ -417,9 +431,20 @@ def solve_upright(
         R, t = _upright_poses(params, dims, basis)
         cam = np.exp(params[:, 3])[:, None, None] * (obj @ R.transpose(0, 2, 1)) + t[:, None, :]
         z = np.maximum(cam[..., 2], 1e-9)
-        return (cam[..., :2] / z[..., None] * f + pp - pts).reshape(params.shape[0], -1)
+        r = cam[..., :2] / z[..., None] * f + pp - pts  # (K, M, 2)
+        if robust_scale_px is not None:  # |r'|² = c² log(1 + |r|²/c²): the Cauchy loss, per keypoint
+            n2 = np.sum(r * r, axis=-1, keepdims=True)
+            c2 = robust_scale_px**2
+            with np.errstate(divide="ignore", invalid="ignore"):
+                gain = np.where(n2 > 1e-24, np.sqrt(c2 * np.log1p(n2 / c2) / n2), 1.0)
+            r = r * gain
+        return r.reshape(params.shape[0], -1)
 
-    best, _ = _levenberg_marquardt(residuals, start)
+    best, best_cost = _levenberg_marquardt(residuals, start)
+    for k in range(1, int(yaw_starts)):
+        p, cost = _levenberg_marquardt(residuals, start + np.array([2.0 * np.pi * k / yaw_starts, 0, 0, 0]))
+        if np.isfinite(cost) and cost < best_cost:
+            best, best_cost = p, cost
     R, t = _upright_pose(best, dims, basis)
     s = float(np.exp(best[3]))
     if not (np.all(np.isfinite(t)) and np.isfinite(s)) or s <= 0:
@@ -438,6 +463,36 @@ def keypoint_size(points_2d: np.ndarray) -> float:
     return float(np.max(pts.max(axis=0) - pts.min(axis=0))) if pts.shape[0] else 0.0
 
 
+def upright_fit(
+    free: PoseSolution,
+    points_2d: np.ndarray,
+    corner_ids: np.ndarray,
+    camera: Camera,
+    plane: Plane,
+    tolerance_px: float,
+    robust_scale_px: float | None = None,
+    yaw_starts: int = 1,
+) -> tuple[PoseSolution | None, bool]:
+    """:func:`solve_upright` of the keypoints, and whether it explains them about as well as ``free``.
+
+    The upright pose is acceptable when its mean reprojection error exceeds the free pose's by at
+    most ``tolerance_px`` (callers: ``decode.upright_tolerance`` × :func:`keypoint_size` of the
+    detection's corners): a tilted object — a book leaning on a shelf — does not fit standing on
+    the plane. ``robust_scale_px`` and ``yaw_starts``: as :func:`solve_upright`.
+
+    Returns:
+        (the upright pose, or None when the fit fails; True when it is acceptable).
+    """
+    up = solve_upright(points_2d, corner_ids, free.dims, camera, plane, free, robust_scale_px, yaw_starts)
+    if up is None:
+        return None, False
+    if up.reprojection_error_px - free.reprojection_error_px > tolerance_px:
+        log.debug("upright fit rejected: %.2f px vs %.2f px free", up.reprojection_error_px,
+                  free.reprojection_error_px)
+        return up, False
+    return up, True
+
+
 def upright_or_free(
     free: PoseSolution,
     points_2d: np.ndarray,
@@ -445,22 +500,13 @@ def upright_or_free(
     camera: Camera,
     plane: Plane,
     tolerance_px: float,
+    robust_scale_px: float | None = None,
+    yaw_starts: int = 1,
 ) -> PoseSolution:
-    """:func:`solve_upright` of the keypoints, unless it explains them worse than ``free`` does.
-
-    The upright pose is kept when its mean reprojection error exceeds the free pose's by at most
-    ``tolerance_px`` (callers: ``decode.upright_tolerance`` × :func:`keypoint_size` of the
-    detection's corners): a tilted object — a book leaning on a shelf — does not fit standing on
-    the plane, and keeps its free pose; so it does when the fit fails.
-    """
-    up = solve_upright(points_2d, corner_ids, free.dims, camera, plane, free)
-    if up is None:
-        return free
-    if up.reprojection_error_px - free.reprojection_error_px > tolerance_px:
-        log.debug("upright fit rejected: %.2f px vs %.2f px free", up.reprojection_error_px,
-                  free.reprojection_error_px)
-        return free
-    return up
+    """The upright pose of :func:`upright_fit` where it is acceptable, else ``free``: a tilted
+    object keeps its free pose, and so does a box whose fit fails."""
+    up, ok = upright_fit(free, points_2d, corner_ids, camera, plane, tolerance_px, robust_scale_px, yaw_starts)
+    return up if ok else free
 
 
 def ground_plane_scale(keypoints_3d_gl: np.ndarray, plane: Plane) -> float:

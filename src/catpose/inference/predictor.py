@@ -38,7 +38,7 @@ from catpose.inference.pose import (
     metric_scale,
     solve_pnp,
     solve_pose_sampling,
-    upright_or_free,
+    upright_fit,
 )
 from catpose.structures import SUBCLASSES, ObjectPose, Plane, class_category
 
@@ -365,8 +365,9 @@ class Predictor:
 
     def _upright(self, free: PoseSolution, corr: Correspondences, camera: Camera, plane: Plane) -> PoseSolution:
         """The upright fit of ``free``'s keypoints (``decode.upright``), if it explains them well enough."""
-        tolerance_px = self.decode_cfg.upright_tolerance * keypoint_size(corr.keypoints_2d)
-        return upright_or_free(free, corr.points_2d, corr.corner_ids, camera, plane, tolerance_px)
+        up, ok = decoded_upright(free, corr.points_2d, corr.corner_ids, corr.keypoints_2d, camera, plane,
+                                 self.decode_cfg)
+        return up if ok else free
 
     def _check_input(self, image_rgb, camera, object_height, plane) -> None:
         check_image(image_rgb)
@@ -397,6 +398,27 @@ class Predictor:
 
 
 DECODE_FILE = "decode.yaml"
+
+
+def decoded_upright(
+    free: PoseSolution,
+    points_2d: np.ndarray,
+    corner_ids: np.ndarray,
+    keypoints_2d: np.ndarray,
+    camera: Camera,
+    plane: Plane,
+    cfg: DecodeConfig,
+) -> tuple[PoseSolution | None, bool]:
+    """:func:`~catpose.inference.pose.upright_fit` with ``cfg``'s upright options.
+
+    The tolerance and the robust loss's scale are fractions of the detection's 2D size, the span
+    of ``keypoints_2d`` (one keypoint per corner, pixels); ``points_2d`` / ``corner_ids``: the
+    correspondences the free pose was solved from.
+    """
+    size = keypoint_size(keypoints_2d)
+    robust = cfg.upright_robust * size if cfg.upright_robust > 0 and size > 0 else None
+    return upright_fit(free, points_2d, corner_ids, camera, plane, cfg.upright_tolerance * size,
+                       robust, cfg.upright_yaw_starts)
 
 
 def beside_decode(path: Path, saved: DecodeConfig) -> DecodeConfig:

@@ -53,8 +53,8 @@ from catpose.inference.keypoints import (
     select_keypoints,
     spread_points,
 )
-from catpose.inference.pose import keypoint_size, metric_scale, solve_pnp, upright_or_free
-from catpose.inference.predictor import Predictor, check_image, output_to_image, sanitize_dims
+from catpose.inference.pose import metric_scale, solve_pnp
+from catpose.inference.predictor import Predictor, check_image, decoded_upright, output_to_image, sanitize_dims
 from catpose.structures import SUBCLASSES, SYMMETRIC_CATEGORIES, ObjectPose, Plane, class_category
 from catpose.tracking.associate import AssociationConfig, TrackBook
 from catpose.tracking.cues import render_cues
@@ -119,6 +119,12 @@ class TrackerConfig:
             when the tracker is made) and both run in PyTorch, the estimator reuses the encoder
             maps the cue network just computed on the same input instead of running its own
             (same outputs, one backbone pass fewer per re-detection).
+        upright_hold: with the estimator's ``decode.upright`` and a ground plane, each frame
+            decides whether a track's filtered pose stands on the plane (the upright fit is
+            within its tolerance) or stays free; a track changes between the two only once the
+            other decision has held for this many consecutive frames (1 = follow every frame's
+            decision, as the single-frame estimator), so that a box near the tolerance does not
+            flip between two poses from frame to frame.
     """
 
     smoothing: Smoothing = "kalman"
@@ -135,6 +141,7 @@ class TrackerConfig:
     sparse_heads: bool = True
     share_backbone: bool = True
     reanchor: Literal["off", "replace", "fuse"] = "off"
+    upright_hold: int = 1
 
     def __post_init__(self) -> None:
         if isinstance(self.reanchor, bool):
@@ -155,6 +162,8 @@ class TrackerConfig:
                 raise ValueError(f"TrackerConfig.{name}: expected a finite number >= 0, got {v}")
         if self.disp_sigma_rel <= 0 and self.sigma_min_px <= 0:
             raise ValueError("TrackerConfig: disp_sigma_rel and sigma_min_px cannot both be 0")
+        if int(self.upright_hold) != self.upright_hold or self.upright_hold < 1:
+            raise ValueError(f"TrackerConfig.upright_hold: expected an integer >= 1, got {self.upright_hold}")
         if int(self.redetect_every) != self.redetect_every or self.redetect_every < 0:
             raise ValueError(f"TrackerConfig.redetect_every: expected an integer >= 0, got {self.redetect_every}")
         if not 0 <= self.coast_score_decay <= 1:
@@ -229,6 +238,8 @@ class _Track:
     center: np.ndarray
     keypoints_2d: np.ndarray | None = None  # last output's projected cuboid (9, 2), for the cues
     pose: ObjectPose | None = None
+    upright: bool | None = None  # the track's current choice (TrackerConfig.upright_hold)
+    upright_streak: int = 0  # consecutive frames that decided otherwise
 
 
 def _corner_permutations() -> list[tuple[np.ndarray, bool]]:
@@ -591,9 +602,10 @@ class Tracker:
         sol = solve_pnp(tr.kalman.positions, CORNER_IDS, tr.scale.dims, camera, method=dcfg.pnp_method)
         if sol is None:
             return None
-        if dcfg.upright and plane is not None:  # as the predictor does (decode.upright)
-            tolerance_px = dcfg.upright_tolerance * keypoint_size(tr.kalman.positions)
-            sol = upright_or_free(sol, tr.kalman.positions, CORNER_IDS, camera, plane, tolerance_px)
+        if dcfg.upright and plane is not None:  # as the predictor does (decode.upright), per track
+            up, ok = decoded_upright(sol, tr.kalman.positions, CORNER_IDS, tr.kalman.positions, camera, plane, dcfg)
+            if self._hold_upright(tr, ok) and up is not None:
+                sol = up
         factor, src = metric_scale(sol.keypoints_3d_cv, object_height, plane)
         kp3 = sol.keypoints_3d_cv * factor
         return ObjectPose(
@@ -602,6 +614,16 @@ class Tracker:
             scale=sol.dims * factor, keypoints_2d=camera.project(kp3), keypoints_3d_cv=kp3,
             scale_source=src,
         )
+
+    def _hold_upright(self, tr: _Track, ok: bool) -> bool:
+        """The track's upright choice after this frame's decision ``ok`` (``upright_hold``)."""
+        if tr.upright is None or ok == tr.upright:
+            tr.upright, tr.upright_streak = ok, 0
+        else:
+            tr.upright_streak += 1
+            if tr.upright_streak >= self.config.upright_hold:
+                tr.upright, tr.upright_streak = ok, 0
+        return tr.upright
 
     def _emit(self, out, tid, m: Measurement, status, camera, object_height, plane) -> None:
         tr = self._tracks[tid]
