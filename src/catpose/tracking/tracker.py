@@ -54,7 +54,13 @@ from catpose.inference.keypoints import (
     spread_points,
 )
 from catpose.inference.pose import metric_scale, solve_pnp
-from catpose.inference.predictor import Predictor, check_image, decoded_upright, output_to_image, sanitize_dims
+from catpose.inference.predictor import (
+    Predictor,
+    check_image,
+    decoded_upright,
+    output_to_image,
+    sanitize_dims,
+)
 from catpose.structures import SUBCLASSES, SYMMETRIC_CATEGORIES, ObjectPose, Plane, class_category
 from catpose.tracking.associate import AssociationConfig, TrackBook
 from catpose.tracking.cues import render_cues
