@@ -9,7 +9,9 @@ the measured pull toward the centre (``--shrink``: the decoded corners' spread i
 truth, docs/results.md "Where the AP goes"). Both solvers get the same keypoints and the true
 relative dims; the free pose is rescaled onto the plane, as the evaluator does. Printed per noise
 level: milliseconds per box (median), median rotation error (degrees), median |depth ratio - 1|
-of the box centre, and the mean 3D IoU with the truth (``catpose.geometry.iou``).
+of the box centre, and the mean 3D IoU with the truth (``catpose.geometry.iou``); the upright
+fit also with its options (``decode.upright_robust``'s Cauchy loss, ``decode.upright_yaw_starts``),
+and a last noise level moves one corner far off (a misplaced or occluded corner).
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ from scipy.spatial.transform import Rotation
 from catpose.geometry.box import Box
 from catpose.geometry.camera import Camera, cv_to_gl
 from catpose.geometry.iou import iou3d
-from catpose.inference.pose import metric_scale, solve_pnp, solve_upright
+from catpose.inference.pose import keypoint_size, metric_scale, solve_pnp, solve_upright
 from catpose.structures import Plane
 
 CAM = Camera(520.0, 520.0, 240.0, 320.0, 480, 640)
@@ -45,28 +47,47 @@ def scene(rng: np.random.Generator) -> tuple[Box, Plane]:
     return box, Plane(cv_to_gl(foot), cv_to_gl(up))
 
 
-def run(boxes: int, noise: float, shrink: float, seed: int = 0) -> dict[str, list[float]]:
+VARIANTS = {  # name -> solve_upright options given the detection's 2D size (None = free PnP only)
+    "free PnP + plane scale": None,
+    "free PnP, then upright fit": lambda span: {},
+    "  … with the Cauchy loss (0.05 × size)": lambda span: {"robust_scale_px": 0.05 * span},
+    "  … with 4 yaw starts": lambda span: {"yaw_starts": 4},
+}
+
+
+def run(boxes: int, noise: float, shrink: float, outlier: float = 0.0, seed: int = 0) -> dict[str, dict[str, list]]:
+    """Per variant: ms (PnP + fit), rotation error, |depth ratio - 1| and 3D IoU of each box.
+
+    ``outlier``: one random corner moved by this fraction of the 2D size (a misplaced corner).
+    """
     rng = np.random.default_rng(seed)
-    out: dict[str, list[float]] = {f"{k}_{m}": [] for k in ("ms", "rot", "depth", "iou") for m in ("free", "upright")}
+    out: dict[str, dict[str, list]] = {v: {"ms": [], "rot": [], "depth": [], "iou": []} for v in VARIANTS}
     for _ in range(boxes):
         box, plane = scene(rng)
         uv = CAM.project(box.keypoints)
         uv = uv[0] + (uv[1:] - uv[0]) * shrink + rng.normal(0, noise, (8, 2))
+        span = keypoint_size(uv)
+        if outlier > 0:
+            angle = rng.uniform(0, 2 * np.pi)
+            uv[rng.integers(8)] += outlier * span * np.array([np.cos(angle), np.sin(angle)])
         dims = box.scale / box.scale[1]
-        t0 = time.perf_counter()
-        free = solve_pnp(uv, IDS, dims, CAM)
-        t1 = time.perf_counter()
-        up = solve_upright(uv, IDS, dims, CAM, plane, free) if free is not None else None
-        t2 = time.perf_counter()
-        if free is None or up is None:
+        sols = {}
+        for name, options in VARIANTS.items():
+            t0 = time.perf_counter()
+            free = solve_pnp(uv, IDS, dims, CAM)
+            sol = free if options is None or free is None else solve_upright(uv, IDS, dims, CAM, plane, free,
+                                                                              **options(span))
+            sols[name] = (sol, time.perf_counter() - t0)
+        if any(sol is None for sol, _ in sols.values()):
             continue
-        for name, sol, dt in (("free", free, t1 - t0), ("upright", up, t2 - t0)):  # upright = PnP + fit
+        for name, (sol, dt) in sols.items():
             factor, _ = metric_scale(sol.keypoints_3d_cv, plane=plane)
             est = Box(sol.rotation_cv, sol.translation_cv * factor, sol.dims * factor)
-            out[f"ms_{name}"].append(1e3 * dt)
-            out[f"rot_{name}"].append(float(np.degrees(Rotation.from_matrix(est.rotation.T @ box.rotation).magnitude())))
-            out[f"depth_{name}"].append(abs(np.linalg.norm(est.translation) / np.linalg.norm(box.translation) - 1))
-            out[f"iou_{name}"].append(float(iou3d(est.keypoints, box.keypoints)))
+            r = out[name]
+            r["ms"].append(1e3 * dt)
+            r["rot"].append(float(np.degrees(Rotation.from_matrix(est.rotation.T @ box.rotation).magnitude())))
+            r["depth"].append(abs(np.linalg.norm(est.translation) / np.linalg.norm(box.translation) - 1))
+            r["iou"].append(float(iou3d(est.keypoints, box.keypoints)))
     return out
 
 
@@ -80,13 +101,13 @@ def main() -> None:
         a.boxes = 100
     print("| corner noise | solver | ms / box (median) | rotation error, ° (median) | |depth ratio − 1| (median) | mean 3D IoU |")
     print("|---|---|---:|---:|---:|---:|")
-    for noise, shrink in ((1.0, 1.0), (3.0, 1.0), (6.0, 1.0), (3.0, 0.9)):
-        r = run(a.boxes, noise, shrink, a.seed)
+    for noise, shrink, outlier in ((1.0, 1.0, 0.0), (3.0, 1.0, 0.0), (6.0, 1.0, 0.0), (3.0, 0.9, 0.0), (3.0, 1.0, 0.3)):
+        res = run(a.boxes, noise, shrink, outlier, a.seed)
         label = f"σ = {noise:g} px" + ("" if shrink == 1.0 else f", spread × {shrink:g}")
-        for m in ("free", "upright"):
-            name = "free PnP + plane scale" if m == "free" else "free PnP, then upright fit"
-            print(f"| {label} | {name} | {statistics.median(r[f'ms_{m}']):.2f} | {statistics.median(r[f'rot_{m}']):.2f} "
-                  f"| {statistics.median(r[f'depth_{m}']):.4f} | {np.mean(r[f'iou_{m}']):.3f} |")
+        label += "" if outlier == 0 else f", one corner off by {outlier:g} × size"
+        for name, r in res.items():
+            print(f"| {label} | {name} | {statistics.median(r['ms']):.2f} | {statistics.median(r['rot']):.2f} "
+                  f"| {statistics.median(r['depth']):.4f} | {np.mean(r['iou']):.3f} |")
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-# Decoding options of the bundled cpu_nine_lite0 (stage 15, session 21, 2026-12-24), chosen after
+# Decoding options of the bundled cpu_nine_lite0 (stage 15, sessions 21-22, 2026-12-24), chosen after
 # training on *validation* data only (data/synth9r/val, 1,728 frames, and the photoreal val pool
 # data/photoreal9_val16/test, 1,152 frames; never a test split), 2-core CPU machine, by
 #   PHOTO=data/photoreal9_val16/test scripts/apply_stage_rule.sh runs/nine_s20_q runs/s21 \
@@ -55,3 +55,12 @@ corner_spread:
 # Without a plane the boxes are decoded exactly as without this option.
 upright: true
 upright_tolerance: 0.05
+# upright_robust (session 22, rule "A robust, multi-start upright fit"): the upright fit with the
+# Cauchy loss of each keypoint's pixel error, scale upright_robust x the 2D size (0 = squares).
+# All the options above, plus (runs/s22_fit):
+#   U1 (squares, as session 21):      synthetic val 0.3105, photoreal val 0.4765; mean 0.3935
+#   R  upright_robust 0.05:           synthetic val 0.3139, photoreal val 0.5022; mean 0.4081
+#   Y  upright_yaw_starts 4:          synthetic val 0.3105, photoreal val 0.4765; mean 0.3935
+#   RY both:                          synthetic val 0.3137, photoreal val 0.5019; mean 0.4078
+# R - U1, paired bootstrap over videos: +0.0145 [+0.0057, +0.0222] (photoreal val +0.0256).
+upright_robust: 0.05
