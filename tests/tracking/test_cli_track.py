@@ -141,6 +141,9 @@ def test_cli_errors(tmp_path, capsys):
     junk.write_bytes(b"\x00" * 64)
     assert main(["track", str(junk), "--weights", str(WEIGHTS), "--out", str(tmp_path / "o")]) == 2
     assert "junk.bin" in capsys.readouterr().err
+    assert main(["track", str(folder), "--weights", str(WEIGHTS), "--out", str(tmp_path / "o"),
+                 "--intrinsics", "8,8,4,4", "--upright-hold", "0"]) == 2
+    assert "--upright-hold: expected an integer >= 1, got 0" in capsys.readouterr().err
 
 
 def test_rerun_recording(video, tmp_path):

@@ -63,6 +63,9 @@ def register(subparsers) -> None:
                         "decode.upright, as catpose val does)")
     p.add_argument("--smoothing", choices=("kalman", "none"), default="kalman",
                    help="kalman (default): filtered corners + fused scale; none: single-frame poses with ids")
+    p.add_argument("--upright-hold", type=int, default=None, metavar="N",
+                   help="with decode.upright: frames a track's upright/free choice must be contradicted in a row "
+                        "before it changes (default TrackerConfig's, 8; 1 = every frame decides)")
     p.add_argument("--association", choices=("greedy", "hungarian"), default="greedy", help="matching (default greedy)")
     p.add_argument("--max-missed", type=int, default=5, help="frames a track survives unmatched (default 5)")
     p.add_argument("--coasting", action="store_true", help="also output unmatched tracks at their predicted pose")
@@ -245,9 +248,10 @@ def run(args: argparse.Namespace) -> int:
     changes = {} if args.threshold is None else {"hm_threshold": args.threshold}  # over the checkpoint's decode section
     predictor = Predictor.from_checkpoint(args.weights, backend=args.backend, device=args.device,
                                           decode_cfg=changes)
+    hold = {} if args.upright_hold is None else {"upright_hold": args.upright_hold}
     cfg = TrackerConfig(
         smoothing=args.smoothing, output_coasting=args.coasting,
-        association=AssociationConfig(method=args.association, max_missed=args.max_missed),
+        association=AssociationConfig(method=args.association, max_missed=args.max_missed), **hold,
     )
     tracker = Tracker(predictor, cfg, cue_model=args.cue_weights, device=args.device)
     video = None if args.no_video else VideoWriter(out / "tracks.mp4", args.fps)
@@ -316,6 +320,8 @@ def _check_args(args, kind: str):
         raise CatposeError(f"--object-height: expected a positive number of metres, got {args.object_height}")
     if args.max_missed < 0:
         raise CatposeError(f"--max-missed: expected an integer >= 0, got {args.max_missed}")
+    if args.upright_hold is not None and args.upright_hold < 1:
+        raise CatposeError(f"--upright-hold: expected an integer >= 1, got {args.upright_hold}")
     if not args.fps > 0:
         raise CatposeError(f"--fps: expected a positive number, got {args.fps}")
     intr = _intrinsics(args)

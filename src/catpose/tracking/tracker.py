@@ -130,7 +130,9 @@ class TrackerConfig:
             within its tolerance) or stays free; a track changes between the two only once the
             other decision has held for this many consecutive frames (1 = follow every frame's
             decision, as the single-frame estimator), so that a box near the tolerance does not
-            flip between two poses from frame to frame.
+            flip between two poses from frame to frame. Default 8, chosen on the tracking val
+            pools (docs/results.md, session 22: mean rotation jitter 4.73° → 4.36°, AP 0.386 →
+            0.392 over hold 1).
     """
 
     smoothing: Smoothing = "kalman"
@@ -147,7 +149,7 @@ class TrackerConfig:
     sparse_heads: bool = True
     share_backbone: bool = True
     reanchor: Literal["off", "replace", "fuse"] = "off"
-    upright_hold: int = 1
+    upright_hold: int = 8
 
     def __post_init__(self) -> None:
         if isinstance(self.reanchor, bool):
