@@ -1,11 +1,11 @@
-name: nine_s20_q
+name: nine_s22_s
 data:
   train:
   - data/synth9p_a/train
   - data/synth9p_b/train
   - data/synth9p_c/train
-  - data/synth9q_a/train
-  - data/synth9q_b/train
+  - data/synth9s_a/train
+  - data/synth9s_b/train
   val:
   - data/synth9r/val
   max_objects: 10
@@ -98,7 +98,7 @@ train:
     hp_offset: 1.0
     hps: 1.0
     scale: 1.0
-  init_from: runs/nine_s19_data/model.pt
+  init_from: src/catpose/assets/weights/cpu_nine_lite0/best.pt
   ema_decay: 0.995
 eval:
   every_min: 30.0
@@ -126,3 +126,7 @@ decode:
   flip_test: false
   corner_spread: {}
   class_threshold: {}
+  upright: false
+  upright_tolerance: 0.05
+  upright_robust: 0.0
+  upright_yaw_starts: 1
