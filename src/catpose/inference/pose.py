@@ -493,19 +493,12 @@ def upright_fit(
     return up, True
 
 
-def upright_or_free(
-    free: PoseSolution,
-    points_2d: np.ndarray,
-    corner_ids: np.ndarray,
-    camera: Camera,
-    plane: Plane,
-    tolerance_px: float,
-    robust_scale_px: float | None = None,
-    yaw_starts: int = 1,
-) -> PoseSolution:
+def upright_or_free(free: PoseSolution, points_2d: np.ndarray, corner_ids: np.ndarray, camera: Camera,
+                    plane: Plane, tolerance_px: float, **options) -> PoseSolution:
     """The upright pose of :func:`upright_fit` where it is acceptable, else ``free``: a tilted
-    object keeps its free pose, and so does a box whose fit fails."""
-    up, ok = upright_fit(free, points_2d, corner_ids, camera, plane, tolerance_px, robust_scale_px, yaw_starts)
+    object keeps its free pose, and so does a box whose fit fails. ``options``:
+    ``robust_scale_px``, ``yaw_starts`` (as :func:`solve_upright`)."""
+    up, ok = upright_fit(free, points_2d, corner_ids, camera, plane, tolerance_px, **options)
     return up if ok else free
 
 
