@@ -330,8 +330,9 @@ class DecodeConfig:
         _check_choice("pnp_method", self.pnp_method, PNP_METHODS)
         _check_choice("dims_mode", self.dims_mode, DIMS_MODES)
         for name in ("max_objects", "hp_topk", "num_samples", "upright_yaw_starts"):
-            if int(getattr(self, name)) < 1:
-                raise ValueError(f"DecodeConfig.{name}: expected >= 1, got {getattr(self, name)}")
+            v = getattr(self, name)
+            if int(v) != v or v < 1:
+                raise ValueError(f"DecodeConfig.{name}: expected an integer >= 1, got {v}")
         if self.nms_kernel < 1 or self.nms_kernel % 2 == 0:
             raise ValueError(f"DecodeConfig.nms_kernel: expected an odd integer >= 1, got {self.nms_kernel}")
         for name in ("hm_threshold", "hp_threshold"):

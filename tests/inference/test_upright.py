@@ -120,6 +120,8 @@ def test_upright_decode_options_are_validated():
         DecodeConfig(upright_robust=-0.05)
     with pytest.raises(ValueError, match="upright_yaw_starts"):
         DecodeConfig(upright_yaw_starts=0)
+    with pytest.raises(ValueError, match="upright_yaw_starts: expected an integer"):
+        DecodeConfig(upright_yaw_starts=2.5)
     box, plane = _standing_box(35, 30)
     uv = CAM.project(box.keypoints)[1:]
     free = solve_pnp(uv, IDS, box.scale / box.scale[1], CAM)
