@@ -124,26 +124,43 @@ def sweep(per_frame: Path, thresholds) -> dict[float, tuple[float, float, dict[s
 
 
 def _decode_args(opts: dict) -> list[str]:
+    """``catpose val`` arguments for ``opts``: the four options this script chooses, then every
+    other key (the ``--decode`` base options) as ``--decode key=<JSON>``.
+
+    >>> _decode_args({"hm_threshold": 0.3, "cross_category_nms": True, "flip_test": False, "upright": True})[-2:]
+    ['--decode', 'upright=true']
+    """
     args = ["--threshold", str(opts["hm_threshold"])]
     for key in ("cross_category_nms", "flip_test"):
         args += ["--decode", f"{key}={'true' if opts[key] else 'false'}"]
     for key in ("class_threshold", "corner_spread"):
         args += ["--decode", f"{key}={json.dumps(opts.get(key, {}))}"]
+    for key, value in opts.items():
+        if key not in ("hm_threshold", "cross_category_nms", "flip_test", "class_threshold", "corner_spread"):
+            args += ["--decode", f"{key}={json.dumps(value)}"]
     return args
 
 
 def _val(weights: str, data: dict[str, str], out: Path, opts: dict, threads: int) -> dict[str, Path]:
-    """``catpose val`` on both sets with ``opts``; returns set → per_frame.jsonl (reused if there)."""
-    paths = {}
+    """``catpose val`` on both sets with ``opts``, the sets side by side (``threads`` each);
+    returns set → per_frame.jsonl (reused if there)."""
+    paths, running = {}, []
     for s, d in data.items():
         run = out / s
         per_frame = run / "disp_heatmap" / "per_frame.jsonl"
         if not per_frame.is_file():
             cmd = ["catpose", "val", "--weights", weights, "--data", d, "--out", str(run),
                    "--threads", str(threads), *_decode_args(opts)]
-            with (out.parent / f"{out.name}_{s}.log").open("w") as log:
-                subprocess.run(cmd, check=True, stdout=log, stderr=subprocess.STDOUT)
+            log = (out.parent / f"{out.name}_{s}.log").open("w")
+            running.append((subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT), log, cmd))
         paths[s] = per_frame
+    failed = []
+    for proc, log, cmd in running:
+        if proc.wait() != 0:
+            failed.append(f"{' '.join(cmd)} (exit {proc.returncode}, log {log.name})")
+        log.close()
+    if failed:
+        raise SystemExit("catpose val failed: " + "; ".join(failed))
     return paths
 
 
@@ -157,6 +174,25 @@ def _fmt(r: dict[str, tuple[float, float]]) -> str:
     return ", ".join(f"{s} {ap:.4f} @ {fp:.4f}" for s, (ap, fp) in r.items()) + f" (mean {mean:.4f})"
 
 
+def _base_options(items: list[str]) -> dict:
+    """``KEY=VALUE`` items (YAML values) → dict; a chosen option cannot be fixed.
+
+    >>> _base_options(["upright=true", "upright_robust=0.05"])
+    {'upright': True, 'upright_robust': 0.05}
+    """
+    import yaml
+
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise SystemExit(f"--decode: expected KEY=VALUE, got {item!r}")
+        if key in ("hm_threshold", "cross_category_nms", "flip_test", "class_threshold", "corner_spread"):
+            raise SystemExit(f"--decode {key}: this script chooses {key}; it cannot be fixed")
+        out[key] = yaml.safe_load(value)
+    return out
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("out", type=Path)
@@ -165,14 +201,19 @@ def main(argv=None) -> int:
     p.add_argument("--photo", default="data/photoreal9_val/test")
     p.add_argument("--train", default="data/synth9r/train", help="frames the corner spread is fitted on")
     p.add_argument("--off", type=Path, help="a choose_stage.sh candidate folder (syn/, photo/) to reuse")
-    p.add_argument("--threads", type=int, default=2)
+    p.add_argument("--threads", type=int, default=1, help="threads of each catpose val (the two sets run side by side)")
     p.add_argument("--class-fp-limit", type=float, default=FP_LIMIT,
                    help=f"false positives per negative frame allowed per category in step 3 [{FP_LIMIT}]")
+    p.add_argument("--decode", action="append", default=[], metavar="KEY=VALUE",
+                   help="a decode option held fixed through every step (YAML value; repeatable), "
+                        "e.g. --decode upright=true; written to decode.yaml with the chosen ones")
     a = p.parse_args(argv)
     a.out.mkdir(parents=True, exist_ok=True)
     data = {"syn": a.syn, "photo": a.photo}
-    opts = {"hm_threshold": 0.3, "cross_category_nms": True, "flip_test": False}
+    opts = {"hm_threshold": 0.3, "cross_category_nms": True, "flip_test": False, **_base_options(a.decode)}
     lines = [f"# complete candidate: {a.weights}", ""]
+    if a.decode:
+        lines += ["fixed decode options: " + ", ".join(a.decode), ""]
 
     off = ({s: a.off / s / "disp_heatmap" / "per_frame.jsonl" for s in SETS} if a.off
            else _val(a.weights, data, a.out / "off", opts, a.threads))
@@ -196,7 +237,7 @@ def main(argv=None) -> int:
     spread_yaml = a.out / "spread.yaml"
     if not spread_yaml.is_file():
         cmd = ["catpose", "calibrate-spread", "--weights", a.weights, "--data", a.train, "--every", "10",
-               "--out", str(spread_yaml), "--threads", str(a.threads), *_decode_args(opts)]
+               "--out", str(spread_yaml), "--threads", str(a.threads * len(data)), *_decode_args(opts)]
         with (a.out / "spread.log").open("w") as log:
             subprocess.run(cmd, check=True, stdout=log, stderr=subprocess.STDOUT)
     import yaml
