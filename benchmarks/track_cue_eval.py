@@ -5,7 +5,9 @@ every sequence in one process, sequence by sequence, so load changes on a shared
 modes alike) with one mode per cue model: ``cue:NAME`` = ``Tracker(weights, cue_model=PATH)``
 (Kalman smoothing; the first frame and re-detections from the single-frame estimator), and with
 ``--raw`` also ``cue_raw:NAME``: the same without the filter (``smoothing="none"``: the cue
-network's own poses, conditioned on its previous output).
+network's own poses, conditioned on its previous output), and with ``--world`` also ``sf_world``
+and ``cue_world:NAME``: ``smoothing="world"`` (each track's poses averaged in the world frame with
+the frames' camera poses) without and with each cue model.
 
 Usage:
     python benchmarks/track_cue_eval.py --data data/trk/sequences/test \\
@@ -77,6 +79,8 @@ def main(argv=None) -> int:
     ap.add_argument("--raw", action="store_true", help="also each cue model without the Kalman filter")
     ap.add_argument("--no-single-frame", action="store_true",
                     help="skip the single_frame, sf_ids (its poses with track ids) and sf_kalman modes")
+    ap.add_argument("--world", action="store_true",
+                    help="also sf_world and cue_world:NAME (smoothing=world: the camera poses of the data)")
     ap.add_argument("--set", action="append", default=[], help="TrackerConfig override a.b=value")
     ap.add_argument("--sweep", default=None, metavar="KEY=V1,V2,...",
                     help="also run every cue model (Kalman) once per value of one TrackerConfig key")
@@ -101,6 +105,8 @@ def main(argv=None) -> int:
     if not args.no_single_frame:
         trackers = {"single_frame": None, "sf_ids": Tracker(predictor, base.replace(smoothing="none")),
                     "sf_kalman": Tracker(predictor, base)}
+        if args.world:
+            trackers["sf_world"] = Tracker(predictor, base.replace(smoothing="world"))
     for item in args.cue:
         name, sep, path = item.partition("=")
         if not sep or not name or not path:
@@ -109,6 +115,8 @@ def main(argv=None) -> int:
         try:
             cue_model = load_cue_model(path, backend=args.backend)
             trackers[f"cue:{name}"] = Tracker(predictor, base, cue_model=cue_model)
+            if args.world:
+                trackers[f"cue_world:{name}"] = Tracker(predictor, base.replace(smoothing="world"), cue_model=cue_model)
             if args.raw:
                 trackers[f"cue_raw:{name}"] = Tracker(predictor, base.replace(smoothing="none"), cue_model=cue_model)
             for label, cfg in sweep:

@@ -125,12 +125,13 @@ def run_modes(predictor: Predictor, trackers: dict, data: Path, out: Path, max_s
             if tr is not None:
                 tr.reset()
             t0 = time.perf_counter()
-            for f in seq:  # the frame's ground plane, as catpose val and catpose track use it
+            for f in seq:  # the frame's ground plane (and camera pose), as catpose val and catpose track use them
                 plane = f.sample.plane if f.sample is not None else None
                 if tr is None:
                     lines[m].append(_untracked_line(f, predictor.predict(f.image, f.camera, plane=plane)))
                 else:
-                    lines[m].append(prediction_line(f, tr.update(f.image, f.camera, plane=plane)))
+                    T_wc = f.sample.T_world_from_cam if f.sample is not None else None
+                    lines[m].append(prediction_line(f, tr.update(f.image, f.camera, plane=plane, T_world_from_cam=T_wc)))
             seconds[m] += time.perf_counter() - t0
     out.mkdir(parents=True, exist_ok=True)
     _write(out / "gt.jsonl", gt_lines)

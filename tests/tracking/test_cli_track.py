@@ -248,3 +248,30 @@ def test_bag_out_errors(video, tmp_path, capsys):
     assert main(["track", str(ros1), *base, "--bag-out", str(tmp_path / "z.bag"), "--pose-topic", "catpose"]) == 2
     assert "--pose-topic 'catpose'" in capsys.readouterr().err
     assert not (tmp_path / "o" / "predictions.jsonl").exists()  # refused before any work
+
+
+def test_track_world_smoothing(video, tmp_path, capsys):
+    """``--smoothing world`` uses the sequence's camera poses; a folder without them warns and
+    falls back to the Kalman output."""
+    import cv2
+
+    data, frames = video
+    runs = {}
+    for smoothing in ("kalman", "world"):
+        out = tmp_path / smoothing
+        assert main(["track", str(data / "sequences"), "--weights", str(WEIGHTS), "--out", str(out),
+                     "--no-progress", "--no-video", "--smoothing", smoothing]) == 0
+        runs[smoothing] = _lines(out / "predictions.jsonl")
+    assert "no camera poses" not in capsys.readouterr().err
+    world = [o for p in runs["world"] for o in p["objects"]]
+    assert len({o["track_id"] for o in world}) == 1 and len(world) >= FRAMES - 1
+    later = [(a, b) for pa, pb in zip(runs["kalman"][1:], runs["world"][1:]) for a, b in zip(pa["objects"], pb["objects"])]
+    assert later and any(not np.allclose(a["keypoints_2d"], b["keypoints_2d"], atol=1e-3) for a, b in later)
+    folder = tmp_path / "frames"
+    folder.mkdir()
+    for f in frames:
+        cv2.imwrite(str(folder / f"{f.frame_id:04d}.png"), f.image[:, :, ::-1])
+    cam = frames[0].camera
+    assert main(["track", str(folder), "--weights", str(WEIGHTS), "--out", str(tmp_path / "folder"), "--no-progress",
+                 "--no-video", "--smoothing", "world", "--intrinsics", f"{cam.fx},{cam.fy},{cam.cx},{cam.cy}"]) == 0
+    assert "--smoothing world: " in capsys.readouterr().err

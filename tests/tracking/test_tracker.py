@@ -384,3 +384,55 @@ def test_upright_hold_keeps_a_track_standing_through_one_rejected_frame():
 
     assert abs(float(second_up_axis(3) @ tilted)) == pytest.approx(1.0, abs=1e-9)  # held: stands on it
     assert abs(float(second_up_axis(1) @ tilted)) < 0.99  # decided by the frame: free
+
+
+def _orbit_frame(k: int):
+    """Frame k of a camera orbiting a cup that stands still on the floor (world y up, metres):
+    (Sample with the cup, T_world_from_cam of the Objectron camera frame, ground plane)."""
+    from catpose.geometry.camera import M_CV_TO_GL, cv_to_gl
+    from catpose.structures import Plane
+
+    az = np.radians(3.0 * k)
+    pos = np.array([2.0 * np.sin(az), 0.9, -2.0 * np.cos(az)])
+    f = -pos / np.linalg.norm(pos)  # looking at the origin
+    r = np.cross(f, [0.0, 1.0, 0.0])
+    r /= np.linalg.norm(r)
+    R_w_cv = np.stack([r, np.cross(f, r), f], axis=1)  # columns: x right, y down, z forward
+    R_obj = Rotation.from_euler("y", 25, degrees=True).as_matrix()
+    scale = np.array([0.3, 0.35, 0.3])
+    R_c, t_c = R_w_cv.T @ R_obj, R_w_cv.T @ (np.array([0.0, 0.175, 0.0]) - pos)
+    cup = ObjectAnnotation.from_pose("cup", R_c, t_c, scale, CAM, object_id=0)
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = R_w_cv @ M_CV_TO_GL, pos
+    plane = Plane(cv_to_gl(R_w_cv.T @ (np.zeros(3) - pos)), cv_to_gl(R_w_cv.T @ np.array([0.0, 1.0, 0.0])))
+    return Sample(np.zeros((128, 160, 3), np.uint8), CAM, (cup,), frame_id=k), T, plane
+
+
+def test_world_smoothing_averages_a_static_object_seen_from_a_moving_camera():
+    """Noisy keypoints, an orbiting camera: the world-fused box is nearer the truth than the
+    single-frame and the Kalman poses; without camera poses it is the Kalman tracker."""
+    def run(smoothing, with_poses=True, frames=24):
+        backend = OracleBackend(noise=0.5, seed=1)
+        pred = Predictor(None, ModelInfo.from_config(backend.cfg), backend=backend)
+        tracker = Tracker(pred, TrackerConfig(smoothing=smoothing))
+        errors, outputs = [], []
+        for k in range(frames):
+            backend.sample, T, plane = _orbit_frame(k)
+            out = tracker.update(backend.sample.image, CAM, plane=plane, T_world_from_cam=T if with_poses else None)
+            assert [t.pose.category for t in out] == ["cup"] and out[0].track_id == 1
+            outputs.append(out[0].pose)
+            if k >= 4:
+                errors.append(np.linalg.norm(out[0].pose.translation_cv - backend.sample.objects[0].translation_cv))
+        return float(np.mean(errors)), outputs
+
+    e_world, world = run("world")
+    e_none, _ = run("none")
+    e_kalman, kalman = run("kalman")
+    assert e_world < 0.4 * e_none and e_world < 0.6 * e_kalman, (e_world, e_none, e_kalman)  # measured 0.006 / 0.025 / 0.016 m
+    assert all(p.scale_source == "ground_plane" for p in world)
+    np.testing.assert_allclose(world[-1].dims, world[-1].scale / world[-1].scale[1])
+    _, no_poses = run("world", with_poses=False, frames=6)
+    for a, b in zip(no_poses, kalman[:6]):
+        np.testing.assert_allclose(a.keypoints_3d_cv, b.keypoints_3d_cv)
+    with pytest.raises(ValueError, match="smoothing"):
+        TrackerConfig(smoothing="average")

@@ -23,6 +23,7 @@ import argparse
 import json
 import logging
 import os
+import sys
 import time
 from pathlib import Path
 
@@ -61,8 +62,10 @@ def register(subparsers) -> None:
     p.add_argument("--no-plane", action="store_true",
                    help="ignore the ground plane of Objectron input (used by default for metric scale and "
                         "decode.upright, as catpose val does)")
-    p.add_argument("--smoothing", choices=("kalman", "none"), default="kalman",
-                   help="kalman (default): filtered corners + fused scale; none: single-frame poses with ids")
+    p.add_argument("--smoothing", choices=("kalman", "none", "world"), default="kalman",
+                   help="kalman (default): filtered corners + fused scale; none: single-frame poses with ids; "
+                        "world: each track's metric poses averaged in the world frame with the input's camera "
+                        "poses (Objectron camera/extrinsics; static objects), kalman where a frame has none")
     p.add_argument("--upright-hold", type=int, default=None, metavar="N",
                    help="with decode.upright: frames a track's upright/free choice must be contradicted in a row "
                         "before it changes (default TrackerConfig's, 8; 1 = every frame decides)")
@@ -256,6 +259,7 @@ def run(args: argparse.Namespace) -> int:
     tracker = Tracker(predictor, cfg, cue_model=args.cue_weights, device=args.device)
     video = None if args.no_video else VideoWriter(out / "tracks.mp4", args.fps)
     preds, gts, seq, n_obj, ids = [], [], None, 0, set()
+    warned_world = False
     t0 = time.perf_counter()
     frames = iter_source(args.source, intr, image_topic=args.image_topic, info_topic=args.camera_info_topic,
                          max_frames=args.max_frames)
@@ -265,7 +269,13 @@ def run(args: argparse.Namespace) -> int:
                 tracker.reset()
                 seq = frame.sequence_id
             plane = None if frame.sample is None or args.no_plane else frame.sample.plane
-            tracked = tracker.update(frame.image, frame.camera, object_height=args.object_height, plane=plane)
+            T_wc = None if frame.sample is None else frame.sample.T_world_from_cam
+            if args.smoothing == "world" and T_wc is None and not warned_world:
+                print(f"warning: --smoothing world: {args.source} has no camera poses (Objectron "
+                      "camera/extrinsics); those frames get the Kalman output", file=sys.stderr)
+                warned_world = True
+            tracked = tracker.update(frame.image, frame.camera, object_height=args.object_height, plane=plane,
+                                     T_world_from_cam=T_wc)
             n_obj += len(tracked)
             ids.update((seq, t.track_id) for t in tracked)
             preds.append(prediction_line(frame, tracked))

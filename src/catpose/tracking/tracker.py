@@ -23,6 +23,11 @@ Per frame (:meth:`Tracker.update`):
    :class:`~catpose.tracking.kalman.ScaleFusion`; the pose is PnP on the filtered corners with the
    fused dims, then metric scale as the predictor does. ``smoothing="none"`` outputs the
    single-frame estimator's own poses with the same track ids (the comparison baseline).
+   ``smoothing="world"`` (with the camera's pose, ``update(..., T_world_from_cam=)``): each
+   frame's single-frame pose of a track is carried into the world frame and averaged there with
+   the track's earlier ones (:mod:`~catpose.tracking.world`: static objects, a moving camera);
+   the output is the averaged box seen from this frame's camera. The corner filter still runs,
+   for association, and gives the output of frames without a camera pose or a metric pose.
 
 Example:
     >>> tracker = Tracker("best.pt")                                  # doctest: +SKIP
@@ -53,7 +58,7 @@ from catpose.inference.keypoints import (
     select_keypoints,
     spread_points,
 )
-from catpose.inference.pose import metric_scale, solve_pnp
+from catpose.inference.pose import cuboid_keypoints, metric_scale, solve_pnp
 from catpose.inference.predictor import (
     Predictor,
     check_image,
@@ -72,10 +77,11 @@ from catpose.tracking.kalman import (
     fuse_inverse_variance,
 )
 from catpose.tracking.model import CueModel, check_cue_model
+from catpose.tracking.world import WorldBox, WorldFusionConfig, to_world, world_from_cv
 
 log = logging.getLogger(__name__)
 
-Smoothing = Literal["kalman", "none"]
+Smoothing = Literal["kalman", "none", "world"]
 TrackStatusName = Literal["born", "tracked", "redetected", "coasting"]
 
 
@@ -84,8 +90,11 @@ class TrackerConfig:
     """Options of the runtime (association and filter options in their own dataclasses).
 
     Attributes:
-        smoothing: ``"kalman"`` (filtered corners + fused scale → PnP) or ``"none"`` (the
-            single-frame poses, with track ids).
+        smoothing: ``"kalman"`` (filtered corners + fused scale → PnP), ``"none"`` (the
+            single-frame poses, with track ids) or ``"world"`` (the single-frame poses averaged
+            per track in the world frame, given each frame's camera pose; ``"kalman"``'s output
+            where a frame has no camera pose or a pose is not metric).
+        world: options of ``smoothing="world"``.
         association: matching and life cycle.
         kalman: filter noise model and scale fusion.
         disp_sigma_rel: σ of a displacement keypoint without an uncertainty head, as a fraction of
@@ -138,6 +147,7 @@ class TrackerConfig:
     smoothing: Smoothing = "kalman"
     association: AssociationConfig = field(default_factory=AssociationConfig)
     kalman: KalmanConfig = field(default_factory=KalmanConfig)
+    world: WorldFusionConfig = field(default_factory=WorldFusionConfig)
     disp_sigma_rel: float = 0.06
     heatmap_sigma_rel: float = 0.06
     sigma_min_px: float = 0.5
@@ -162,8 +172,10 @@ class TrackerConfig:
             raise ValueError(
                 f"TrackerConfig.measurement: expected 'reprojected' or 'fused', got {self.measurement!r}"
             )
-        if self.smoothing not in ("kalman", "none"):
-            raise ValueError(f"TrackerConfig.smoothing: expected 'kalman' or 'none', got {self.smoothing!r}")
+        if self.smoothing not in ("kalman", "none", "world"):
+            raise ValueError(
+                f"TrackerConfig.smoothing: expected 'kalman', 'none' or 'world', got {self.smoothing!r}"
+            )
         for name in ("disp_sigma_rel", "heatmap_sigma_rel", "sigma_min_px"):
             v = float(getattr(self, name))
             if not (math.isfinite(v) and v >= 0):
@@ -248,6 +260,8 @@ class _Track:
     pose: ObjectPose | None = None
     upright: bool | None = None  # the track's current choice (TrackerConfig.upright_hold)
     upright_streak: int = 0  # consecutive frames that decided otherwise
+    world: WorldBox | None = None  # smoothing="world": the box averaged in the world frame
+    world_source: str = "none"  # the scale cue of the poses fused into ``world``
 
 
 def _corner_permutations() -> list[tuple[np.ndarray, bool]]:
@@ -357,8 +371,10 @@ class Tracker:
             check_cue_model(cue_model, self.predictor.info)
         self.cue_model = cue_model
         self._estimator_net = _shared_backbone_estimator(self.predictor, cue_model) if self.config.share_backbone else None
-        if self.config.smoothing == "kalman" and self.predictor.decode_cfg.dims_mode != "predicted":
-            raise ValueError("Tracker: smoothing='kalman' needs a model with the 'scale' (relative dims) head")
+        if self.config.smoothing != "none" and self.predictor.decode_cfg.dims_mode != "predicted":
+            raise ValueError(
+                f"Tracker: smoothing={self.config.smoothing!r} needs a model with the 'scale' (relative dims) head"
+            )
         self._cue_device = torch.device(device)
         self.reset()
 
@@ -381,6 +397,7 @@ class Tracker:
         camera: Camera,
         object_height: float | None = None,
         plane: Plane | None = None,
+        T_world_from_cam: np.ndarray | None = None,
     ) -> list[TrackedPose]:
         """Process the next frame of the sequence.
 
@@ -388,6 +405,9 @@ class Tracker:
             image_rgb: (H, W, 3) uint8 RGB.
             camera: OpenCV intrinsics in pixels of ``image_rgb``.
             object_height / plane: metric-scale cues, as :meth:`Predictor.predict`.
+            T_world_from_cam: (4, 4) this frame's camera pose, camera frame = Objectron's
+                (:attr:`catpose.structures.Sample.T_world_from_cam`), metres;
+                used by ``smoothing="world"`` only (None: that frame's output is the Kalman one).
 
         Returns:
             The tracked objects of this frame (coasting tracks only with ``output_coasting``),
@@ -395,6 +415,9 @@ class Tracker:
         """
         self._check_input(image_rgb, camera)
         cfg = self.config
+        world = None
+        if cfg.smoothing == "world" and T_world_from_cam is not None:
+            world = world_from_cv(T_world_from_cam)
         prep = self.predictor.preprocess(image_rgb, camera)
         use_cue = self.cue_model is not None and bool(self._tracks) and self._prev_x is not None
         if use_cue:
@@ -434,7 +457,7 @@ class Tracker:
                 ScaleFusion(m.dims, m.dims_var, cfg.kalman),
                 m.category, m.subclass, m.score, m.center.copy(),
             )
-            self._emit(out, tid, m, "born", camera, object_height, plane)
+            self._emit(out, tid, m, "born", camera, object_height, plane, world)
         for di, tid in step.matched:
             m = meas[di]
             tr = self._tracks[tid]
@@ -443,10 +466,11 @@ class Tracker:
             tr.kalman.update(m.corners, m.corner_var)
             tr.scale.update(m.dims, m.dims_var)
             tr.score, tr.subclass, tr.center = m.score, m.subclass, m.center.copy()
-            self._emit(out, tid, m, "redetected" if tid in redetected else "tracked", camera, object_height, plane)
+            self._emit(out, tid, m, "redetected" if tid in redetected else "tracked", camera, object_height, plane,
+                       world)
         if cfg.output_coasting:
             for tid in step.missed:
-                self._emit_coasting(out, tid, camera, object_height, plane)
+                self._emit_coasting(out, tid, camera, object_height, plane, world)
         self._prev_x = prep.x
         self.frame_index += 1
         out.sort(key=lambda t: -t.pose.score)
@@ -590,7 +614,7 @@ class Tracker:
             channel = int(dets.categories[i])
             cls = pred.info.categories[channel]
             raw = None
-            if cfg.smoothing == "none" or cfg.measurement == "reprojected":
+            if cfg.smoothing != "kalman" or cfg.measurement == "reprojected":
                 corr = select_keypoints(dets, i, dcfg, spread).mapped(to_img)
                 poses = pred.poses_from_correspondences(_take(dets, i), [corr], camera, object_height, plane)
                 if not poses:
@@ -633,21 +657,52 @@ class Tracker:
                 tr.upright, tr.upright_streak = ok, 0
         return tr.upright
 
-    def _emit(self, out, tid, m: Measurement, status, camera, object_height, plane) -> None:
+    def _world_pose(self, tr: _Track, m: Measurement | None, score: float, camera: Camera,
+                    world: tuple[np.ndarray, np.ndarray]) -> ObjectPose | None:
+        """``smoothing="world"``: fuse the measurement's own metric pose (if any) into the track's
+        world box and return that box seen from this camera; None without a box."""
+        raw = None if m is None else m.raw_pose
+        if raw is not None and raw.scale_source != "none":
+            R_w, c_w = to_world(raw.rotation_cv, raw.translation_cv, *world)
+            if tr.world is None:
+                symmetric = tr.category in SYMMETRIC_CATEGORIES and tr.subclass is None
+                tr.world = WorldBox(R_w, c_w, raw.scale, score, symmetric, self.config.world)
+            else:
+                tr.world.update(R_w, c_w, raw.scale, score)
+            tr.world_source = raw.scale_source
+        if tr.world is None:
+            return None
+        R, t, scale = tr.world.in_camera(*world)
+        kp3 = cuboid_keypoints(scale) @ R.T + t
+        return ObjectPose(
+            category=tr.category, subclass=tr.subclass, score=float(score), rotation_cv=R, translation_cv=t,
+            dims=scale / scale[1], scale=scale, keypoints_2d=camera.project(kp3), keypoints_3d_cv=kp3,
+            scale_source=tr.world_source,
+        )
+
+    def _emit(self, out, tid, m: Measurement, status, camera, object_height, plane, world=None) -> None:
         tr = self._tracks[tid]
         st = self.book.tracks[tid]
-        pose = m.raw_pose if self.config.smoothing == "none" else self._pose(tr, m.score, camera, object_height, plane)
+        pose = None
+        if self.config.smoothing == "none":
+            pose = m.raw_pose
+        elif world is not None:
+            pose = self._world_pose(tr, m, m.score, camera, world)
+        if pose is None and self.config.smoothing != "none":
+            pose = self._pose(tr, m.score, camera, object_height, plane)
         if pose is None:
             log.debug("track %d: no valid pose this frame", tid)
             return
         tr.pose, tr.keypoints_2d = pose, pose.keypoints_2d
         out.append(TrackedPose(tid, pose, status, st.hits, st.missed, m.source))
 
-    def _emit_coasting(self, out, tid, camera, object_height, plane) -> None:
+    def _emit_coasting(self, out, tid, camera, object_height, plane, world=None) -> None:
         tr = self._tracks[tid]
         st = self.book.tracks[tid]
         score = tr.score * self.config.coast_score_decay ** st.missed
-        pose = self._pose(tr, score, camera, object_height, plane)
+        pose = self._world_pose(tr, None, score, camera, world) if world is not None else None
+        if pose is None:
+            pose = self._pose(tr, score, camera, object_height, plane)
         if pose is None:
             return
         tr.keypoints_2d = pose.keypoints_2d

@@ -1,0 +1,185 @@
+"""World-anchored fusion of a track's poses (``TrackerConfig.smoothing="world"``).
+
+Objectron's objects stand still while the phone moves, and the phone knows how it moved (the AR
+session's camera pose, Objectron ``camera/extrinsics``; a robot's odometry). Carried into the
+world frame, every frame's single-frame estimate of a static object is a measurement of the *same*
+box, so the track's box is their running (weighted) mean there, and each frame's output is that
+box seen from the frame's camera. The image-space Kalman filter of the other modes has to follow
+the box's image as the camera moves; this one has nothing to follow, so it neither lags nor drifts.
+
+Pure numpy. Frames:
+- poses come in and go out in the **OpenCV camera frame** (``ObjectPose`` convention);
+- the camera pose is ``T_world_from_cam`` with the **Objectron camera frame** (looking down −z;
+  for portrait frames +x down the image rows, +y right; what :class:`catpose.structures.Sample`
+  carries), so ``R_world_from_cv = R_world_from_cam · M_CV_TO_GL``
+  (:data:`catpose.geometry.camera.M_CV_TO_GL`);
+- the object frame is the box's (its y axis is the height), translation = box centre, metres.
+
+A box is its own image under a half turn about its height axis (dims unchanged), and a box of a
+category symmetric about that axis (bottle, cup) under a quarter turn too (dims x and z swapped):
+each measurement is relabelled by the turn that brings it closest to the fused rotation before it
+is averaged, so that two descriptions of one box are never averaged into a third.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from catpose.geometry.camera import M_CV_TO_GL
+from catpose.geometry.se3 import rotation_y
+
+
+@dataclass(frozen=True)
+class WorldFusionConfig:
+    """Options of the world-frame fusion.
+
+    Attributes:
+        window: 0 = every matched frame of the track counts alike (a static object: the running
+            mean of all its estimates); N > 0 = earlier estimates fade with weight (1 − 1/N) per
+            frame (an effective memory of about N frames, for objects that may be moved).
+        gate: a measurement whose world centre lies farther from the fused centre than ``gate`` ×
+            the fused box's diagonal is an outlier: not fused (the fused box is output).
+        reset_after: this many consecutive outliers restart the track's box from the latest one
+            (the object was moved, or the first estimates were wrong).
+    """
+
+    window: int = 0
+    gate: float = 0.5
+    reset_after: int = 3
+
+    def __post_init__(self) -> None:
+        if int(self.window) != self.window or self.window < 0:
+            raise ValueError(f"WorldFusionConfig.window: expected an integer >= 0, got {self.window}")
+        if not (math.isfinite(float(self.gate)) and self.gate > 0):
+            raise ValueError(f"WorldFusionConfig.gate: expected a number > 0, got {self.gate}")
+        if int(self.reset_after) != self.reset_after or self.reset_after < 1:
+            raise ValueError(f"WorldFusionConfig.reset_after: expected an integer >= 1, got {self.reset_after}")
+
+
+def world_from_cv(T_world_from_cam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(R, t) of the OpenCV camera frame in the world, from the (4, 4) ``T_world_from_cam`` of the
+    Objectron camera frame; ValueError for a matrix that is not a finite rigid transform."""
+    T = np.asarray(T_world_from_cam, dtype=np.float64)
+    if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+        raise ValueError(f"T_world_from_cam: expected a finite (4, 4) matrix, got shape {T.shape}")
+    R = T[:3, :3]
+    if not np.allclose(R @ R.T, np.eye(3), atol=1e-3) or np.linalg.det(R) < 0.99:
+        raise ValueError("T_world_from_cam: its (3, 3) block is not a rotation (orthonormal, det +1)")
+    return R @ M_CV_TO_GL, T[:3, 3].copy()
+
+
+def project_to_rotation(M: np.ndarray) -> np.ndarray:
+    """The rotation nearest to a (3, 3) matrix in the Frobenius norm (the chordal mean of the
+    rotations summed into ``M``).
+
+    >>> np.allclose(project_to_rotation(2.0 * rotation_y(0.3)), rotation_y(0.3))
+    True
+    """
+    U, _, Vt = np.linalg.svd(M)
+    D = np.diag([1.0, 1.0, np.sign(np.linalg.det(U @ Vt)) or 1.0])
+    return U @ D @ Vt
+
+
+def relabelings(symmetric: bool) -> list[tuple[np.ndarray, bool]]:
+    """The turns about the box's height axis that map it onto itself: (R_y, dims x/z swapped) —
+    0° and 180°, and for an object symmetric about its height also 90° and 270°."""
+    steps = (0, 1, 2, 3) if symmetric else (0, 2)
+    return [(rotation_y(k * math.pi / 2), k % 2 == 1) for k in steps]
+
+
+class WorldBox:
+    """One track's box in the world frame: the weighted running mean of its measurements.
+
+    Args:
+        rotation_w: (3, 3) R_world_from_obj of the first measurement.
+        center_w: (3,) its box centre in the world, metres.
+        scale: (3,) its side lengths [x, y (height), z], metres.
+        weight: its weight (the detection's score).
+        symmetric: the object is symmetric about its height axis (quarter turns relabel it).
+        config: :class:`WorldFusionConfig`.
+    """
+
+    def __init__(self, rotation_w, center_w, scale, weight: float, symmetric: bool,
+                 config: WorldFusionConfig | None = None) -> None:
+        self.config = config or WorldFusionConfig()
+        self.symmetric = bool(symmetric)
+        self._turns = relabelings(self.symmetric)
+        self._restart(rotation_w, center_w, scale, weight)
+
+    def _restart(self, rotation_w, center_w, scale, weight: float) -> None:
+        w = max(float(weight), 1e-6)
+        self._w = w
+        self._R_sum = w * np.asarray(rotation_w, dtype=np.float64)
+        self._c_sum = w * np.asarray(center_w, dtype=np.float64)
+        self._s_sum = w * np.asarray(scale, dtype=np.float64)
+        self.outliers = 0  # consecutive measurements rejected by the gate
+        self.count = 1  # measurements fused since the last (re)start
+
+    @property
+    def rotation(self) -> np.ndarray:
+        """(3, 3) the fused R_world_from_obj."""
+        return project_to_rotation(self._R_sum / self._w)
+
+    @property
+    def center(self) -> np.ndarray:
+        """(3,) the fused box centre, world frame, metres."""
+        return self._c_sum / self._w
+
+    @property
+    def scale(self) -> np.ndarray:
+        """(3,) the fused side lengths, metres."""
+        return self._s_sum / self._w
+
+    def aligned(self, rotation_w: np.ndarray, scale: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """A measurement relabelled by the box's own turn that brings its rotation closest to the
+        fused one: (rotation, scale)."""
+        R_ref = self.rotation
+        best = None
+        for Ry, swap in self._turns:
+            R = rotation_w @ Ry
+            d = float(np.sum((R - R_ref) ** 2))
+            if best is None or d < best[0]:
+                best = (d, R, scale[[2, 1, 0]] if swap else scale)
+        return best[1], best[2]
+
+    def update(self, rotation_w, center_w, scale, weight: float) -> bool:
+        """Fuse one measurement (world frame, metres); False if the gate rejected it (after
+        ``reset_after`` rejections in a row the box restarts from it, and True is returned)."""
+        rotation_w = np.asarray(rotation_w, dtype=np.float64)
+        center_w = np.asarray(center_w, dtype=np.float64)
+        scale = np.asarray(scale, dtype=np.float64)
+        cfg = self.config
+        if np.linalg.norm(center_w - self.center) > cfg.gate * float(np.linalg.norm(self.scale)):
+            self.outliers += 1
+            if self.outliers >= cfg.reset_after:
+                self._restart(rotation_w, center_w, scale, weight)
+                return True
+            return False
+        self.outliers = 0
+        R, s = self.aligned(rotation_w, scale)
+        if cfg.window:
+            keep = 1.0 - 1.0 / cfg.window
+            self._w, self._R_sum, self._c_sum, self._s_sum = (
+                keep * self._w, keep * self._R_sum, keep * self._c_sum, keep * self._s_sum)
+        w = max(float(weight), 1e-6)
+        self._w += w
+        self._R_sum = self._R_sum + w * R
+        self._c_sum = self._c_sum + w * center_w
+        self._s_sum = self._s_sum + w * s
+        self.count += 1
+        return True
+
+    def in_camera(self, R_world_from_cv: np.ndarray, t_world_from_cv: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The fused box seen from a camera: (R_cam_from_obj (3, 3), centre (3,), scale (3,)),
+        OpenCV camera frame, metres."""
+        R_cw = R_world_from_cv.T
+        return R_cw @ self.rotation, R_cw @ (self.center - t_world_from_cv), self.scale.copy()
+
+
+def to_world(rotation_cv: np.ndarray, translation_cv: np.ndarray, R_world_from_cv: np.ndarray,
+             t_world_from_cv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A pose in the OpenCV camera frame → (R_world_from_obj, centre in the world)."""
+    return R_world_from_cv @ rotation_cv, R_world_from_cv @ translation_cv + t_world_from_cv
