@@ -178,5 +178,14 @@ def test_average_checkpoints_is_the_mean_of_the_weights(tmp_path):
         average_checkpoints([pa, pc], tmp_path / "x.pt")
     with pytest.raises(CheckpointError, match="at least two"):
         average_checkpoints([pa], tmp_path / "x.pt")
+    # a checkpoint written before a decode option existed decodes as its default: still one layout
+    old = torch.load(pb, weights_only=False)
+    del old["config"]["decode"]["upright_robust"]
+    torch.save(old, tmp_path / "old.pt")
+    average_checkpoints([pa, tmp_path / "old.pt"], tmp_path / "y.pt")
+    robust = dataclasses.replace(cfg, decode=dataclasses.replace(cfg.decode, upright_robust=0.05))
+    pr = save_checkpoint(tmp_path / "r.pt", b, robust)
+    with pytest.raises(CheckpointError, match="section 'decode' differs .*field 'upright_robust': 0.05 vs 0.0"):
+        average_checkpoints([pa, pr], tmp_path / "x.pt")
     assert main(["average", str(pa), str(tmp_path / "nope.pt"), "--out", str(tmp_path / "x.pt")]) == 2
     assert not (tmp_path / "x.pt").exists()

@@ -80,6 +80,17 @@ def _atomic_save(payload: dict, path: Path) -> None:
 LAYOUT_SECTIONS = ("model", "tracknet", "decode")
 
 
+def _layout_section(config: dict, key: str):
+    """A checkpoint config's section ``key``; the ``decode`` section with the fields it lacks at
+    their defaults (a checkpoint written before a decode option existed decodes as its default)."""
+    section = config.get(key)
+    if key == "decode" and isinstance(section, dict):
+        from catpose.config import DecodeConfig
+
+        return {**config_to_dict(DecodeConfig()), **section}
+    return section
+
+
 def average_checkpoints(paths: list[str | Path], out: str | Path) -> Path:
     """Write the uniform average of the weights of several checkpoints of one network layout
     (a "model soup": e.g. fine-tunes of one warm start with different seeds or augmentations).
@@ -99,8 +110,13 @@ def average_checkpoints(paths: list[str | Path], out: str | Path) -> Path:
     first, p0 = datas[0], Path(paths[0])
     for p, d in zip(paths[1:], datas[1:], strict=True):
         for key in LAYOUT_SECTIONS:
-            if first["config"].get(key) != d["config"].get(key):
-                raise CheckpointError(f"{p}: config section {key!r} differs from {p0}'s (another network layout)")
+            a, b = _layout_section(first["config"], key), _layout_section(d["config"], key)
+            if a != b:
+                fields = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k)) if isinstance(a, dict) and isinstance(b, dict) else []
+                which = f" (field {fields[0]!r}: {b.get(fields[0])!r} vs {a.get(fields[0])!r})" if fields else ""
+                raise CheckpointError(
+                    f"{p}: config section {key!r} differs from {p0}'s{which} (another network layout)"
+                )
         if first.get("kind") != d.get("kind"):
             raise CheckpointError(f"{p}: kind {d.get('kind')!r} differs from {p0}'s {first.get('kind')!r}")
         a, b = first["model"], d["model"]
