@@ -62,10 +62,11 @@ def register(subparsers) -> None:
     p.add_argument("--no-plane", action="store_true",
                    help="ignore the ground plane of Objectron input (used by default for metric scale and "
                         "decode.upright, as catpose val does)")
-    p.add_argument("--smoothing", choices=("kalman", "none", "world"), default="kalman",
-                   help="kalman (default): filtered corners + fused scale; none: single-frame poses with ids; "
-                        "world: each track's metric poses averaged in the world frame with the input's camera "
-                        "poses (Objectron camera/extrinsics; static objects), kalman where a frame has none")
+    p.add_argument("--smoothing", choices=("world", "kalman", "none"), default=None,
+                   help="world (default): each track's metric poses averaged in the world frame with the input's "
+                        "camera poses (Objectron camera/extrinsics; static objects), kalman where a frame has none "
+                        "(videos, frame folders, bags); kalman: filtered corners + fused scale; none: single-frame "
+                        "poses with ids")
     p.add_argument("--upright-hold", type=int, default=None, metavar="N",
                    help="with decode.upright: frames a track's upright/free choice must be contradicted in a row "
                         "before it changes (default TrackerConfig's, 8; 1 = every frame decides)")
@@ -252,8 +253,9 @@ def run(args: argparse.Namespace) -> int:
     predictor = Predictor.from_checkpoint(args.weights, backend=args.backend, device=args.device,
                                           decode_cfg=changes)
     hold = {} if args.upright_hold is None else {"upright_hold": args.upright_hold}
+    smoothing = {} if args.smoothing is None else {"smoothing": args.smoothing}
     cfg = TrackerConfig(
-        smoothing=args.smoothing, output_coasting=args.coasting,
+        **smoothing, output_coasting=args.coasting,
         association=AssociationConfig(method=args.association, max_missed=args.max_missed), **hold,
     )
     tracker = Tracker(predictor, cfg, cue_model=args.cue_weights, device=args.device)

@@ -23,7 +23,7 @@ Per frame (:meth:`Tracker.update`):
    :class:`~catpose.tracking.kalman.ScaleFusion`; the pose is PnP on the filtered corners with the
    fused dims, then metric scale as the predictor does. ``smoothing="none"`` outputs the
    single-frame estimator's own poses with the same track ids (the comparison baseline).
-   ``smoothing="world"`` (with the camera's pose, ``update(..., T_world_from_cam=)``): each
+   ``smoothing="world"`` (the default; with the camera's pose, ``update(..., T_world_from_cam=)``): each
    frame's single-frame pose of a track is carried into the world frame and averaged there with
    the track's earlier ones (:mod:`~catpose.tracking.world`: static objects, a moving camera);
    the output is the averaged box seen from this frame's camera. The corner filter still runs,
@@ -90,10 +90,12 @@ class TrackerConfig:
     """Options of the runtime (association and filter options in their own dataclasses).
 
     Attributes:
-        smoothing: ``"kalman"`` (filtered corners + fused scale → PnP), ``"none"`` (the
-            single-frame poses, with track ids) or ``"world"`` (the single-frame poses averaged
-            per track in the world frame, given each frame's camera pose; ``"kalman"``'s output
-            where a frame has no camera pose or a pose is not metric).
+        smoothing: ``"world"`` (default since session 23; the single-frame poses averaged per
+            track in the world frame, given each frame's camera pose; ``"kalman"``'s output where
+            a frame has no camera pose or a pose is not metric — on the tracking val pools AP
+            0.445 → 0.515 and rotation jitter 5.29° → 0.74° over ``"kalman"``, docs/results.md),
+            ``"kalman"`` (filtered corners + fused scale → PnP) or ``"none"`` (the single-frame
+            poses, with track ids).
         world: options of ``smoothing="world"``.
         association: matching and life cycle.
         kalman: filter noise model and scale fusion.
@@ -144,7 +146,7 @@ class TrackerConfig:
             0.392 over hold 1).
     """
 
-    smoothing: Smoothing = "kalman"
+    smoothing: Smoothing = "world"
     association: AssociationConfig = field(default_factory=AssociationConfig)
     kalman: KalmanConfig = field(default_factory=KalmanConfig)
     world: WorldFusionConfig = field(default_factory=WorldFusionConfig)
