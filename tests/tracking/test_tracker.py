@@ -436,3 +436,8 @@ def test_world_smoothing_averages_a_static_object_seen_from_a_moving_camera():
         np.testing.assert_allclose(a.keypoints_3d_cv, b.keypoints_3d_cv)
     with pytest.raises(ValueError, match="smoothing"):
         TrackerConfig(smoothing="average")
+    backend = OracleBackend()
+    backend.sample, T, plane = _orbit_frame(0)
+    tracker = Tracker(Predictor(None, ModelInfo.from_config(backend.cfg), backend=backend), TrackerConfig())
+    with pytest.raises(ValueError, match=r"T_world_from_cam: its \(3, 3\) block is not a rotation"):
+        tracker.update(backend.sample.image, CAM, plane=plane, T_world_from_cam=np.diag([2.0, 2.0, 2.0, 1.0]))

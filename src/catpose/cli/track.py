@@ -276,8 +276,11 @@ def run(args: argparse.Namespace) -> int:
                 print(f"warning: --smoothing world: {args.source} has no camera poses (Objectron "
                       "camera/extrinsics); those frames get the Kalman output", file=sys.stderr)
                 warned_world = True
-            tracked = tracker.update(frame.image, frame.camera, object_height=args.object_height, plane=plane,
-                                     T_world_from_cam=T_wc)
+            try:
+                tracked = tracker.update(frame.image, frame.camera, object_height=args.object_height, plane=plane,
+                                         T_world_from_cam=T_wc)
+            except ValueError as exc:  # e.g. a camera pose that is not a rigid transform
+                raise CatposeError(f"{args.source}: sequence {seq!r}, frame {frame.frame_id}: {exc}") from None
             n_obj += len(tracked)
             ids.update((seq, t.track_id) for t in tracked)
             preds.append(prediction_line(frame, tracked))
