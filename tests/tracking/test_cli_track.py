@@ -265,7 +265,8 @@ def test_track_world_smoothing(video, tmp_path, capsys):
     assert "no camera poses" not in capsys.readouterr().err
     world = [o for p in runs["world"] for o in p["objects"]]
     assert len({o["track_id"] for o in world}) == 1 and len(world) >= FRAMES - 1
-    later = [(a, b) for pa, pb in zip(runs["kalman"][1:], runs["world"][1:]) for a, b in zip(pa["objects"], pb["objects"])]
+    later = [(a, b) for pa, pb in zip(runs["kalman"][1:], runs["world"][1:], strict=True)
+             for a, b in zip(pa["objects"], pb["objects"], strict=False)]
     assert later and any(not np.allclose(a["keypoints_2d"], b["keypoints_2d"], atol=1e-3) for a, b in later)
     folder = tmp_path / "frames"
     folder.mkdir()

@@ -432,7 +432,7 @@ def test_world_smoothing_averages_a_static_object_seen_from_a_moving_camera():
     assert all(p.scale_source == "ground_plane" for p in world)
     np.testing.assert_allclose(world[-1].dims, world[-1].scale / world[-1].scale[1])
     _, no_poses = run("world", with_poses=False, frames=6)
-    for a, b in zip(no_poses, kalman[:6]):
+    for a, b in zip(no_poses, kalman[:6], strict=True):
         np.testing.assert_allclose(a.keypoints_3d_cv, b.keypoints_3d_cv)
     with pytest.raises(ValueError, match="smoothing"):
         TrackerConfig(smoothing="average")

@@ -8,7 +8,13 @@ from scipy.spatial.transform import Rotation
 
 from catpose.geometry.camera import cv_to_gl
 from catpose.geometry.se3 import rotation_y
-from catpose.tracking.world import WorldBox, WorldFusionConfig, project_to_rotation, to_world, world_from_cv
+from catpose.tracking.world import (
+    WorldBox,
+    WorldFusionConfig,
+    project_to_rotation,
+    to_world,
+    world_from_cv,
+)
 
 
 def _T(rot, t):
