@@ -79,6 +79,8 @@ def main(argv=None) -> int:
     ap.add_argument("--raw", action="store_true", help="also each cue model without the Kalman filter")
     ap.add_argument("--no-single-frame", action="store_true",
                     help="skip the single_frame, sf_ids (its poses with track ids) and sf_kalman modes")
+    ap.add_argument("--only", default=None, metavar="MODE[,MODE...]",
+                    help="run only these modes (e.g. sf_world; the untracked single_frame needs no tracker)")
     ap.add_argument("--world", action="store_true",
                     help="also sf_world and cue_world:NAME (smoothing=world: the camera poses of the data)")
     ap.add_argument("--set", action="append", default=[], help="TrackerConfig override a.b=value")
@@ -124,6 +126,13 @@ def main(argv=None) -> int:
         except (FileNotFoundError, ValueError) as exc:
             print(f"--cue {item}: {exc}", file=sys.stderr)
             return 2
+    if args.only:
+        keep = [m for m in args.only.split(",") if m]
+        bad = [m for m in keep if m not in trackers]
+        if bad:
+            print(f"--only: unknown modes {bad}; this run has {list(trackers)}", file=sys.stderr)
+            return 2
+        trackers = {m: trackers[m] for m in keep}
     results = run_modes(predictor, trackers, args.data, args.out, args.max_sequences,
                         {"config": dataclasses.asdict(base), "cue_models": args.cue,
                          "sweep": args.sweep})
