@@ -1,9 +1,12 @@
-"""Tracking from an RGB sequence: prior-frame cues, Kalman filtering, association, the runtime.
+"""Tracking from an RGB sequence: prior-frame cues, Kalman filtering, world-frame averaging,
+association, the runtime.
 
 - :mod:`~catpose.tracking.cues`: a previous estimate rendered as frame-aligned cue images (the
   seed's 9 keypoint heatmaps + 16 affinity fields; CenterPoseTrack's cue set).
 - :mod:`~catpose.tracking.kalman`: constant-velocity Kalman filter over the 8 projected corners,
   inverse-variance fusion (keypoints, relative scale over time).
+- :mod:`~catpose.tracking.world`: a track's poses averaged in the world frame with the camera's
+  pose (static objects; the default smoothing).
 - :mod:`~catpose.tracking.associate`: greedy / Hungarian association, track life cycle.
 - :mod:`~catpose.tracking.model`: the :class:`CueModel` interface of a cue-conditioned network.
 - :mod:`~catpose.tracking.tracker`: :class:`Tracker` (frames in, tracked poses out).
@@ -15,6 +18,7 @@ from catpose.tracking.associate import AssociationConfig, TrackBook, associate
 from catpose.tracking.cues import CueConfig, affinity_fields, keypoint_heatmaps, render_cues
 from catpose.tracking.kalman import CornerKalman, KalmanConfig, ScaleFusion, fuse_inverse_variance
 from catpose.tracking.model import CueModel
+from catpose.tracking.world import WorldBox, WorldFusionConfig
 
 __all__ = [
     "AssociationConfig",
@@ -27,6 +31,8 @@ __all__ = [
     "Tracker",
     "TrackerConfig",
     "TrackedPose",
+    "WorldBox",
+    "WorldFusionConfig",
     "affinity_fields",
     "associate",
     "fuse_inverse_variance",
