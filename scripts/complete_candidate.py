@@ -37,6 +37,8 @@ CLASS_THRESHOLDS = (0.35, 0.38, 0.40, 0.45, 0.50)
 FP_LIMIT = 0.05
 MIN_GAIN = 0.005
 SETS = ("syn", "photo")
+#: The decode options this script chooses (the others can be held fixed with --decode).
+CHOSEN = ("hm_threshold", "cross_category_nms", "flip_test", "class_threshold", "corner_spread")
 
 
 def lowest_within(thresholds, fp_by_set: dict[str, dict[float, float]], limit: float = FP_LIMIT) -> float:
@@ -136,7 +138,7 @@ def _decode_args(opts: dict) -> list[str]:
     for key in ("class_threshold", "corner_spread"):
         args += ["--decode", f"{key}={json.dumps(opts.get(key, {}))}"]
     for key, value in opts.items():
-        if key not in ("hm_threshold", "cross_category_nms", "flip_test", "class_threshold", "corner_spread"):
+        if key not in CHOSEN:
             args += ["--decode", f"{key}={json.dumps(value)}"]
     return args
 
@@ -187,7 +189,7 @@ def _base_options(items: list[str]) -> dict:
         key, sep, value = item.partition("=")
         if not sep or not key:
             raise SystemExit(f"--decode: expected KEY=VALUE, got {item!r}")
-        if key in ("hm_threshold", "cross_category_nms", "flip_test", "class_threshold", "corner_spread"):
+        if key in CHOSEN:
             raise SystemExit(f"--decode {key}: this script chooses {key}; it cannot be fixed")
         out[key] = yaml.safe_load(value)
     return out

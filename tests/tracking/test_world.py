@@ -56,7 +56,7 @@ def test_camera_round_trip_and_noise_averages_out():
         R_back, t_back, s_back = box.in_camera(R_wc, t_wc)
     assert box.count == 40
     assert np.linalg.norm(box.center - c_obj) < 0.25 * np.mean(errors)
-    np.testing.assert_allclose(R_back @ np.eye(3), R_wc.T @ box.rotation)
+    np.testing.assert_allclose(R_back, R_wc.T @ box.rotation)
     np.testing.assert_allclose(t_back, R_wc.T @ (box.center - t_wc))
     assert np.degrees(np.arccos(np.clip((np.trace(box.rotation.T @ R_obj) - 1) / 2, -1, 1))) < 2.0
 

@@ -110,10 +110,12 @@ def average_checkpoints(paths: list[str | Path], out: str | Path) -> Path:
     first, p0 = datas[0], Path(paths[0])
     for p, d in zip(paths[1:], datas[1:], strict=True):
         for key in LAYOUT_SECTIONS:
-            a, b = _layout_section(first["config"], key), _layout_section(d["config"], key)
-            if a != b:
-                fields = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k)) if isinstance(a, dict) and isinstance(b, dict) else []
-                which = f" (field {fields[0]!r}: {b.get(fields[0])!r} vs {a.get(fields[0])!r})" if fields else ""
+            mine, theirs = _layout_section(first["config"], key), _layout_section(d["config"], key)
+            if mine != theirs:
+                which = ""
+                if isinstance(mine, dict) and isinstance(theirs, dict):
+                    field = min(k for k in mine.keys() | theirs.keys() if mine.get(k) != theirs.get(k))
+                    which = f" (field {field!r}: {theirs.get(field)!r} vs {mine.get(field)!r})"
                 raise CheckpointError(
                     f"{p}: config section {key!r} differs from {p0}'s{which} (another network layout)"
                 )
