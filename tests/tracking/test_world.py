@@ -1,9 +1,12 @@
-"""World-anchored fusion (catpose.tracking.world): frames, relabelling, gate, reset, forgetting."""
+"""World-anchored fusion (catpose.tracking.world): frames, relabelling, gate, reset, forgetting,
+the robust (median) estimator."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 from catpose.geometry.camera import cv_to_gl
@@ -11,6 +14,7 @@ from catpose.geometry.se3 import rotation_y
 from catpose.tracking.world import (
     WorldBox,
     WorldFusionConfig,
+    geometric_median,
     project_to_rotation,
     to_world,
     world_from_cv,
@@ -109,6 +113,53 @@ def test_project_to_rotation_and_config_errors():
     np.testing.assert_allclose(project_to_rotation(R + 1e-3 * np.ones((3, 3))), R, atol=2e-3)
     assert np.linalg.det(project_to_rotation(-np.eye(3))) == pytest.approx(1.0)
     for kw, name in (({"window": -1}, "window"), ({"window": 1.5}, "window"), ({"gate": 0}, "gate"),
-                     ({"reset_after": 0}, "reset_after")):
+                     ({"reset_after": 0}, "reset_after"), ({"estimator": "mode"}, "estimator")):
         with pytest.raises(ValueError, match=f"WorldFusionConfig.{name}"):
             WorldFusionConfig(**kw)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 10_000), st.integers(3, 12))
+def test_geometric_median_minimises_the_sum_of_distances(seed, n):
+    rng = np.random.default_rng(seed)
+    X, w = rng.normal(size=(n, 3)), rng.uniform(0.1, 1.0, size=n)
+    y = geometric_median(X, w, iters=200, tol=1e-10)
+    cost = lambda p: float(w @ np.linalg.norm(X - p, axis=1))  # noqa: E731
+    for d in rng.normal(size=(8, 3)) * 1e-3:
+        assert cost(y) <= cost(y + d) + 1e-9
+    shift = rng.normal(size=3)  # equivariant under translation
+    np.testing.assert_allclose(geometric_median(X + shift, w, iters=200, tol=1e-10), y + shift, atol=1e-5)
+
+
+def test_the_median_ignores_a_minority_of_bad_estimates_the_mean_does_not():
+    s_true, s_bad = np.array([0.5, 0.8, 0.5]), np.array([0.9, 1.4, 0.9])
+    R_bad = Rotation.from_euler("y", 40, degrees=True).as_matrix()
+    boxes = {est: WorldBox(R_bad, np.array([0.2, 0, 0]), s_bad, 1.0, symmetric=False,
+                           config=WorldFusionConfig(estimator=est, gate=100)) for est in ("mean", "median")}
+    rng = np.random.default_rng(0)
+    for k in range(12):
+        bad = k < 2  # the first three estimates (the box's first one too) are off
+        R = R_bad if bad else Rotation.from_rotvec(rng.normal(size=3) * 0.01).as_matrix()
+        c = np.array([0.2, 0, 0]) if bad else rng.normal(size=3) * 0.005
+        for box in boxes.values():
+            box.update(R, c, s_bad if bad else s_true, 1.0)
+    med, mean = boxes["median"], boxes["mean"]
+    assert np.linalg.norm(med.center) < 0.01 < np.linalg.norm(mean.center)
+    np.testing.assert_allclose(med.scale, s_true, atol=0.01)
+    assert np.abs(mean.scale - s_true).max() > 0.05
+    angle = lambda R: np.degrees(Rotation.from_matrix(R).magnitude())  # noqa: E731
+    assert angle(med.rotation) < 1.5 < angle(mean.rotation)
+    assert med.count == mean.count == 13
+
+
+def test_median_and_mean_agree_on_consistent_estimates_and_the_window_applies_to_both():
+    s = np.ones(3)
+    for window in (0, 3):
+        boxes = [WorldBox(np.eye(3), np.zeros(3), s, 1.0, symmetric=False,
+                          config=WorldFusionConfig(estimator=e, window=window, gate=100)) for e in ("mean", "median")]
+        for _ in range(6):
+            for box in boxes:
+                box.update(np.eye(3), np.zeros(3), 2 * s, 1.0)
+        np.testing.assert_allclose(boxes[1].scale, 2 * s, atol=1e-6)  # 6 of 7 agree: the median is theirs
+        assert boxes[0].scale[0] == pytest.approx(2.0 - (1.0 if window == 0 else (2 / 3) ** 6) / (
+            7 if window == 0 else sum((2 / 3) ** k for k in range(7))))

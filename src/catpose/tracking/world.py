@@ -3,8 +3,9 @@
 Objectron's objects stand still while the phone moves, and the phone knows how it moved (the AR
 session's camera pose, Objectron ``camera/extrinsics``; a robot's odometry). Carried into the
 world frame, every frame's single-frame estimate of a static object is a measurement of the *same*
-box, so the track's box is their running (weighted) mean there, and each frame's output is that
-box seen from the frame's camera. The image-space Kalman filter of the other modes has to follow
+box, so the track's box is their running (weighted) mean there — or their geometric median, which
+a minority of bad estimates does not move — and each frame's output is that box seen from the
+frame's camera. The image-space Kalman filter of the other modes has to follow
 the box's image as the camera moves; this one has nothing to follow, so it neither lags nor drifts.
 
 Pure numpy. Frames:
@@ -44,13 +45,20 @@ class WorldFusionConfig:
             the fused box's diagonal is an outlier: not fused (the fused box is output).
         reset_after: this many consecutive outliers restart the track's box from the latest one
             (the object was moved, or the first estimates were wrong).
+        estimator: ``"mean"`` = the weighted mean of the measurements (chordal mean of the
+            rotations); ``"median"`` = their weighted geometric median (:func:`geometric_median`:
+            of the centres, of the side lengths, and of the rotations as 9-vectors, projected onto
+            SO(3)), which a minority of bad estimates does not move.
     """
 
     window: int = 0
     gate: float = 0.5
     reset_after: int = 3
+    estimator: str = "mean"
 
     def __post_init__(self) -> None:
+        if self.estimator not in ("mean", "median"):
+            raise ValueError(f"WorldFusionConfig.estimator: expected 'mean' or 'median', got {self.estimator!r}")
         if int(self.window) != self.window or self.window < 0:
             raise ValueError(f"WorldFusionConfig.window: expected an integer >= 0, got {self.window}")
         if not (math.isfinite(float(self.gate)) and self.gate > 0):
@@ -83,6 +91,38 @@ def project_to_rotation(M: np.ndarray) -> np.ndarray:
     return U @ D @ Vt
 
 
+def geometric_median(X: np.ndarray, w: np.ndarray, iters: int = 30, tol: float = 1e-7) -> np.ndarray:
+    """The weighted geometric median of points (Weiszfeld's iteration from the weighted mean).
+
+    Args:
+        X: (N, D) points.
+        w: (N,) weights > 0.
+    Returns:
+        (D,) the point minimising sum_i w_i ||x − X_i||.
+
+    >>> geometric_median(np.array([[0.0], [1.0], [10.0]]), np.ones(3)).round(3).tolist()
+    [1.0]
+    """
+    X = np.asarray(X, dtype=np.float64)
+    w = np.asarray(w, dtype=np.float64)
+    y = (w @ X) / w.sum()
+    if len(X) < 3:
+        return y
+    for _ in range(iters):
+        d = np.linalg.norm(X - y, axis=1)
+        at = d < 1e-12
+        if np.any(at):  # on a sample point: Weiszfeld's step is undefined there; stop on it
+            y = X[np.argmax(at)].copy()
+            break
+        a = w / d
+        y_next = (a @ X) / a.sum()
+        if np.linalg.norm(y_next - y) <= tol * (1.0 + np.linalg.norm(y)):
+            y = y_next
+            break
+        y = y_next
+    return y
+
+
 def relabelings(symmetric: bool) -> list[tuple[np.ndarray, bool]]:
     """The turns about the box's height axis that map it onto itself: (R_y, dims x/z swapped) —
     0° and 180°, and for an object symmetric about its height also 90° and 270°."""
@@ -91,7 +131,8 @@ def relabelings(symmetric: bool) -> list[tuple[np.ndarray, bool]]:
 
 
 class WorldBox:
-    """One track's box in the world frame: the weighted running mean of its measurements.
+    """One track's box in the world frame: the weighted mean (or, with ``estimator="median"``,
+    the weighted geometric median) of its measurements.
 
     Args:
         rotation_w: (3, 3) R_world_from_obj of the first measurement.
@@ -111,27 +152,43 @@ class WorldBox:
 
     def _restart(self, rotation_w, center_w, scale, weight: float) -> None:
         w = max(float(weight), 1e-6)
-        self._w = w
-        self._R_sum = w * np.asarray(rotation_w, dtype=np.float64)
-        self._c_sum = w * np.asarray(center_w, dtype=np.float64)
-        self._s_sum = w * np.asarray(scale, dtype=np.float64)
+        R = np.asarray(rotation_w, dtype=np.float64).reshape(9)
+        c = np.asarray(center_w, dtype=np.float64).reshape(3)
+        s = np.asarray(scale, dtype=np.float64).reshape(3)
+        # estimator "mean": running weighted sums (constant cost per frame); "median": every
+        # measurement fused since the last (re)start (weights, rotations as row-major 9-vectors,
+        # centres, side lengths), in order
+        self._sums = [w, w * R, w * c, w * s]
+        self._rows: list[list] = [[w], [R], [c], [s]] if self.config.estimator == "median" else []
+        self._fused: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self.outliers = 0  # consecutive measurements rejected by the gate
         self.count = 1  # measurements fused since the last (re)start
+
+    def _fuse(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        if self._fused is None:
+            if self.config.estimator == "median":
+                w = np.asarray(self._rows[0])
+                R, c, s = (geometric_median(np.asarray(rows), w) for rows in self._rows[1:])
+            else:
+                total = self._sums[0]
+                R, c, s = (v / total for v in self._sums[1:])
+            self._fused = (project_to_rotation(R.reshape(3, 3)), c, s)
+        return self._fused
 
     @property
     def rotation(self) -> np.ndarray:
         """(3, 3) the fused R_world_from_obj."""
-        return project_to_rotation(self._R_sum / self._w)
+        return self._fuse()[0].copy()
 
     @property
     def center(self) -> np.ndarray:
         """(3,) the fused box centre, world frame, metres."""
-        return self._c_sum / self._w
+        return self._fuse()[1].copy()
 
     @property
     def scale(self) -> np.ndarray:
         """(3,) the fused side lengths, metres."""
-        return self._s_sum / self._w
+        return self._fuse()[2].copy()
 
     def aligned(self, rotation_w: np.ndarray, scale: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """A measurement relabelled by the box's own turn that brings its rotation closest to the
@@ -160,15 +217,18 @@ class WorldBox:
             return False
         self.outliers = 0
         R, s = self.aligned(rotation_w, scale)
-        if cfg.window:
-            keep = 1.0 - 1.0 / cfg.window
-            self._w, self._R_sum, self._c_sum, self._s_sum = (
-                keep * self._w, keep * self._R_sum, keep * self._c_sum, keep * self._s_sum)
         w = max(float(weight), 1e-6)
-        self._w += w
-        self._R_sum = self._R_sum + w * R
-        self._c_sum = self._c_sum + w * center_w
-        self._s_sum = self._s_sum + w * s
+        new = (w, R.reshape(9), center_w.reshape(3), s.reshape(3))
+        keep = 1.0 - 1.0 / cfg.window if cfg.window else 1.0
+        if cfg.estimator == "median":
+            if keep != 1.0:
+                self._rows[0] = [keep * v for v in self._rows[0]]
+            for rows, v in zip(self._rows, new, strict=True):
+                rows.append(v)
+        else:
+            w_sum, R_sum, c_sum, s_sum = self._sums
+            self._sums = [keep * w_sum + w, keep * R_sum + w * new[1], keep * c_sum + w * new[2], keep * s_sum + w * new[3]]
+        self._fused = None
         self.count += 1
         return True
 
