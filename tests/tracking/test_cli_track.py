@@ -276,3 +276,59 @@ def test_track_world_smoothing(video, tmp_path, capsys):
     assert main(["track", str(folder), "--weights", str(WEIGHTS), "--out", str(tmp_path / "folder"), "--no-progress",
                  "--no-video", "--smoothing", "world", "--intrinsics", f"{cam.fx},{cam.fy},{cam.cx},{cam.cy}"]) == 0
     assert "--smoothing world: " in capsys.readouterr().err
+
+
+def test_track_bag_world_frame(video, tmp_path, capsys):
+    """``--world-frame odom`` on a bag whose TF carries the sequence's camera poses (odom ->
+    base_link per image, base_link -> camera_optical static) tracks as the Objectron sequence with
+    its own camera poses does; a world frame TF does not know is a clean error."""
+    from catpose.tracking.tf_buffer import invert_rigid, rigid
+    from catpose.tracking.world import world_from_cv
+    from tests.tracking.bag_helpers import image_stamp_ns
+
+    data, frames = video
+    cam = frames[0].camera
+    assert all(f.camera.fx == cam.fx and f.camera.cx == cam.cx for f in frames)
+    K = [cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1]
+    T_base_from_optical = rigid(np.array([[0.0, 0, 1], [-1, 0, 0], [0, -1, 0]]), [0.1, 0.0, 0.3])
+    tf = [(image_stamp_ns(i), "odom", "base_link",
+           rigid(*world_from_cv(f.T_world_from_cam)) @ invert_rigid(T_base_from_optical))
+          for i, f in enumerate(frames)]
+    bag = write_bag(tmp_path / "cam.bag", [f.image for f in frames], K, "ros1", frame_id="camera_optical",
+                    tf=tf, tf_static=[("base_link", "camera_optical", T_base_from_optical)])
+    height = f"{frames[0].sample.objects[0].scale[1]:.6f}"  # metric poses (world smoothing needs them)
+    base = ["--weights", str(WEIGHTS), "--no-progress", "--no-video", "--object-height", height]
+    assert main(["track", str(bag), *base, "--out", str(tmp_path / "bag"), "--world-frame", "odom"]) == 0
+    assert main(["track", str(data / "sequences"), *base, "--out", str(tmp_path / "seq"), "--no-plane"]) == 0
+    assert "warning" not in capsys.readouterr().err
+    got, ref = _lines(tmp_path / "bag" / "predictions.jsonl"), _lines(tmp_path / "seq" / "predictions.jsonl")
+    assert len(got) == FRAMES and sum(len(p["objects"]) for p in got) >= FRAMES - 1
+    for a, b in zip(ref, got, strict=True):
+        assert [o["track_id"] for o in a["objects"]] == [o["track_id"] for o in b["objects"]]
+        for oa, ob in zip(a["objects"], b["objects"], strict=True):
+            np.testing.assert_allclose(oa["keypoints_2d"], ob["keypoints_2d"], atol=1e-3)
+            np.testing.assert_allclose(oa["keypoints_3d"], ob["keypoints_3d"], atol=1e-4)
+    two = [*base, "--max-frames", "2"]
+    # a world frame TF never mentions: refused with the known frames
+    assert main(["track", str(bag), *two, "--out", str(tmp_path / "o1"), "--world-frame", "map"]) == 2
+    err = capsys.readouterr().err
+    assert "cam.bag: --world-frame 'map' is not a frame of this bag's TF; the frames TF knows: base_link, " \
+           "camera_optical, odom" in err and "Traceback" not in err
+    # a camera frame TF does not know: one warning naming bag, frames and the known ones
+    stray = write_bag(tmp_path / "stray.bag", [f.image for f in frames[:2]], K, "ros1", frame_id="cam_x",
+                      tf=tf[:2], tf_static=[("base_link", "camera_optical", T_base_from_optical)])
+    assert main(["track", str(stray), *two, "--out", str(tmp_path / "o2"), "--world-frame", "odom"]) == 0
+    err = capsys.readouterr().err
+    assert err.count("warning") == 1 and "stray.bag got a camera pose" in err and "'cam_x' to 'odom'" in err
+    assert "the frames TF knows: base_link, camera_optical, odom" in err
+    # a bag without --world-frame, --smoothing world asked for: the warning names the flag, and the
+    # Kalman output it falls back to differs from the world-frame average
+    assert main(["track", str(bag), *base, "--out", str(tmp_path / "o3"), "--smoothing", "world"]) == 0
+    assert "has no camera poses (give --world-frame NAME" in capsys.readouterr().err
+    kalman = _lines(tmp_path / "o3" / "predictions.jsonl")
+    later = [(a, b) for pa, pb in zip(kalman[1:], got[1:], strict=True)
+             for a, b in zip(pa["objects"], pb["objects"], strict=False)]
+    assert later and any(not np.allclose(a["keypoints_2d"], b["keypoints_2d"], atol=1e-3) for a, b in later)
+    # not a bag
+    assert main(["track", str(data / "sequences"), *two, "--out", str(tmp_path / "o4"), "--world-frame", "odom"]) == 2
+    assert "--world-frame: " in capsys.readouterr().err

@@ -15,6 +15,7 @@ Example::
     catpose track data/trk/sequences/test/cup --weights best.pt --out runs/track/cup
     catpose track run.bag --weights best.pt --image-topic /cam/image_raw --out runs/track/bag
     catpose track run.bag --weights default --out runs/track/bag --bag-out runs/track/run_poses.bag
+    catpose track run.bag --weights default --world-frame odom --out runs/track/bag   # camera poses from TF
 """
 
 from __future__ import annotations
@@ -52,6 +53,10 @@ def register(subparsers) -> None:
     p.add_argument("--intrinsics-size", metavar="W,H", help="image size the intrinsics refer to (default: each frame's)")
     p.add_argument("--image-topic", help="bag: sensor_msgs/Image or CompressedImage topic (default: the only one)")
     p.add_argument("--camera-info-topic", help="bag: sensor_msgs/CameraInfo topic (default: the only one)")
+    p.add_argument("--world-frame", default=None, metavar="NAME",
+                   help="bag: the TF frame the objects stand still in (e.g. odom or map); each image's camera "
+                        "pose is read from /tf and /tf_static (its header frame_id in NAME at its stamp) for "
+                        "--smoothing world; bags only")
     p.add_argument("--bag-out", type=Path, default=None, metavar="PATH",
                    help="bag input: also write a copy of the bag with the poses as topics (a new .bag "
                         "for a ROS 1 bag, a new bag folder for a ROS 2 bag)")
@@ -64,9 +69,9 @@ def register(subparsers) -> None:
                         "decode.upright, as catpose val does)")
     p.add_argument("--smoothing", choices=("world", "kalman", "none"), default=None,
                    help="world (default): each track's metric poses averaged in the world frame with the input's "
-                        "camera poses (Objectron camera/extrinsics; static objects), kalman where a frame has none "
-                        "(videos, frame folders, bags); kalman: filtered corners + fused scale; none: single-frame "
-                        "poses with ids")
+                        "camera poses (Objectron camera/extrinsics, a bag's TF with --world-frame; static objects), "
+                        "kalman where a frame has none (videos, frame folders, bags without --world-frame); "
+                        "kalman: filtered corners + fused scale; none: single-frame poses with ids")
     p.add_argument("--upright-hold", type=int, default=None, metavar="N",
                    help="with decode.upright: frames a track's upright/free choice must be contradicted in a row "
                         "before it changes (default TrackerConfig's, 8; 1 = every frame decides)")
@@ -243,7 +248,8 @@ def run(args: argparse.Namespace) -> int:
     from catpose.tracking.sources import SourceError, iter_source, source_kind
     from catpose.tracking.tracker import Tracker, TrackerConfig
 
-    intr = _check_args(args, source_kind(args.source))
+    kind = source_kind(args.source)
+    intr = _check_args(args, kind)
     apply_threads(args.threads)
     bag_writer = _bag_writer(args)
     out = Path(args.out)
@@ -261,21 +267,17 @@ def run(args: argparse.Namespace) -> int:
     tracker = Tracker(predictor, cfg, cue_model=args.cue_weights, device=args.device)
     video = None if args.no_video else VideoWriter(out / "tracks.mp4", args.fps)
     preds, gts, seq, n_obj, ids = [], [], None, 0, set()
-    warned_world = False
+    poses = _CameraPoses(args.source, kind, args.smoothing, args.world_frame)
     t0 = time.perf_counter()
     frames = iter_source(args.source, intr, image_topic=args.image_topic, info_topic=args.camera_info_topic,
-                         max_frames=args.max_frames)
+                         max_frames=args.max_frames, world_frame=args.world_frame)
     try:
         for frame in tqdm(frames, desc="track", unit="frame", disable=args.no_progress):
             if frame.sequence_id != seq:
                 tracker.reset()
                 seq = frame.sequence_id
             plane = None if frame.sample is None or args.no_plane else frame.sample.plane
-            T_wc = None if frame.sample is None else frame.sample.T_world_from_cam
-            if args.smoothing == "world" and T_wc is None and not warned_world:
-                print(f"warning: --smoothing world: {args.source} has no camera poses (Objectron "
-                      "camera/extrinsics); those frames get the Kalman output", file=sys.stderr)
-                warned_world = True
+            T_wc = poses.of(frame)
             try:
                 tracked = tracker.update(frame.image, frame.camera, object_height=args.object_height, plane=plane,
                                          T_world_from_cam=T_wc)
@@ -300,6 +302,7 @@ def run(args: argparse.Namespace) -> int:
             rr_writer.close()
     if not preds:
         raise CatposeError(f"{args.source}: no frames")
+    poses.finish()
     _write_jsonl_atomic(out / "predictions.jsonl", preds)
     if gts:
         _write_jsonl_atomic(out / "ground_truth.jsonl", gts)
@@ -308,6 +311,52 @@ def run(args: argparse.Namespace) -> int:
     _summary(out, len(preds), n_obj, len(ids), time.perf_counter() - t0, bool(gts), wrote_video,
              rr_writer is not None)
     return 0
+
+
+class _CameraPoses:
+    """Each frame's camera pose for the tracker (``Frame.T_world_from_cam``) and the warnings when
+    ``--smoothing world`` has none to use.
+
+    - no ``--world-frame``: with an explicit ``--smoothing world``, one warning at the first frame
+      without a pose (naming ``--world-frame`` for a bag);
+    - ``--world-frame`` (bags): with world smoothing (the default), one warning at the end when no
+      frame got a pose, naming the bag, the world and camera frames and the frames TF knows.
+    """
+
+    def __init__(self, source: Path, kind: str, smoothing: str | None, world_frame: str | None) -> None:
+        self.source, self.kind, self.smoothing, self.world_frame = source, kind, smoothing, world_frame
+        self.posed = 0
+        self.camera_frames: set[str] = set()
+        self._warned = False
+
+    def of(self, frame) -> np.ndarray | None:
+        T = frame.T_world_from_cam
+        self.posed += T is not None
+        if frame.ros_frame_id:
+            self.camera_frames.add(frame.ros_frame_id)
+        if T is None and self.smoothing == "world" and self.world_frame is None and not self._warned:
+            hint = ("give --world-frame NAME to read them from the bag's TF" if self.kind == "rosbag" else
+                    "Objectron data carry them in camera/extrinsics, bags with --world-frame in their TF")
+            print(f"warning: --smoothing world: {self.source} has no camera poses ({hint}); those frames "
+                  "get the Kalman output", file=sys.stderr)
+            self._warned = True
+        return T
+
+    def finish(self) -> None:
+        if self.world_frame is None or self.posed or self.smoothing not in (None, "world"):
+            return
+        from catpose.tracking.sources import SourceError, read_bag_tf
+        from catpose.tracking.tf_buffer import DEFAULT_TOLERANCE_NS
+
+        try:
+            known = ", ".join(read_bag_tf(self.source).frames) or "none"
+        except SourceError:  # it was read moments ago; the warning stands without the list
+            known = "?"
+        cams = ", ".join(repr(c) for c in sorted(self.camera_frames)) or "none (no image header has a frame_id)"
+        print(f"warning: --world-frame {self.world_frame}: no frame of {self.source} got a camera pose: TF has "
+              f"no transform from the camera frame {cams} to {self.world_frame!r} at the image stamps (not "
+              f"connected, or not within {DEFAULT_TOLERANCE_NS / 1e9:g} s of a recorded transform); the frames "
+              f"TF knows: {known}; every frame gets the Kalman output", file=sys.stderr)
 
 
 def _bag_writer(args):
@@ -339,6 +388,11 @@ def _check_args(args, kind: str):
         raise CatposeError(f"--upright-hold: expected an integer >= 1, got {args.upright_hold}")
     if not args.fps > 0:
         raise CatposeError(f"--fps: expected a positive number, got {args.fps}")
+    if args.world_frame is not None and kind != "rosbag":
+        raise CatposeError(f"--world-frame: {args.source} is not a ROS bag; camera poses are read from TF "
+                           f"only in bags (Objectron data carry their own)")
+    if args.world_frame is not None and not args.world_frame.strip("/ "):
+        raise CatposeError(f"--world-frame: expected a TF frame name such as odom or map, got {args.world_frame!r}")
     intr = _intrinsics(args)
     if kind in ("video", "folder") and intr is None:
         raise CatposeError(

@@ -7,6 +7,8 @@ association, the runtime.
   inverse-variance fusion (keypoints, relative scale over time).
 - :mod:`~catpose.tracking.world`: a track's poses averaged in the world frame with the camera's
   pose (static objects; the default smoothing).
+- :mod:`~catpose.tracking.tf_buffer`: a ROS bag's TF transforms looked up between frames at a time
+  (the camera poses of a bag, ``catpose track --world-frame``).
 - :mod:`~catpose.tracking.associate`: greedy / Hungarian association, track life cycle.
 - :mod:`~catpose.tracking.model`: the :class:`CueModel` interface of a cue-conditioned network.
 - :mod:`~catpose.tracking.tracker`: :class:`Tracker` (frames in, tracked poses out).

@@ -15,6 +15,10 @@ sequence it belongs to, and (for annotated Objectron data) the ground-truth :cla
   ``sensor_msgs/Image`` (rgb8, bgr8, rgba8, bgra8, mono8) or ``sensor_msgs/CompressedImage`` topic,
   intrinsics from a ``sensor_msgs/CameraInfo`` topic (the latest one received at or before each
   image, else the first one); topics are found automatically when there is exactly one of each.
+  With ``world_frame`` (CLI ``--world-frame odom``), each frame's camera pose comes from the bag's
+  TF (``tf2_msgs/TFMessage`` on ``/tf`` and ``/tf_static``; :mod:`catpose.tracking.tf_buffer`):
+  the transform from the image header's ``frame_id`` (an optical frame, REP 103: x right, y down,
+  z forward = OpenCV) to ``world_frame`` at the header's stamp, as :attr:`Frame.T_world_from_cam`.
 """
 
 from __future__ import annotations
@@ -25,13 +29,18 @@ from pathlib import Path
 
 import numpy as np
 
-from catpose.geometry.camera import Camera
+from catpose.geometry.camera import M_CV_TO_GL, Camera
 from catpose.structures import Sample
+from catpose.tracking.tf_buffer import TfBuffer, TfError, strip_frame
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp")
 VIDEO_SUFFIXES = (".mp4", ".mov", ".avi", ".mkv", ".webm", ".m4v")
 IMAGE_TYPES = ("sensor_msgs/msg/Image", "sensor_msgs/msg/CompressedImage")
 INFO_TYPE = "sensor_msgs/msg/CameraInfo"
+#: TF message types as rosbags names them (ROS 2 / ROS 1 tf2, and ROS 1's older tf package)
+TF_TYPES = ("tf2_msgs/msg/TFMessage", "tf/msg/tfMessage")
+#: TF topics: (topic, static)
+TF_TOPICS = (("/tf", False), ("/tf_static", True))
 
 
 class SourceError(ValueError):
@@ -51,6 +60,10 @@ class Frame:
         timestamp_ns: capture time (bags: the message's bag time), or None.
         stamp_ns: bags: the image header's stamp in nanoseconds (None elsewhere).
         ros_frame_id: bags: the image header's ``frame_id`` (the camera's optical frame).
+        T_world_from_cam: (4, 4) camera pose, camera frame = the **Objectron camera frame**
+            (looking down -z; ``R_world_from_cv = R @ M_CV_TO_GL``,
+            :func:`catpose.tracking.world.world_from_cv`), metres. Objectron data: the sample's
+            (``camera/extrinsics``); bags read with ``world_frame``: from TF; None where unknown.
     """
 
     sequence_id: str
@@ -61,6 +74,7 @@ class Frame:
     timestamp_ns: int | None = None
     stamp_ns: int | None = None
     ros_frame_id: str | None = None
+    T_world_from_cam: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -170,7 +184,8 @@ def iter_objectron(path: Path, max_frames: int = 0, skip_bad: bool = False) -> I
         for k, s in enumerate(samples):
             if max_frames and k >= max_frames:
                 break
-            yield Frame(seq, int(s.frame_id), s.image, s.camera, s, int(s.timestamp_us * 1000))
+            yield Frame(seq, int(s.frame_id), s.image, s.camera, s, int(s.timestamp_us * 1000),
+                        T_world_from_cam=s.T_world_from_cam)
 
 
 # ---------------------------------------------------------------------------- ROS bags
@@ -263,14 +278,78 @@ def _camera_from_info(msg, where: str) -> Camera:
     return Camera(float(K[0]), float(K[4]), float(K[2]), float(K[5]), w, h)
 
 
+def _read_tf(conns, messages, deser, path: Path) -> TfBuffer:
+    """The bag's ``/tf`` and ``/tf_static`` transforms; SourceError when it has neither."""
+    static_of = dict(TF_TOPICS)
+    tf_conns = [c for c in conns if c.topic in static_of and c.msgtype in TF_TYPES]
+    if not tf_conns:
+        listing = ", ".join(sorted(f"{c.topic} ({c.msgtype})" for c in conns)) or "none"
+        raise SourceError(
+            f"{path}: no TF in this bag (expected /tf or /tf_static of type {' or '.join(TF_TYPES)}), "
+            f"so --world-frame gives no camera poses; its topics: {listing}"
+        )
+    buf = TfBuffer()
+    for c, _, raw in messages(tf_conns):
+        try:
+            buf.add_message(deser(raw, c.msgtype), static_of[c.topic])
+        except TfError as exc:
+            raise SourceError(f"{path}:{c.topic}: {exc}") from None
+    return buf
+
+
+def read_bag_tf(path: Path) -> TfBuffer:
+    """The TF transforms (``/tf``, ``/tf_static``) of a ROS 1 / ROS 2 bag or an MCAP file.
+
+    Raises:
+        SourceError: unreadable bag, no TF topic, or invalid transforms.
+    """
+    try:
+        reader, deser = _bag_reader(path)
+        reader.open()
+    except Exception as exc:  # rosbags raises its own error types
+        raise SourceError(f"{path}: cannot open this bag ({type(exc).__name__}: {exc})") from None
+    try:
+        return _read_tf(list(reader.connections), reader.messages, deser or reader.deserialize, path)
+    finally:
+        reader.close()
+
+
+def objectron_pose_from_optical(T_world_from_optical: np.ndarray) -> np.ndarray:
+    """(4, 4) ``T_world_from_cam`` of the Objectron camera frame from the (4, 4) pose of an
+    OpenCV / REP 103 optical frame (x right, y down, z forward): same origin, rotation
+    ``R_world_from_cv @ M_CV_TO_GL`` (M_CV_TO_GL is its own inverse)."""
+    T = np.array(T_world_from_optical, dtype=np.float64)
+    T[:3, :3] = T[:3, :3] @ M_CV_TO_GL.T
+    return T
+
+
+def _camera_pose(tf: TfBuffer, world_frame: str, optical_frame: str, stamp_ns: int) -> np.ndarray | None:
+    """``T_world_from_cam`` (Objectron camera frame) at ``stamp_ns``, or None where TF cannot say."""
+    if not optical_frame or optical_frame not in tf:
+        return None
+    T = tf.lookup(world_frame, optical_frame, stamp_ns)
+    return None if T is None else objectron_pose_from_optical(T)
+
+
 def iter_rosbag(
     path: Path,
     image_topic: str | None = None,
     info_topic: str | None = None,
     intrinsics: Intrinsics | None = None,
     max_frames: int = 0,
+    world_frame: str | None = None,
 ) -> Iterator[Frame]:
-    """Frames of a ROS 1 / ROS 2 bag or an MCAP file (one sequence named after the file)."""
+    """Frames of a ROS 1 / ROS 2 bag or an MCAP file (one sequence named after the file).
+
+    With ``world_frame`` (a TF frame such as ``odom`` or ``map``), each frame gets
+    ``T_world_from_cam`` from the bag's TF: the image header's ``frame_id`` (an optical frame) in
+    ``world_frame`` at the header's stamp, converted to the Objectron camera frame; None where TF
+    has no transform at that time or does not know the camera frame.
+
+    Raises:
+        SourceError: unreadable bag or topics; with ``world_frame``: a bag without TF, or a
+            ``world_frame`` no transform mentions.
+    """
     try:
         reader, deser = _bag_reader(path)
         reader.open()
@@ -290,6 +369,15 @@ def iter_rosbag(
             if not infos:
                 raise SourceError(f"{path}: no message on the camera info topic {cam_topic!r}")
         times = np.array([i.t for i in infos], dtype=np.int64)
+        tf = None
+        if world_frame is not None:
+            world_frame = strip_frame(world_frame)
+            tf = _read_tf(conns, messages, deser, path)
+            if world_frame not in tf:
+                raise SourceError(
+                    f"{path}: --world-frame {world_frame!r} is not a frame of this bag's TF; the frames "
+                    f"TF knows: {', '.join(tf.frames) or 'none'}"
+                )
         for k, (c, t, raw) in enumerate(messages(img_conns)):
             if max_frames and k >= max_frames:
                 return
@@ -304,7 +392,8 @@ def iter_rosbag(
                 cam = infos[j].camera
                 if (cam.width, cam.height) != (w, h):
                     cam = cam.resized(w, h)
-            yield Frame(path.stem, k, img, cam, None, int(t), stamp_ns, ros_frame)
+            T_wc = None if tf is None else _camera_pose(tf, world_frame, strip_frame(ros_frame), stamp_ns)
+            yield Frame(path.stem, k, img, cam, None, int(t), stamp_ns, ros_frame, T_wc)
     finally:
         reader.close()
 
@@ -317,9 +406,16 @@ def iter_source(
     info_topic: str | None = None,
     max_frames: int = 0,
     skip_bad: bool = False,
+    world_frame: str | None = None,
 ) -> Iterator[Frame]:
-    """Frames of any supported input (see the module docstring)."""
+    """Frames of any supported input (see the module docstring).
+
+    ``world_frame``: bags only, the TF frame the camera poses are expressed in (see
+    :func:`iter_rosbag`); a SourceError for any other input.
+    """
     kind = source_kind(path)
+    if world_frame is not None and kind != "rosbag":
+        raise SourceError(f"{path}: world_frame (--world-frame) needs a ROS bag with TF; this is a {kind} input")
     if kind in ("video", "folder"):
         if intrinsics is None:
             raise SourceError(
@@ -328,5 +424,5 @@ def iter_source(
             )
         return (iter_video if kind == "video" else iter_folder)(path, intrinsics, max_frames)
     if kind == "rosbag":
-        return iter_rosbag(path, image_topic, info_topic, intrinsics, max_frames)
+        return iter_rosbag(path, image_topic, info_topic, intrinsics, max_frames, world_frame)
     return iter_objectron(path, max_frames, skip_bad)
