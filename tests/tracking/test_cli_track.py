@@ -329,6 +329,10 @@ def test_track_bag_world_frame(video, tmp_path, capsys):
     later = [(a, b) for pa, pb in zip(kalman[1:], got[1:], strict=True)
              for a, b in zip(pa["objects"], pb["objects"], strict=False)]
     assert later and any(not np.allclose(a["keypoints_2d"], b["keypoints_2d"], atol=1e-3) for a, b in later)
+    # no metric cue (a bag has no ground plane): the world average cannot run, and says so
+    no_height = ["--weights", str(WEIGHTS), "--no-progress", "--no-video", "--max-frames", "2"]
+    assert main(["track", str(bag), *no_height, "--out", str(tmp_path / "o5"), "--world-frame", "odom"]) == 0
+    assert "give --object-height H" in capsys.readouterr().err
     # not a bag
     assert main(["track", str(data / "sequences"), *two, "--out", str(tmp_path / "o4"), "--world-frame", "odom"]) == 2
     assert "--world-frame: " in capsys.readouterr().err

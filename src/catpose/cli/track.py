@@ -268,6 +268,10 @@ def run(args: argparse.Namespace) -> int:
     video = None if args.no_video else VideoWriter(out / "tracks.mp4", args.fps)
     preds, gts, seq, n_obj, ids = [], [], None, 0, set()
     poses = _CameraPoses(args.source, kind, args.smoothing, args.world_frame)
+    if args.world_frame is not None and args.object_height is None and cfg.smoothing == "world":
+        print(f"warning: --world-frame {args.world_frame}: the world average fuses metric poses only, and a bag "
+              "has no ground plane: give --object-height H (metres); without it every frame gets the Kalman "
+              "output", file=sys.stderr)
     t0 = time.perf_counter()
     frames = iter_source(args.source, intr, image_topic=args.image_topic, info_topic=args.camera_info_topic,
                          max_frames=args.max_frames, world_frame=args.world_frame)
