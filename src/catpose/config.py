@@ -178,6 +178,12 @@ class TrainConfig:
     ``ema_decay`` (0 = off) keeps an exponential moving average of the weights
     (:mod:`catpose.engine.ema`); validation, ``best.pt``, ``model.pt`` and snapshots then hold
     the average, and ``model_raw.pt`` / ``snap_NNNmin_raw.pt`` the trained weights beside it.
+    ``trainable`` (empty = the whole model, as ``model.freeze_at`` leaves it) trains only the
+    parameters under these module names (e.g. ``[heads.scale]``: refit one head); every other
+    parameter and every BatchNorm statistic outside them stays as it was
+    (:func:`catpose.engine.partial.restrict_training`). ``scale_loss`` is the ``scale`` head's
+    loss: ``l1`` (the paper's, on dims / height) or ``relative`` (``|pred − t| / t``: every class's
+    proportions weigh alike, a thin book's dims / height of 30 no more than a bottle's 0.5).
     """
 
     batch_size: int = 32
@@ -204,6 +210,8 @@ class TrainConfig:
     loss_weights: LossWeights = field(default_factory=LossWeights)
     init_from: str = ""
     ema_decay: float = 0.0
+    trainable: tuple[str, ...] = ()
+    scale_loss: str = "l1"
 
 
 @dataclass(frozen=True)
@@ -538,6 +546,8 @@ def _train_problems(t: TrainConfig) -> list[tuple[str, str]]:
         out.append(("batch_size/lr", "must be > 0"))
     if not 0.0 <= t.ema_decay < 1.0:
         out.append(("ema_decay", f"expected 0 (off) or a decay in (0, 1), got {t.ema_decay}"))
+    if t.scale_loss not in ("l1", "relative"):
+        out.append(("scale_loss", f"expected l1 or relative, got {t.scale_loss!r}"))
     return out
 
 

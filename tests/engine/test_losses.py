@@ -128,3 +128,30 @@ def test_missing_heads_are_skipped_and_weights_apply():
     loss, terms = centerpose_loss(out, t, LossWeights())
     assert set(terms) == {"hm", "wh"}
     assert float(loss) == pytest.approx(terms["hm"] + 0.1 * terms["wh"], rel=1e-5)
+
+
+def test_relative_scale_loss_weighs_proportions_alike_and_ignores_padding():
+    from catpose.engine.losses import head_terms, relative_l1_centre
+
+    B, K, h, w = 2, 3, 4, 5
+    out = {"scale": torch.zeros(B, 3, h, w)}
+    ind = torch.tensor([[0, 7, 0], [3, 0, 0]])
+    mask = torch.tensor([[1.0, 1.0, 0.0], [1.0, 0.0, 0.0]])
+    target = torch.zeros(B, K, 3)
+    target[0, 0] = torch.tensor([0.5, 1.0, 0.5])  # a bottle
+    target[0, 1] = torch.tensor([10.0, 1.0, 15.0])  # a lying book
+    target[1, 0] = torch.tensor([2.0, 1.0, 3.0])
+    flat = out["scale"].view(B, 3, -1)
+    flat[0, :, 0] = target[0, 0] * 1.1  # both 10 % too large
+    flat[0, :, 7] = target[0, 1] * 1.1
+    flat[1, :, 3] = target[1, 0]
+    t = {"scale": target, "ind": ind, "mask": mask}
+    rel = relative_l1_centre(out, t, "scale")
+    assert torch.isfinite(rel) and float(rel) == pytest.approx(0.1 * 6 / 9, rel=1e-3)
+    per = relative_l1_centre(out, t, "scale", per_image=True)
+    assert per.shape == (B,) and float(per[1]) == pytest.approx(0.0, abs=1e-6)
+    l1 = head_terms(out, t)["scale"]  # the plain L1: the book's error dominates
+    assert float(l1) == pytest.approx((0.05 + 0.1 + 0.05 + 1.0 + 0.1 + 1.5) / 9, rel=1e-3)
+    assert float(head_terms(out, t, scale_loss="relative")["scale"]) == pytest.approx(float(rel))
+    with pytest.raises(ValueError, match="scale_loss"):
+        head_terms(out, t, scale_loss="log")

@@ -157,3 +157,28 @@ def test_a_time_budget_bar_stays_within_its_total():
         logger.bar.refresh()
     assert logger.bar.n == pytest.approx(1.0) and state.train_time_s == pytest.approx(75.0)
     logger.close()
+
+
+def test_trainable_refits_one_head_and_leaves_the_rest_exactly(painted, tmp_path):
+    """``train.trainable: [heads.scale]`` changes the scale head's weights only: every other
+    tensor, BatchNorm running statistics included, is bit-identical after training; the relative
+    scale loss trains too; a name the model lacks is refused with its parts."""
+    from catpose.engine.partial import restrict_training
+    from catpose.models import build_model
+    from catpose.models.checkpoint import save_checkpoint
+
+    cfg = _cfg(tmp_path)
+    save_checkpoint(tmp_path / "src.pt", build_model(cfg.model), cfg)
+    start = load_checkpoint(tmp_path / "src.pt")[0].state_dict()
+    frames = painted(8, size=(72, 96))
+    for loss in ("l1", "relative"):
+        run = _cfg(tmp_path, init_from=str(tmp_path / "src.pt"), trainable=["heads.scale"], scale_loss=loss)
+        r = train(dataclasses.replace(run, name=f"refit_{loss}"), train_frames=frames)
+        after = load_checkpoint(r.run_dir / "last.pt")[0].state_dict()
+        changed = {k for k in start if not torch.equal(start[k], after[k])}
+        assert changed and all(k.startswith("heads.scale.") for k in changed), sorted(changed)[:5]
+        assert any("running_mean" in k for k in start)  # there were BatchNorm statistics to keep
+    with pytest.raises(ValueError, match=r"train.trainable: the model has no parameters under \['heads.depth'\]; its parts: .*heads.scale"):
+        restrict_training(build_model(cfg.model), ["heads.depth"])
+    with pytest.raises(ValueError, match="train.scale_loss: expected l1 or relative"):
+        _cfg(tmp_path, scale_loss="log")

@@ -6,7 +6,7 @@ Which loss each head gets, and its default weight, is the head table's
 - ``hm``, ``hm_hp``: penalty-reduced focal loss on logits (α = 2, β = 4), normalised by the
   number of positives (peaks equal to 1).
 - ``reg``, ``wh``, ``scale``: L1 at the object centres, normalised by the number of masked
-  values; ``hps``: the same masked L1 over visible corners; ``hp_offset``: L1 at the visible
+  values (``scale`` optionally relative, ``|pred − t| / t``: ``train.scale_loss``); ``hps``: the same masked L1 over visible corners; ``hp_offset``: L1 at the visible
   corners' integer cells.
 - Symmetric objects: targets come in V rotated variants (see :mod:`catpose.data.targets`).
   For each image the variant with the lowest total of the variant-dependent terms
@@ -73,6 +73,15 @@ def _centre_term(out: dict, t: dict, name: str, per_image: bool) -> torch.Tensor
     return masked_l1(gather_feat(out[name], t["ind"]), t[name], t["mask"].unsqueeze(-1), per_image)
 
 
+def relative_l1_centre(out: dict, t: dict, name: str, per_image: bool = False) -> torch.Tensor:
+    """L1 of head ``name``'s relative error ``|pred − t| / t`` at the object centres (targets > 0,
+    e.g. ``scale``'s dims / height; padding slots, whose targets are 0, are masked out)."""
+    target = t[name]
+    pred = gather_feat(out[name], t["ind"]).float()
+    rel = (pred - target) / target.clamp(min=1e-3)
+    return masked_l1(rel, torch.zeros_like(rel), t["mask"].unsqueeze(-1), per_image)
+
+
 def _centre_visible_term(out: dict, t: dict, name: str, per_image: bool) -> torch.Tensor:
     """``l1_centre_visible``: L1 of head ``name`` at the centres over the in-map corners."""
     return masked_l1(gather_feat(out[name], t["ind"]), t[name], t[name + "_mask"], per_image)
@@ -101,10 +110,17 @@ TERM_ORDER: tuple[str, ...] = tuple(
 )
 
 
-def head_terms(out: dict, t: dict, per_image: bool = False) -> dict[str, torch.Tensor]:
-    """The unweighted loss term of every head ``out`` has, in :data:`TERM_ORDER`."""
-    return {name: _TERMS[HEADS[name].loss](out, t, name, per_image)
-            for name in TERM_ORDER if name in out}
+def head_terms(out: dict, t: dict, per_image: bool = False, scale_loss: str = "l1") -> dict[str, torch.Tensor]:
+    """The unweighted loss term of every head ``out`` has, in :data:`TERM_ORDER`
+    (``scale_loss="relative"``: the ``scale`` head's by :func:`relative_l1_centre`)."""
+    if scale_loss not in ("l1", "relative"):
+        raise ValueError(f"scale_loss: expected 'l1' or 'relative', got {scale_loss!r}")
+    terms = {}
+    for name in TERM_ORDER:
+        if name in out:
+            term = relative_l1_centre if name == "scale" and scale_loss == "relative" else _TERMS[HEADS[name].loss]
+            terms[name] = term(out, t, name, per_image)
+    return terms
 
 
 def variant_totals(out: dict, t: dict, weights: LossWeights) -> torch.Tensor:
@@ -150,17 +166,18 @@ def select_variants(out: dict, t: dict, weights: LossWeights) -> tuple[dict, tor
 
 
 def centerpose_loss(out: dict[str, torch.Tensor], targets: dict[str, torch.Tensor],
-                    weights: LossWeights | None = None) -> tuple[torch.Tensor, dict[str, float]]:
+                    weights: LossWeights | None = None, scale_loss: str = "l1") -> tuple[torch.Tensor, dict[str, float]]:
     """Total weighted loss and its terms (floats, for logging).
 
     Args:
         out: model outputs (heads may be missing: their terms are skipped).
         targets: batched :func:`catpose.data.targets.build_targets` arrays as tensors.
+        scale_loss: ``"l1"`` or ``"relative"`` (``train.scale_loss``).
     """
     weights = weights if weights is not None else LossWeights()
     t = targets
     if "hps_v" in t:
         t, _ = select_variants(out, t, weights)
-    terms = head_terms(out, t)
+    terms = head_terms(out, t, scale_loss=scale_loss)
     total = sum(getattr(weights, k) * v for k, v in terms.items())
     return total, {k: float(v.detach()) for k, v in terms.items()}

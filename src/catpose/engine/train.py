@@ -47,6 +47,7 @@ from catpose.engine.hooks import CheckpointHook, SnapshotHook, ValidationHook
 from catpose.engine.logs import CsvLog, StepLogger, TensorBoard
 from catpose.engine.losses import centerpose_loss
 from catpose.engine.optim import lr_factor, make_optimizer
+from catpose.engine.partial import restrict_training
 from catpose.engine.run_folder import graceful_sigterm, prepare_run_dir, worker_ignores_sigterm
 from catpose.engine.state import Hook, LoopState, TrainResult
 from catpose.engine.training_data import TrainingDataset, load_frames
@@ -128,7 +129,7 @@ def _train_step(state: LoopState, batch: dict, prec: _Precision) -> tuple[float,
     batch = _to_device(batch, state.device, prec.channels_last)
     with torch.autocast(state.device.type, dtype=prec.dtype, enabled=prec.amp):
         out = state.model(batch["image"])
-    loss, terms = centerpose_loss(out, batch, t.loss_weights)
+    loss, terms = centerpose_loss(out, batch, t.loss_weights, t.scale_loss)
     state.optimizer.zero_grad(set_to_none=True)
     state.scaler.scale(loss).backward()
     if t.grad_clip > 0:
@@ -277,6 +278,8 @@ def train(cfg: ExperimentConfig, resume: bool = False, hooks: list[Hook] | None 
     model = model.to(device)
     if prec.channels_last:
         model = model.to(memory_format=torch.channels_last)
+    if t.trainable:
+        restrict_training(model, t.trainable)
     optimizer = make_optimizer(cfg, model)
     scaler = torch.amp.GradScaler("cuda", enabled=prec.amp and prec.dtype == torch.float16)
     state = LoopState(cfg, model, optimizer, scaler, device, info, run_dir, len(loader))
