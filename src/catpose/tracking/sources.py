@@ -278,6 +278,16 @@ def _camera_from_info(msg, where: str) -> Camera:
     return Camera(float(K[0]), float(K[4]), float(K[2]), float(K[5]), w, h)
 
 
+def _open_bag(path: Path):
+    """(an opened rosbags reader, its message deserializer); SourceError when it cannot be opened."""
+    try:
+        reader, deser = _bag_reader(path)
+        reader.open()
+    except Exception as exc:  # rosbags raises its own error types
+        raise SourceError(f"{path}: cannot open this bag ({type(exc).__name__}: {exc})") from None
+    return reader, deser or reader.deserialize
+
+
 def _read_tf(conns, messages, deser, path: Path) -> TfBuffer:
     """The bag's ``/tf`` and ``/tf_static`` transforms; SourceError when it has neither."""
     static_of = dict(TF_TOPICS)
@@ -303,13 +313,9 @@ def read_bag_tf(path: Path) -> TfBuffer:
     Raises:
         SourceError: unreadable bag, no TF topic, or invalid transforms.
     """
+    reader, deser = _open_bag(path)
     try:
-        reader, deser = _bag_reader(path)
-        reader.open()
-    except Exception as exc:  # rosbags raises its own error types
-        raise SourceError(f"{path}: cannot open this bag ({type(exc).__name__}: {exc})") from None
-    try:
-        return _read_tf(list(reader.connections), reader.messages, deser or reader.deserialize, path)
+        return _read_tf(list(reader.connections), reader.messages, deser, path)
     finally:
         reader.close()
 
@@ -350,15 +356,10 @@ def iter_rosbag(
         SourceError: unreadable bag or topics; with ``world_frame``: a bag without TF, or a
             ``world_frame`` no transform mentions.
     """
-    try:
-        reader, deser = _bag_reader(path)
-        reader.open()
-    except Exception as exc:  # rosbags raises its own error types
-        raise SourceError(f"{path}: cannot open this bag ({type(exc).__name__}: {exc})") from None
+    reader, deser = _open_bag(path)
     try:
         conns = list(reader.connections)
         messages = reader.messages
-        deser = deser or reader.deserialize
         img_topic = _pick_topic(conns, IMAGE_TYPES, image_topic, "image", path, "--image-topic")
         img_conns = [c for c in conns if c.topic == img_topic]
         infos: list[_Info] = []
