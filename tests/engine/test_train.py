@@ -180,5 +180,9 @@ def test_trainable_refits_one_head_and_leaves_the_rest_exactly(painted, tmp_path
         assert any("running_mean" in k for k in start)  # there were BatchNorm statistics to keep
     with pytest.raises(ValueError, match=r"train.trainable: the model has no parameters under \['heads.depth'\]; its parts: .*heads.scale"):
         restrict_training(build_model(cfg.model), ["heads.depth"])
+    # train() refuses it before reading any frame (this config has no data.train: were the check
+    # after loading, the error would be about the data)
+    with pytest.raises(ValueError, match=r"train.trainable: .*heads.depth"):
+        train(_cfg(tmp_path, trainable=["heads.depth"]))
     with pytest.raises(ValueError, match="train.scale_loss: expected l1 or relative"):
         _cfg(tmp_path, scale_loss="log")

@@ -6,8 +6,9 @@ Which loss each head gets, and its default weight, is the head table's
 - ``hm``, ``hm_hp``: penalty-reduced focal loss on logits (α = 2, β = 4), normalised by the
   number of positives (peaks equal to 1).
 - ``reg``, ``wh``, ``scale``: L1 at the object centres, normalised by the number of masked
-  values (``scale`` optionally relative, ``|pred − t| / t``: ``train.scale_loss``); ``hps``: the same masked L1 over visible corners; ``hp_offset``: L1 at the visible
-  corners' integer cells.
+  values (``scale`` optionally relative, ``|pred − t| / t``: ``train.scale_loss``); ``hps``:
+  the same masked L1 over visible corners; ``hp_offset``: L1 at the visible corners' integer
+  cells.
 - Symmetric objects: targets come in V rotated variants (see :mod:`catpose.data.targets`).
   For each image the variant with the lowest total of the variant-dependent terms
   (``hm_hp``, ``hps``, ``hp_offset``) is chosen (no gradient through the choice, which equals

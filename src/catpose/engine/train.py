@@ -47,7 +47,7 @@ from catpose.engine.hooks import CheckpointHook, SnapshotHook, ValidationHook
 from catpose.engine.logs import CsvLog, StepLogger, TensorBoard
 from catpose.engine.losses import centerpose_loss
 from catpose.engine.optim import lr_factor, make_optimizer
-from catpose.engine.partial import restrict_training
+from catpose.engine.partial import check_trainable_config, restrict_training
 from catpose.engine.run_folder import graceful_sigterm, prepare_run_dir, worker_ignores_sigterm
 from catpose.engine.state import Hook, LoopState, TrainResult
 from catpose.engine.training_data import TrainingDataset, load_frames
@@ -257,6 +257,7 @@ def train(cfg: ExperimentConfig, resume: bool = False, hooks: list[Hook] | None 
     np.random.seed(t.seed + info.rank)
     if resume:  # before anything in the run folder is touched
         check_resume(cfg, cfg.run_dir / LAST)
+    check_trainable_config(cfg)  # a bad train.trainable fails now, not after minutes of loading frames
     run_dir = prepare_run_dir(cfg, info, resume)
     if train_frames is None:
         if not cfg.data.train:
