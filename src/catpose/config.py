@@ -68,6 +68,11 @@ class DataConfig:
             each image draws its std uniformly in [0, noise] (0 disables).
         workers: DataLoader worker processes (0 = in the main process).
         val_max_frames: at most this many validation frames per validation run.
+        frames: how the training frames are held in memory: ``"decoded"`` (images decoded once,
+            ~140 kB a frame of 192x256), ``"encoded"`` (each Example record's bytes, ~13 kB,
+            decoded every time it is read: :class:`catpose.data.encoded.EncodedFrames`) or
+            ``"disk"`` (read from the files on every access). The frames, and so the training,
+            are the same every way.
     """
 
     train: tuple[str, ...] = ()
@@ -87,6 +92,7 @@ class DataConfig:
     noise: float = 0.0
     workers: int = 1
     val_max_frames: int = 200
+    frames: str = "decoded"
 
 
 @dataclass(frozen=True)
@@ -553,6 +559,8 @@ def _train_problems(t: TrainConfig) -> list[tuple[str, str]]:
 
 def _data_problems(d: DataConfig) -> list[tuple[str, str]]:
     out = []
+    if d.frames not in ("decoded", "encoded", "disk"):
+        out.append(("frames", f"expected decoded, encoded or disk, got {d.frames!r}"))
     if d.symmetry_variants < 1:
         out.append(("symmetry_variants", f"expected >= 1, got {d.symmetry_variants}"))
     if not 0 < d.scale_min <= d.scale_max:

@@ -186,3 +186,19 @@ def test_trainable_refits_one_head_and_leaves_the_rest_exactly(painted, tmp_path
         train(_cfg(tmp_path, trainable=["heads.depth"]))
     with pytest.raises(ValueError, match="train.scale_loss: expected l1 or relative"):
         _cfg(tmp_path, scale_loss="log")
+
+
+def test_frames_held_encoded_train_the_same_weights(painted, tmp_path):
+    """``data.frames: encoded`` (records in memory, decoded per read) trains bit-identical weights
+    to ``decoded`` from the same shards and seed."""
+    from catpose.data import write_example_shard
+
+    shard = tmp_path / "cup_train-00000-of-00001"
+    write_example_shard(shard, painted(8, size=(72, 96)), image_format="png")
+    weights = {}
+    for hold in ("decoded", "encoded"):
+        cfg = _cfg(tmp_path, max_steps=2)
+        cfg = dataclasses.replace(cfg, name=f"hold_{hold}",
+                                  data=dataclasses.replace(cfg.data, train=(str(shard),), frames=hold))
+        weights[hold] = load_checkpoint(train(cfg).run_dir / "model.pt")[0].state_dict()
+    assert all(torch.equal(weights["decoded"][k], v) for k, v in weights["encoded"].items())

@@ -262,7 +262,7 @@ def train(cfg: ExperimentConfig, resume: bool = False, hooks: list[Hook] | None 
     if train_frames is None:
         if not cfg.data.train:
             raise ValueError("data.train: no training data given (set data.train=[path, ...])")
-        train_frames = load_frames(cfg.data.train)
+        train_frames = load_frames(cfg.data.train, hold=cfg.data.frames)
     if val_frames is None and cfg.data.val and info.is_main:
         val_frames = load_frames(cfg.data.val, max_frames=cfg.data.val_max_frames)
     loader, sampler = _make_loader(cfg, train_frames, info, device)

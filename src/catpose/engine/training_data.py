@@ -5,8 +5,10 @@
 targets.)
 
 Frames come from Example shards (synthetic or Objectron) through ``catpose.data.read_samples``
-(files, folders or globs), kept decoded in memory by default (small CPU images: no decoding
-cost per step), or read on demand with ``catpose.data.ObjectronMapDataset``.
+(files, folders or globs), kept decoded in memory (``frames="decoded"``: no decoding cost per
+step), kept encoded in memory and decoded per step (``"encoded"``: a tenth of the memory,
+:class:`catpose.data.encoded.EncodedFrames`), or read on demand from disk with
+``catpose.data.ObjectronMapDataset`` (``"disk"``).
 """
 
 from __future__ import annotations
@@ -28,6 +30,9 @@ from catpose.structures import Sample
 
 log = logging.getLogger(__name__)
 
+#: How training frames can be held (``data.frames``).
+HOLD = ("decoded", "encoded", "disk")
+
 
 def expand_paths(patterns: Sequence[str]) -> list[str]:
     """Globs expanded; every pattern must match something (error names it)."""
@@ -40,17 +45,28 @@ def expand_paths(patterns: Sequence[str]) -> list[str]:
     return out
 
 
-def load_frames(patterns: Sequence[str], max_frames: int = 0, in_memory: bool = True) -> Sequence[Sample]:
-    """All frames of ``patterns`` (evenly subsampled to ``max_frames`` if > 0)."""
+def load_frames(patterns: Sequence[str], max_frames: int = 0, hold: str = "decoded") -> Sequence[Sample]:
+    """All frames of ``patterns``, held as ``hold`` says: ``"decoded"``, ``"encoded"`` or
+    ``"disk"`` (module docstring). With ``max_frames`` > 0 (validation) they are evenly
+    subsampled to ``max_frames`` and kept decoded."""
     paths = expand_paths(patterns)
     if not paths:
         return []
-    if in_memory or max_frames:
-        frames = [s for p in paths for s in read_samples(p)]
-    else:
+    if hold not in HOLD:
+        raise ValueError(f"data.frames: expected one of {', '.join(HOLD)}, got {hold!r}")
+    if hold == "encoded" and not max_frames:
+        from catpose.data.encoded import EncodedFrames
+
+        held = EncodedFrames(paths)
+        log.info("%d frames from %s (%.2f GB encoded)", len(held), ", ".join(paths), held.nbytes / 1e9)
+        return held
+    if hold == "disk" and not max_frames:
         from catpose.data import ObjectronMapDataset
 
-        frames = ObjectronMapDataset(paths)
+        held = ObjectronMapDataset(paths)
+        log.info("%d frames from %s (read from disk)", len(held), ", ".join(paths))
+        return held
+    frames = [s for p in paths for s in read_samples(p)]
     if max_frames and len(frames) > max_frames:
         idx = np.linspace(0, len(frames) - 1, max_frames).round().astype(int)
         frames = [frames[i] for i in idx]
