@@ -1,4 +1,4 @@
-name: nine_s22_s
+name: nine_s24_D
 data:
   train:
   - data/synth9p_a/train
@@ -68,7 +68,7 @@ train:
   batch_size: 16
   epochs: 1000
   max_steps: 0
-  time_budget_min: 60.0
+  time_budget_min: 45.0
   optimizer: adamw
   lr: 0.0005
   weight_decay: 0.0001
@@ -76,7 +76,7 @@ train:
   lr_steps:
   - 90
   - 120
-  warmup_steps: 100
+  warmup_steps: 50
   grad_clip: 100.0
   amp: true
   channels_last: true
@@ -85,9 +85,7 @@ train:
   run_root: runs
   checkpoint_every_min: 5.0
   save_half: false
-  snapshot_min:
-  - 30.0
-  - 45.0
+  snapshot_min: []
   log_every: 20
   tensorboard: true
   loss_weights:
@@ -98,10 +96,13 @@ train:
     hp_offset: 1.0
     hps: 1.0
     scale: 1.0
-  init_from: src/catpose/assets/weights/cpu_nine_lite0/best.pt
+  init_from: /work/runsrc24c/catpose/assets/weights/cpu_nine_lite0/best.pt
   ema_decay: 0.995
+  trainable:
+  - heads.scale
+  scale_loss: l1
 eval:
-  every_min: 30.0
+  every_min: 0.0
   every_epochs: 0
   iou_threshold: 0.5
   metric: ap_iou50
