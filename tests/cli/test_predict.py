@@ -293,3 +293,27 @@ def test_predict_plane_reaches_the_predictor(tmp_path, tiny_checkpoint, monkeypa
     assert len(seen) == 1
     np.testing.assert_allclose(seen[0].center_gl, [0, -0.3, -1.5])
     np.testing.assert_allclose(seen[0].normal_gl, [0, 1, 0])  # normalised
+
+
+def test_threshold_is_one_threshold_for_every_class(tmp_path, tiny_checkpoint, tiny_model):
+    """``--threshold`` replaces a decode.yaml's per-class thresholds too: with every class at 0.99
+    beside the checkpoint nothing is reported, with ``--threshold 0`` the random network's peaks are."""
+    import shutil
+
+    import yaml
+
+    ckpt = tmp_path / "w" / "best.pt"
+    ckpt.parent.mkdir()
+    shutil.copy(tiny_checkpoint, ckpt)
+    classes = list(tiny_model[1].model.categories)
+    (ckpt.parent / "decode.yaml").write_text(yaml.safe_dump({"class_threshold": {c: 0.99 for c in classes}}))
+    src = _write_images(tmp_path / "imgs", n=1)
+    counts = {}
+    for name, extra in (("table", []), ("one", ["--threshold", "0"])):
+        out = tmp_path / name
+        assert main(["predict", str(src), "--weights", str(ckpt), "--intrinsics", INTR, "--no-overlays",
+                     "--out", str(out), *extra]) == 0
+        counts[name] = sum(len(r.objects) for r in read_jsonl(out / "predictions.jsonl", kind="pred"))
+    assert counts["table"] == 0 and counts["one"] > 0, counts
+    assert main(["predict", str(src), "--weights", str(ckpt), "--intrinsics", INTR, "--threshold", "1.5",
+                 "--out", str(tmp_path / "bad")]) == 2

@@ -152,11 +152,31 @@ def apply_threads(threads: int) -> int:
     return threads
 
 
+#: ``--threshold``'s help on every command that decodes.
+THRESHOLD_HELP = ("one centre-score threshold for every class: replaces the checkpoint's decode.hm_threshold "
+                  "and its per-class decode.class_threshold [both as the checkpoint says]")
+
+
+def add_threshold_argument(parser) -> None:
+    """``--threshold T``: one threshold for every class (:func:`threshold_changes`)."""
+    parser.add_argument("--threshold", type=float, default=None, help=THRESHOLD_HELP)
+
+
+def threshold_changes(threshold: float | None) -> dict:
+    """The decode fields ``--threshold`` sets: ``hm_threshold`` and an empty ``class_threshold``
+    (a per-class table would otherwise keep, e.g., cups at 0.35 under ``--threshold 0.1``); none
+    when it is not given. ValueError outside [0, 1)."""
+    if threshold is None:
+        return {}
+    if not 0.0 <= threshold < 1.0:
+        raise CatposeError(f"--threshold: expected a score in [0, 1), got {threshold}")
+    return {"hm_threshold": float(threshold), "class_threshold": {}}
+
+
 def add_decode_arguments(parser) -> None:
-    """``--threshold T`` and repeatable ``--decode KEY=VALUE`` (fields of the checkpoint's decode
-    section; :func:`decode_overrides` applies ``--decode``)."""
-    parser.add_argument("--threshold", type=float, default=None,
-                        help="centre heatmap threshold [the checkpoint's decode.hm_threshold]")
+    """``--threshold T`` (:func:`threshold_changes`) and repeatable ``--decode KEY=VALUE`` (fields of
+    the checkpoint's decode section, applied after ``--threshold`` by :func:`decode_overrides`)."""
+    add_threshold_argument(parser)
     parser.add_argument("--decode", action="append", default=[], metavar="KEY=VALUE",
                         help="override a field of the checkpoint's decode section, e.g. "
                              "cross_category_nms=true or 'corner_spread={bike: 1.1}' (repeatable; "

@@ -30,6 +30,7 @@ from catpose.cli._args import (
     check_in_file,
     check_out_file,
     decode_overrides,
+    threshold_changes,
 )
 
 
@@ -56,9 +57,7 @@ def run_calibrate(args: argparse.Namespace) -> int:
             raise FileNotFoundError(f"--data {path}: no such file or folder")
     apply_threads(args.threads)
     base = Predictor.from_checkpoint(args.weights)
-    cfg = decode_overrides(base.decode_cfg, args.decode)
-    if args.threshold is not None:
-        cfg = cfg.replace(hm_threshold=args.threshold)
+    cfg = decode_overrides(base.decode_cfg.replace(**threshold_changes(args.threshold)), args.decode)
     predictor = Predictor(None, base.info, decode_cfg=cfg, backend=base.backend)
     samples = itertools.islice(read_samples(args.data), 0, None, args.every)
     if args.max_frames:

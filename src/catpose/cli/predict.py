@@ -33,12 +33,14 @@ import numpy as np
 from catpose.cli import CatposeError
 from catpose.cli._args import (
     add_threads_argument,
+    add_threshold_argument,
     add_weights_argument,
     apply_threads,
     check_count,
     check_device,
     check_in_file,
     check_out_dir,
+    threshold_changes,
 )
 
 log = logging.getLogger(__name__)
@@ -135,8 +137,7 @@ def register(subparsers) -> None:
     p.add_argument("--pnp", default=None,
                    help="PnP solver: iterative, epnp, sqpnp (default: the checkpoint's decode.pnp_method)")
     p.add_argument("--lifting", action="store_true", help="keypoint lifting (ignore the dims head)")
-    p.add_argument("--threshold", type=float, default=None,
-                   help="centre score threshold (default: the checkpoint's decode.hm_threshold)")
+    add_threshold_argument(p)
     p.add_argument("--sequence-id", help="sequence_id written to the JSONL (default: source name)")
     p.add_argument("--max-frames", type=int, default=0, help="stop after this many frames (0 = all)")
     p.add_argument("--no-overlays", action="store_true", help="do not write overlay images")
@@ -335,9 +336,9 @@ def run(args: argparse.Namespace) -> int:
     out = check_out_dir(args.out)
     device = check_device(args.device, args.backend)
     apply_threads(args.threads)
-    given = {"hm_threshold": args.threshold, "strategy": args.strategy, "pnp_method": args.pnp,
-             "dims_mode": "lifting" if args.lifting else None}
+    given = {"strategy": args.strategy, "pnp_method": args.pnp, "dims_mode": "lifting" if args.lifting else None}
     changes = {k: v for k, v in given.items() if v is not None}  # over the checkpoint's decode section
+    changes |= threshold_changes(args.threshold)
     predictor = Predictor.from_checkpoint(args.weights, backend=args.backend, device=device,
                                           decode_cfg=changes)
     seq = args.sequence_id or args.source.stem

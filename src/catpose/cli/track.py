@@ -31,7 +31,13 @@ from pathlib import Path
 import numpy as np
 
 from catpose.cli import CatposeError
-from catpose.cli._args import add_threads_argument, add_weights_argument, apply_threads
+from catpose.cli._args import (
+    add_threads_argument,
+    add_threshold_argument,
+    add_weights_argument,
+    apply_threads,
+    threshold_changes,
+)
 
 log = logging.getLogger(__name__)
 
@@ -78,8 +84,7 @@ def register(subparsers) -> None:
     p.add_argument("--association", choices=("greedy", "hungarian"), default="greedy", help="matching (default greedy)")
     p.add_argument("--max-missed", type=int, default=5, help="frames a track survives unmatched (default 5)")
     p.add_argument("--coasting", action="store_true", help="also output unmatched tracks at their predicted pose")
-    p.add_argument("--threshold", type=float, default=None,
-                   help="centre score threshold (default: the checkpoint's decode.hm_threshold)")
+    add_threshold_argument(p)
     p.add_argument("--backend", choices=("torch", "onnx"), default="torch",
                    help="network runtime: torch (default) or onnx (needed for .onnx weights)")
     p.add_argument("--device", default="cpu", help="cpu or cuda (default cpu)")
@@ -255,7 +260,7 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     rr_writer = RerunWriter(out / "tracks.rrd") if args.rerun else None
-    changes = {} if args.threshold is None else {"hm_threshold": args.threshold}  # over the checkpoint's decode section
+    changes = threshold_changes(args.threshold)  # over the checkpoint's decode section
     predictor = Predictor.from_checkpoint(args.weights, backend=args.backend, device=args.device,
                                           decode_cfg=changes)
     hold = {} if args.upright_hold is None else {"upright_hold": args.upright_hold}

@@ -31,6 +31,7 @@ from catpose.cli._args import (
     check_in_file,
     check_out_dir,
     decode_overrides,
+    threshold_changes,
 )
 
 log = logging.getLogger(__name__)
@@ -87,9 +88,10 @@ def run_val(args: argparse.Namespace) -> int:
     device = check_device(args.device, args.backend)
     apply_threads(args.threads)
     base = Predictor.from_checkpoint(args.weights, backend=args.backend, device=device)
-    default = decode_overrides(base.decode_cfg, args.decode)  # the checkpoint config's decode section
+    # the checkpoint config's decode section, then --threshold, then --decode
+    default = decode_overrides(base.decode_cfg.replace(**threshold_changes(args.threshold)), args.decode)
     variants = _variants(args.strategy or default.strategy, args.dims)
-    threshold = default.hm_threshold if args.threshold is None else args.threshold
+    threshold = default.hm_threshold
     frames = _load_frames(args.data, args.max_frames, args.skip_bad)
     gt = [frame_record_from_sample(s) for s in frames]
     if args.symmetric is None:
