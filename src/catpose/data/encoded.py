@@ -64,7 +64,8 @@ class EncodedFrames(Sequence[Sample]):
                 buffer += rec.data
                 stats.frames += 1
         self._rows = np.array(rows, dtype=np.int64).reshape(-1, 5)
-        self._buffer = np.frombuffer(bytes(buffer), dtype=np.uint8)  # bytes: read-only, exact size
+        self._buffer = np.frombuffer(buffer, dtype=np.uint8)  # a view: no second copy while collecting
+        self._buffer.flags.writeable = False
 
     @property
     def nbytes(self) -> int:
