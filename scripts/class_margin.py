@@ -12,6 +12,12 @@ be raised). A category above ``--limit`` on either set gets the lowest of 0.35 /
 Writes the options with the new ``class_threshold`` to ``--out`` and prints, per set, the mean
 AP@0.5 before and after (exact: a category's AP and false positives depend only on its own
 predictions, which the higher threshold filters).
+
+``--given NEW.yaml`` instead scores ``RUN`` with the ``class_threshold`` of ``NEW.yaml`` (thresholds
+fitted on other runs, e.g. val's applied to the test predictions), fitting nothing:
+
+    python scripts/class_margin.py runs/s24_final src/catpose/assets/weights/cpu_nine_lite0/decode.yaml \
+        --given runs/s25_margin/decode_040.yaml
 """
 
 from __future__ import annotations
@@ -34,12 +40,18 @@ def main(argv=None) -> int:
     p.add_argument("run", type=Path, help="folder with syn/ and photo/ catpose val runs")
     p.add_argument("decode", type=Path, help="the options those runs were scored with (decode.yaml)")
     p.add_argument("--limit", type=float, default=0.04)
-    p.add_argument("--out", type=Path, required=True, help="decode.yaml to write")
+    p.add_argument("--out", type=Path, help="decode.yaml to write (required unless --given)")
+    p.add_argument("--given", type=Path, help="score with this decode.yaml's class thresholds; fit nothing")
     a = p.parse_args(argv)
     try:
         opts = yaml.safe_load(a.decode.read_text())
         if not isinstance(opts, dict) or not isinstance(opts.get("hm_threshold"), (int, float)):
             raise ValueError(f"{a.decode}: expected a decode.yaml mapping with a numeric hm_threshold")
+        if (a.out is None) == (a.given is None):
+            raise ValueError("give exactly one of --out (fit) and --given (score)")
+        given = yaml.safe_load(a.given.read_text()) if a.given else None
+        if given is not None and not isinstance(given, dict):
+            raise ValueError(f"{a.given}: expected a decode.yaml mapping")
         pfs = {s: a.run / s / "disp_heatmap" / "per_frame.jsonl" for s in cc.SETS}
         missing = [str(f) for f in pfs.values() if not f.is_file()]
         if missing:
@@ -49,11 +61,13 @@ def main(argv=None) -> int:
         return 1
     thr = float(opts["hm_threshold"])
     current = {k: float(v) for k, v in (opts.get("class_threshold") or {}).items()}
-    ts = sorted({thr, *current.values(), *cc.CLASS_THRESHOLDS})
+    fixed = None if given is None else {k: float(v) for k, v in (given.get("class_threshold") or {}).items()}
+    ts = sorted({thr, *current.values(), *cc.CLASS_THRESHOLDS, *(fixed or {}).values()})
     table = {s: cc.sweep(pf, ts) for s, pf in pfs.items()}
     fp = {s: {t: v[2] for t, v in tab.items()} for s, tab in table.items()}
-    new = cc.class_thresholds(thr, fp, limit=a.limit, current=current)
-    lines = [f"class thresholds (limit {a.limit:g}): {current or 'none'} -> {new}"]
+    new = fixed if fixed is not None else cc.class_thresholds(thr, fp, limit=a.limit, current=current)
+    how = f"from {a.given}" if fixed is not None else f"limit {a.limit:g}"
+    lines = [f"class thresholds ({how}): {current or 'none'} -> {new}"]
     for s, tab in table.items():
         per_t = {t: v[3] for t, v in tab.items()}
         before = {c: per_t[current.get(c, thr)][c] for c in per_t[thr]}
@@ -61,10 +75,11 @@ def main(argv=None) -> int:
         fp_after = {c: fp[s][new.get(c, thr)].get(c, 0.0) for c in fp[s][thr]}
         lines.append(f"{s}: mean AP {sum(before.values()) / len(before):.4f} -> {sum(after.values()) / len(after):.4f}; "
                      "FP per negative frame " + ", ".join(f"{c} {v:.3f}" for c, v in sorted(fp_after.items())))
-    opts["class_threshold"] = dict(sorted(new.items()))
-    a.out.parent.mkdir(parents=True, exist_ok=True)
-    a.out.write_text(yaml.safe_dump(opts, sort_keys=False))
     print("\n".join(lines))
+    if a.out is not None:
+        opts["class_threshold"] = dict(sorted(new.items()))
+        a.out.parent.mkdir(parents=True, exist_ok=True)
+        a.out.write_text(yaml.safe_dump(opts, sort_keys=False))
     return 0
 
 

@@ -241,6 +241,10 @@ def test_class_margin_only_raises_thresholds(tmp_path, capsys):
     decode.write_text("flip_test: true\n")
     assert cm.main([str(tmp_path), str(decode), "--out", str(tmp_path / "new.yaml")]) == 1
     assert "numeric hm_threshold" in capsys.readouterr().err
+    decode.write_text("hm_threshold: 0.3\n")
+    for extra in ([], ["--out", str(tmp_path / "new.yaml"), "--given", str(decode)]):
+        assert cm.main([str(tmp_path), str(decode), *extra]) == 1
+        assert "exactly one of --out (fit) and --given (score)" in capsys.readouterr().err
 
 
 def test_apply_stage_rule_refuses_missing_inputs_before_any_work(tmp_path):
