@@ -23,11 +23,15 @@ hm_threshold: 0.3
 flip_test: true
 # class_threshold (the stage-7 rule with stage 13's margin: every category above 0.04 false
 # positives per negative frame on either val set at the global threshold with the flip test gets
-# the lowest of 0.35/0.38/0.40/0.45/0.50 that brings it to <= 0.04 on both).
+# the lowest of 0.35/0.38/0.40/0.45/0.50 that brings it to <= 0.04 on both). Re-applied in session
+# 25 (docs/results.md, rule 6) to stage 17's val predictions, raising only (scripts/class_margin.py
+# runs/s24_scale2/D decode.yaml --limit 0.04): book 0.35 -> 0.38 (synthetic val 0.041 -> 0.026),
+# cereal_box 0.38 -> 0.40 (0.043 -> 0.039); mean AP synthetic val 0.3183 -> 0.3180, photoreal val
+# 0.5245 -> 0.5240.
 class_threshold:
-  book: 0.35
+  book: 0.38
   bottle: 0.35
-  cereal_box: 0.38
+  cereal_box: 0.40
   cup: 0.35
   laptop: 0.38
 # corner_spread (the stage-7 rule: factors fitted on training frames only, kept if they raise the
