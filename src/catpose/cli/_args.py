@@ -165,7 +165,7 @@ def add_threshold_argument(parser) -> None:
 def threshold_changes(threshold: float | None) -> dict:
     """The decode fields ``--threshold`` sets: ``hm_threshold`` and an empty ``class_threshold``
     (a per-class table would otherwise keep, e.g., cups at 0.35 under ``--threshold 0.1``); none
-    when it is not given. ValueError outside [0, 1)."""
+    when it is not given. CatposeError outside [0, 1)."""
     if threshold is None:
         return {}
     if not 0.0 <= threshold < 1.0:
