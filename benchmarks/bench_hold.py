@@ -20,8 +20,6 @@ import tempfile
 import time
 from pathlib import Path
 
-HOLDS = ("decoded", "encoded", "disk")
-
 
 def _rss_mb() -> float:
     with open("/proc/self/status") as f:
@@ -75,12 +73,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="300 fixture frames, 100 reads: a smoke run")
     args = ap.parse_args(argv)
     n, n_access = (300, 100) if args.quick else (args.frames, args.access)
+    from catpose.config import FRAME_HOLDS
+
     ctx = mp.get_context("spawn")
     with tempfile.TemporaryDirectory(prefix="bench_hold_") as tmp:
         data = args.data or str(_fixture_folder(Path(tmp), n))
         size_mb = sum(f.stat().st_size for f in Path(data).rglob("*") if f.is_file()) / 1e6 if Path(data).is_dir() else 0
         rows = []
-        for hold in HOLDS:
+        for hold in FRAME_HOLDS:
             q = ctx.Queue()
             p = ctx.Process(target=_measure, args=(data, hold, n_access, q))
             p.start()

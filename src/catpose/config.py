@@ -35,6 +35,10 @@ IMAGENET_STD = (0.229, 0.224, 0.225)
 
 
 
+#: How training frames can be held in memory (``DataConfig.frames``).
+FRAME_HOLDS = ("decoded", "encoded", "disk")
+
+
 @dataclass(frozen=True)
 class DataConfig:
     """What to read and how to augment it.
@@ -559,8 +563,8 @@ def _train_problems(t: TrainConfig) -> list[tuple[str, str]]:
 
 def _data_problems(d: DataConfig) -> list[tuple[str, str]]:
     out = []
-    if d.frames not in ("decoded", "encoded", "disk"):
-        out.append(("frames", f"expected decoded, encoded or disk, got {d.frames!r}"))
+    if d.frames not in FRAME_HOLDS:
+        out.append(("frames", f"expected {', '.join(FRAME_HOLDS[:-1])} or {FRAME_HOLDS[-1]}, got {d.frames!r}"))
     if d.symmetry_variants < 1:
         out.append(("symmetry_variants", f"expected >= 1, got {d.symmetry_variants}"))
     if not 0 < d.scale_min <= d.scale_max:

@@ -22,16 +22,13 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset
 
-from catpose.config import ExperimentConfig
+from catpose.config import FRAME_HOLDS, ExperimentConfig
 from catpose.data import read_samples
 from catpose.data.targets import build_targets
 from catpose.data.transforms import Augmenter, image_to_tensor
 from catpose.structures import Sample
 
 log = logging.getLogger(__name__)
-
-#: How training frames can be held (``data.frames``).
-HOLD = ("decoded", "encoded", "disk")
 
 
 def expand_paths(patterns: Sequence[str]) -> list[str]:
@@ -52,8 +49,8 @@ def load_frames(patterns: Sequence[str], max_frames: int = 0, hold: str = "decod
     paths = expand_paths(patterns)
     if not paths:
         return []
-    if hold not in HOLD:
-        raise ValueError(f"data.frames: expected one of {', '.join(HOLD)}, got {hold!r}")
+    if hold not in FRAME_HOLDS:
+        raise ValueError(f"data.frames: expected one of {', '.join(FRAME_HOLDS)}, got {hold!r}")
     if hold == "encoded" and not max_frames:
         from catpose.data.encoded import EncodedFrames
 
