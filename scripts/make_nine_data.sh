@@ -6,13 +6,15 @@
 # and catpose photoreal keep what a folder already holds (finished shards, rendered frames), so
 # running this again resumes an interrupted run.
 #
-#   scripts/make_nine_data.sh [synth] [synth13] [synth15] [synth16] [photoreal] [trk]   (default: synth photoreal)
+#   scripts/make_nine_data.sh [synth] [synth13] [synth15] [synth16] [synth18] [photoreal] [trk]   (default: synth photoreal)
 #
 # synth13: stage 13's training sets synth9p_{a,b,c} (rendered at the model's 192x256, half of the
 # floors and table tops plain).
 # synth15: stage 15's synth9q_{a,b} (the older textured floors and table tops, at 192x256).
 # synth16: two more sets made as synth15's, new seeds: synth9s_{a,b} (made in session 22 for a
-# later stage; no rule uses them yet).
+# later stage; rule 4 of session 24 and after train on them).
+# synth18: four sets made as synth16's but rendered at 240x320 (the photoreal frames' size; seeds
+# 18-21, synth9t_{a,b,c,d}) for session 26's rule 8 (a stage trained at the input 240x320).
 #
 # environment: WORKERS (synth workers, default 2), CATPOSE (default catpose).
 # photoreal needs `make photoreal-env` first.
@@ -21,7 +23,7 @@ WORKERS=${WORKERS:-2}
 CATPOSE=${CATPOSE:-catpose}
 parts=("$@"); [[ ${#parts[@]} -gt 0 ]] || parts=(synth photoreal)
 for part in "${parts[@]}"; do  # refuse a bad part before any work
-    case $part in synth|synth13|synth15|synth16|photoreal|trk) ;; *) echo "unknown part '$part' (expected synth, synth13, synth15, synth16, photoreal or trk)" >&2; exit 2 ;; esac
+    case $part in synth|synth13|synth15|synth16|synth18|photoreal|trk) ;; *) echo "unknown part '$part' (expected synth, synth13, synth15, synth16, synth18, photoreal or trk)" >&2; exit 2 ;; esac
 done
 synth() {  # synth OUT SEED [extra args]
     local out=$1 seed=$2; shift 2
@@ -51,6 +53,10 @@ for part in "${parts[@]}"; do
     synth16)
         for spec in a:16 b:17; do
             SIZE=192,256 synth "data/synth9s_${spec%%:*}" "${spec##*:}" --split 1,0,0
+        done ;;
+    synth18)
+        for spec in a:18 b:19 c:20 d:21; do
+            SIZE=240,320 synth "data/synth9t_${spec%%:*}" "${spec##*:}" --split 1,0,0
         done ;;
     photoreal)
         # photoreal9_val8 (the val pool of stages 10-14) is photoreal9_val's seed with 8 videos per
