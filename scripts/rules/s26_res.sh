@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Session 26, rule 8 (docs/results.md): stage 18 candidate R = D (the default's weights) trained further at the input
-# 240x320 (W x H; the photoreal frames' own size, 1.56x the pixels of 192x256), the whole network, lr 2e-4 cosine,
+# 256x320 (W x H; the photoreal frames, 240x320, at their own scale — sizes are multiples of 32 — 1.67x the pixels of
+# 192x256), the whole network, lr 2e-4 cosine,
 # warmup 50, moving average, 75 training minutes, two threads, data.frames=encoded, on the four new 240x320 sets
 # synth9t_{a,b,c,d} (scripts/make_nine_data.sh synth18) plus stage 16's five 192x256 sets. Then both val sets (bundled
 # decode.yaml; the checkpoint's own input size) in two lanes of one thread, and the paired bootstrap against D with the
@@ -19,7 +20,7 @@ if [[ ! -e $run/model.pt ]]; then
     resume=(); [[ -e $run/last.pt ]] && resume=(--resume)
     OMP_NUM_THREADS=2 /usr/bin/time -v catpose train --config $B/config.yaml "${resume[@]}" name=nine_s26_R \
         train.init_from=$B/best.pt "data.train=$sets" data.frames=encoded 'train.trainable=[]' train.num_threads=2 \
-        'model.input_size=[240,320]' train.time_budget_min=75 'train.snapshot_min=[]' eval.every_min=0 \
+        'model.input_size=[256,320]' train.time_budget_min=75 'train.snapshot_min=[]' eval.every_min=0 \
         train.lr=2e-4 train.warmup_steps=50 >> $R/train_R.log 2>&1
 fi
 mkdir -p $R/R && cp $run/model.pt $R/R/model.pt && cp $B/decode.yaml $R/R/decode.yaml
