@@ -14,7 +14,7 @@
 # synth16: two more sets made as synth15's, new seeds: synth9s_{a,b} (made in session 22 for a
 # later stage; rule 4 of session 24 and after train on them).
 # synth18: four sets made as synth16's but rendered at 240x320 (the photoreal frames' size; seeds
-# 18-21, synth9t_{a,b,c,d}) for session 26's rule 8 (a stage trained at the input 240x320).
+# 18-21, synth9t_{a,b,c,d}) for session 26's rule 8 (a stage trained at the input 256x320).
 #
 # environment: WORKERS (synth workers, default 2), CATPOSE (default catpose).
 # photoreal needs `make photoreal-env` first.
