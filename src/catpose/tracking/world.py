@@ -91,12 +91,38 @@ def project_to_rotation(M: np.ndarray) -> np.ndarray:
     return U @ D @ Vt
 
 
+def _optimal_sample(X: np.ndarray, w: np.ndarray) -> int | None:
+    """The index of a sample point that minimises sum_i w_i ||x − X_i||, or None when none does.
+
+    X_k is the minimiser iff the other points' weighted unit vectors from it sum to a vector no
+    longer than its own weight (points coinciding with X_k add theirs): the subgradient condition,
+    which the smooth iteration never reaches exactly.
+    """
+    for k in range(len(X)):
+        diff = X - X[k]
+        d = np.linalg.norm(diff, axis=1)
+        same = d < 1e-12
+        pull = (w[~same] / d[~same]) @ diff[~same]
+        if np.linalg.norm(pull) <= w[same].sum():
+            return k
+    return None
+
+
 def geometric_median(X: np.ndarray, w: np.ndarray, iters: int = 30, tol: float = 1e-7) -> np.ndarray:
-    """The weighted geometric median of points (Weiszfeld's iteration from the weighted mean).
+    """The weighted geometric median of points.
+
+    A sample point is returned exactly when it is the minimiser (:func:`_optimal_sample`);
+    otherwise the objective is smooth and strictly convex near the minimiser (unless every
+    point is on one line, where the minimiser is a sample point), and Newton's method from the
+    weighted mean, each step halved until the sum of distances falls (Weiszfeld's step, which
+    always descends, where no halving does), converges in a few steps even where Weiszfeld's
+    iteration alone crawls (a minimiser next to a heavy point).
 
     Args:
         X: (N, D) points.
         w: (N,) weights > 0.
+        iters: at most this many Newton steps.
+        tol: stop when a step moves less than ``tol`` × (1 + ‖x‖).
     Returns:
         (D,) the point minimising sum_i w_i ||x − X_i||.
 
@@ -108,17 +134,30 @@ def geometric_median(X: np.ndarray, w: np.ndarray, iters: int = 30, tol: float =
     y = (w @ X) / w.sum()
     if len(X) < 3:
         return y
+    k = _optimal_sample(X, w)
+    if k is not None:
+        return X[k].copy()
+
+    def cost(p: np.ndarray) -> float:
+        return float(w @ np.linalg.norm(X - p, axis=1))
+
+    eye = np.eye(X.shape[1])
     for _ in range(iters):
-        d = np.linalg.norm(X - y, axis=1)
-        at = d < 1e-12
-        if np.any(at):  # on a sample point: Weiszfeld's step is undefined there; stop on it
-            y = X[np.argmax(at)].copy()
-            break
+        diff = y - X
+        d = np.maximum(np.linalg.norm(diff, axis=1), 1e-12)
         a = w / d
-        y_next = (a @ X) / a.sum()
+        grad = a @ diff
+        hess = a.sum() * eye - (diff.T * (a / d**2)) @ diff
+        try:
+            step = np.linalg.solve(hess, grad)
+        except np.linalg.LinAlgError:
+            step = grad / a.sum()
+        c0, t = cost(y), 1.0
+        while t > 1e-4 and cost(y - t * step) >= c0:
+            t /= 2
+        y_next = y - t * step if t > 1e-4 else y - grad / a.sum()
         if np.linalg.norm(y_next - y) <= tol * (1.0 + np.linalg.norm(y)):
-            y = y_next
-            break
+            return y_next
         y = y_next
     return y
 
