@@ -118,6 +118,20 @@ def test_project_to_rotation_and_config_errors():
             WorldFusionConfig(**kw)
 
 
+def test_geometric_median_next_to_a_heavy_point_and_on_one():
+    # seed 35, n 3: the minimiser lies 0.07 from a heavy point without being it, where Weiszfeld's
+    # iteration alone crawled (its result was 5e-6 above a nearby point's sum of distances)
+    rng = np.random.default_rng(35)
+    X, w = rng.normal(size=(3, 3)), rng.uniform(0.1, 1.0, size=3)
+    y = geometric_median(X, w)
+    cost = lambda p: float(w @ np.linalg.norm(X - p, axis=1))  # noqa: E731
+    assert not any(np.allclose(y, x) for x in X)
+    assert all(cost(y) <= cost(y + d) + 1e-9 for d in rng.normal(size=(50, 3)) * 1e-4)
+    # a point heavier than the others' pull is the minimiser itself, exactly
+    heavy = np.array([[0.0, 0, 0], [1.0, 0, 0], [0, 1.0, 0], [0, 0, 1.0]])
+    assert geometric_median(heavy, np.array([3.0, 1, 1, 1])).tolist() == [0.0, 0.0, 0.0]
+
+
 @settings(max_examples=30, deadline=None)
 @given(st.integers(0, 10_000), st.integers(3, 12))
 def test_geometric_median_minimises_the_sum_of_distances(seed, n):
