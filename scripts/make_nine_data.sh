@@ -6,7 +6,8 @@
 # and catpose photoreal keep what a folder already holds (finished shards, rendered frames), so
 # running this again resumes an interrupted run.
 #
-#   scripts/make_nine_data.sh [synth] [synth13] [synth15] [synth16] [synth18] [photoreal] [trk]   (default: synth photoreal)
+#   scripts/make_nine_data.sh [synth] [synth13] [synth15] [synth16] [synth18] [photoreal] [trk] [evalsets]
+#   (default: synth photoreal)
 #
 # synth13: stage 13's training sets synth9p_{a,b,c} (rendered at the model's 192x256, half of the
 # floors and table tops plain).
@@ -16,6 +17,10 @@
 # synth18: four sets made as synth16's but rendered at 240x320 (the photoreal frames' size; seeds
 # 18-21, synth9t_{a,b,c,d}) for session 26's rule 8 (a stage trained at the input 256x320).
 #
+# evalsets: only what scoring the default needs, on a new machine: synth9r (its val and test splits; the
+# training sets synth9r_b..f are not made) and the photoreal check photoreal9 and val pool photoreal9_val16, the two
+# rendered side by side in one thread each (the same frames as the photoreal part makes; ~50 min on 2 cores).
+#
 # environment: WORKERS (synth workers, default 2), CATPOSE (default catpose).
 # photoreal needs `make photoreal-env` first.
 set -euo pipefail
@@ -23,15 +28,24 @@ WORKERS=${WORKERS:-2}
 CATPOSE=${CATPOSE:-catpose}
 parts=("$@"); [[ ${#parts[@]} -gt 0 ]] || parts=(synth photoreal)
 for part in "${parts[@]}"; do  # refuse a bad part before any work
-    case $part in synth|synth13|synth15|synth16|synth18|photoreal|trk) ;; *) echo "unknown part '$part' (expected synth, synth13, synth15, synth16, synth18, photoreal or trk)" >&2; exit 2 ;; esac
+    case $part in synth|synth13|synth15|synth16|synth18|photoreal|trk|evalsets) ;; *) echo "unknown part '$part' (expected synth, synth13, synth15, synth16, synth18, photoreal, trk or evalsets)" >&2; exit 2 ;; esac
 done
 synth() {  # synth OUT SEED [extra args]
     local out=$1 seed=$2; shift 2
     "$CATPOSE" synth --categories all --videos 160 --frames 12 --size "${SIZE:-144,192}" --max-objects 2 \
         --annotate-distractors --workers "$WORKERS" --out "$out" --seed "$seed" "$@"
 }
+photoreal() {  # photoreal NAME SEED VIDEOS_PER_CATEGORY
+    "$CATPOSE" photoreal --out "data/$1" --categories all --videos-per-category "$3" --frames 8 \
+        --size 240,320 --samples 4 --seed "$2" --threads 1
+}
 for part in "${parts[@]}"; do
     case $part in
+    evalsets)
+        synth data/synth9r 0
+        photoreal photoreal9 0 4 & check=$!
+        photoreal photoreal9_val16 1 16 & pool=$!
+        wait $check; wait $pool ;;  # a failed lane fails the script
     synth)
         synth data/synth9r 0
         synth data/synth9r_b 1 --split 1,0,0
@@ -69,8 +83,7 @@ for part in "${parts[@]}"; do
             if [[ -n $prev && -d $prev/render && ! -e $out/render ]]; then
                 mkdir -p "$out" && cp -r "$prev/render" "$out/render"
             fi
-            "$CATPOSE" photoreal --out "$out" --categories all --videos-per-category "$videos" --frames 8 \
-                --size 240,320 --samples 4 --seed "$seed" --threads 1
+            photoreal "$name" "$seed" "$videos"
         done ;;
     trk)
         "$CATPOSE" synth --categories all --videos 24 --frames 24 --size 144,192 \

@@ -174,7 +174,20 @@ def test_make_nine_data_issues_the_documented_commands_and_refuses_an_unknown_pa
     assert all(arg(line, "--size") == "144,192" for line in lines if "synth9r" in line)
     assert all(arg(line, "--workers") == "3" for line in lines[:6])
     assert "--sequences" in lines[-6]
+    # evalsets: synth9r and the two photoreal sets the default is scored on, with the photoreal part's commands
     calls.unlink()
+    r = subprocess.run(["bash", script, "evalsets"], capture_output=True, text=True, timeout=60, env=env, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    ev = calls.read_text().splitlines()
+    assert ev[0] == lines[0] and sorted(ev[1:]) == sorted(
+        line for line in lines if arg(line, "--out") in ("data/photoreal9", "data/photoreal9_val16"))
+    calls.unlink()
+    failing = tmp_path / "failing-catpose"  # a lane that fails fails the script
+    failing.write_text('#!/usr/bin/env bash\n[[ "$*" != *photoreal9_val16* ]]\n')
+    failing.chmod(0o755)
+    r = subprocess.run(["bash", script, "evalsets"], capture_output=True, text=True, timeout=60,
+                       env={**env, "CATPOSE": str(failing)}, cwd=tmp_path)
+    assert r.returncode != 0
     r = subprocess.run(["bash", script, "synth", "bogus"], capture_output=True, text=True, timeout=60,
                        env=env, cwd=tmp_path)
     assert r.returncode == 2 and "unknown part 'bogus'" in r.stderr
@@ -264,3 +277,51 @@ def test_apply_stage_rule_refuses_missing_inputs_before_any_work(tmp_path):
                        timeout=60, cwd=tmp_path)
     assert r.returncode == 2 and "no runs/x/snap_045min.pt: has the run finished?" in r.stderr
     assert not (tmp_path / "runs/o_sel").exists()
+
+
+def test_class_margin_base_fits_the_table_from_scratch(tmp_path, capsys):
+    """``--base T``: every category starts at T, a category with false positives above the limit at T gets the
+    lowest grid threshold that brings it within on both sets, the others stay at T (lowered from the table)."""
+    import importlib.util
+
+    import yaml
+
+    from catpose.evaluation.report import write_per_frame
+    from catpose.evaluation.results import FrameCensus, FrameEvaluation, PredictionErrors
+
+    path = Path(__file__).resolve().parents[1] / "scripts" / "class_margin.py"
+    spec = importlib.util.spec_from_file_location("class_margin", path)
+    cm = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(cm)
+    for s in ("syn", "photo"):
+        frames, census = [], []
+        for k in range(8):
+            cat, other = ("cup", "shoe") if k % 2 else ("shoe", "cup")
+            # a true detection at 0.27 (kept at base 0.25, lost at 0.30) and, on the shoe frames, a false
+            # "cup" at 0.32 (so cup is within the limit only from 0.33 on)
+            frames.append(FrameEvaluation(f"{cat}/v{k}", 0, cat, 1, (PredictionErrors(0.27, 0, 0.9),), (0,)))
+            census.append(FrameCensus(f"{cat}/v{k}", 0, (cat,), {other: (0.32,) if other == "cup" else ()}))
+        out = tmp_path / "run" / s / "disp_heatmap" / "per_frame.jsonl"
+        out.parent.mkdir(parents=True)
+        write_per_frame(tuple(frames), out, tuple(census))
+    decode = tmp_path / "decode.yaml"
+    decode.write_text("hm_threshold: 0.3\nflip_test: true\nclass_threshold:\n  cup: 0.35\n  shoe: 0.35\n")
+    new = tmp_path / "new.yaml"
+    assert cm.main([str(tmp_path / "run"), str(decode), "--base", "0.25", "--limit", "0.04", "--out", str(new)]) == 0
+    printed = capsys.readouterr().out
+    fitted = yaml.safe_load(new.read_text())
+    assert fitted["hm_threshold"] == 0.25 and fitted["flip_test"] is True
+    assert fitted["class_threshold"] == {"cup": 0.33}  # shoe lowered to the base, cup the lowest within
+    assert "syn: mean AP 0.0000 -> 0.5000" in printed  # shoes found again at 0.25; cups lost at 0.33
+    w = tmp_path / "w"
+    assert cm.main([str(tmp_path / "run"), str(decode), "--given", str(new), "--write", str(w)]) == 0
+    assert "syn: mean AP 0.0000 -> 0.5000" in capsys.readouterr().out  # the given file's base, 0.25, applies
+    from catpose.evaluation import aggregate
+    from catpose.evaluation.report import read_per_frame_file
+
+    frames, census = read_per_frame_file(w / "photo" / "disp_heatmap" / "per_frame.jsonl")
+    assert aggregate(frames, census=census).ap("iou3d") == pytest.approx({"cup": 0.0, "shoe": 1.0, "mean": 0.5})
+    assert not any(c.negative_scores for c in census)  # the false cups at 0.32 are below cup's 0.33
+    for bad in (["--base", "0.6", "--out", str(new)], ["--base", "0.25", "--given", str(new)]):
+        assert cm.main([str(tmp_path / "run"), str(decode), *bad]) == 1
+        assert "--base" in capsys.readouterr().err

@@ -656,9 +656,13 @@ def _false_positives(
 
 
 def above_score(
-    frames: Iterable[FrameEvaluation], census: Iterable[FrameCensus], min_score: float
+    frames: Iterable[FrameEvaluation],
+    census: Iterable[FrameCensus],
+    min_score: float,
+    per_category: Mapping[str, float] | None = None,
 ) -> tuple[tuple[FrameEvaluation, ...], tuple[FrameCensus, ...]]:
-    """The per-frame errors and census without the predictions scored below ``min_score``.
+    """The per-frame errors and census without the predictions scored below ``min_score``
+    (below ``per_category[c]`` for a category ``c`` it names: a decode.yaml's ``class_threshold``).
 
     Each prediction keeps its errors against the instance it was matched to, and the ranked AP
     matches in confidence order, so :func:`aggregate` of the result is exactly the evaluation
@@ -670,11 +674,20 @@ def above_score(
     >>> fs, cs = above_score([f], [c], 0.5)
     >>> len(fs[0].predictions), cs[0].negative_scores["shoe"]
     (1, (0.6,))
+    >>> fs, cs = above_score([f], [c], 0.5, per_category={"cup": 0.1, "shoe": 0.7})
+    >>> len(fs[0].predictions), cs[0].negative_scores
+    (2, {})
     """
-    if not math.isfinite(min_score):
-        raise ValueError(f"min_score: expected a finite number, got {min_score}")
+    per_category = dict(per_category or {})
+    for name, t in (("min_score", min_score), *((f"per_category[{k!r}]", v) for k, v in per_category.items())):
+        if not isinstance(t, (int, float)) or not math.isfinite(t):
+            raise ValueError(f"{name}: expected a finite number, got {t!r}")
+
+    def at(cat: str) -> float:
+        return per_category.get(cat, min_score)
+
     fs = tuple(
-        replace(f, predictions=tuple(p for p in f.predictions if p.score >= min_score))
+        replace(f, predictions=tuple(p for p in f.predictions if p.score >= at(f.category)))
         for f in frames
     )
     cs = tuple(
@@ -682,7 +695,7 @@ def above_score(
             c,
             negative_scores={
                 k: kept for k, v in c.negative_scores.items()
-                if (kept := tuple(x for x in v if x >= min_score))
+                if (kept := tuple(x for x in v if x >= at(k)))
             },
         )
         for c in census
