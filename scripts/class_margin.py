@@ -52,8 +52,10 @@ def main(argv=None) -> int:
     p.add_argument("--limit", type=float, default=0.04)
     p.add_argument("--out", type=Path, help="decode.yaml to write (required unless --given)")
     p.add_argument("--given", type=Path, help="score with this decode.yaml's class thresholds; fit nothing")
+    p.add_argument("--strategy", default="disp_heatmap",
+                   help="the keypoint-strategy folder of the runs to read (catpose val --strategy; default disp_heatmap)")
     p.add_argument("--write", type=Path, metavar="DIR",
-                   help="also write DIR/{syn,photo}/disp_heatmap/per_frame.jsonl: the runs with the resulting "
+                   help="also write DIR/{syn,photo}/STRATEGY/per_frame.jsonl: the runs with the resulting "
                         "thresholds applied (for catpose eval --compare)")
     p.add_argument("--base", type=float, help="fit from scratch: hm_threshold := BASE, the current table ignored")
     a = p.parse_args(argv)
@@ -70,7 +72,7 @@ def main(argv=None) -> int:
         given = yaml.safe_load(a.given.read_text()) if a.given else None
         if given is not None and not isinstance(given, dict):
             raise ValueError(f"{a.given}: expected a decode.yaml mapping")
-        pfs = {s: a.run / s / "disp_heatmap" / "per_frame.jsonl" for s in cc.SETS}
+        pfs = {s: a.run / s / a.strategy / "per_frame.jsonl" for s in cc.SETS}
         missing = [str(f) for f in pfs.values() if not f.is_file()]
         if missing:
             raise FileNotFoundError(f"no catpose val predictions: {', '.join(missing)}")
@@ -108,7 +110,7 @@ def main(argv=None) -> int:
 
         for s, pf in pfs.items():
             frames, census = above_score(*cc._read_per_frame(pf), base, per_category=new)
-            out = a.write / s / "disp_heatmap" / "per_frame.jsonl"
+            out = a.write / s / a.strategy / "per_frame.jsonl"
             out.parent.mkdir(parents=True, exist_ok=True)
             write_per_frame(frames, out, census)
     if a.out is not None:

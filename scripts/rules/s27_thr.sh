@@ -12,7 +12,7 @@ O=${O:-runs/s27_thr}
 B=$SRC/catpose/assets/weights/cpu_nine_lite0
 SYN=${SYN:-data/synth9r/val} PHOTO=${PHOTO:-data/photoreal9_val16/test}
 mkdir -p $O
-val() { [[ -e $O/$2/disp_heatmap/metrics.md ]] || catpose val --weights $B/best.pt --data $1 --threads 1 --threshold 0.1 --out $O/$2 > $O/$2.log 2>&1; }
+val() { [[ -e $O/$2/disp_heatmap/metrics.md ]] || catpose val --weights $B/best.pt --data $1 --threads 1 --threshold 0.1 --strategy all --out $O/$2 > $O/$2.log 2>&1; }
 val $SYN syn & val $PHOTO photo; wait
 CM="python $SRC/scripts/class_margin.py"  # the frozen copy holds scripts/ beside catpose/
 $CM $O $B/decode.yaml --given $B/decode.yaml --write $O/bundled | tee $O/bundled.txt
