@@ -215,3 +215,56 @@ def test_flip_test_runs_the_mirror_and_averages(tiny_model):
         torch.testing.assert_close(got[k], want[k])
     with pytest.raises(ValueError, match="flip_test: expected true or false"):
         DecodeConfig(flip_test="yes")
+
+
+def test_predict_shared_equals_each_predictors_own_predict_from_one_pass(tiny_model):
+    """Decoding variants of one network pass (``catpose val --strategy all``): each result is that predictor's own
+    ``predict``, and the backend runs once per image (twice with the flip test), not once per predictor."""
+    from catpose.inference.predictor import TorchBackend, predict_shared
+
+    model, cfg = tiny_model
+
+    class Counting(TorchBackend):
+        calls = 0
+
+        def __call__(self, x):
+            Counting.calls += 1
+            return super().__call__(x)
+
+    for flip in (False, True):
+        backend = Counting(model)
+        variants = [LOW.replace(strategy=s, flip_test=flip) for s in ("disp_heatmap", "displacement", "sampling")]
+        variants.append(variants[0].replace(dims_mode="lifting", hm_threshold=0.2))
+        preds = [Predictor(None, cfg, decode_cfg=d, backend=backend) for d in variants]
+        plane = Plane(center_gl=np.array([0.0, -0.5, -2.0]), normal_gl=np.array([0.0, 1.0, 0.0]))
+        for pl in (None, plane):
+            Counting.calls = 0
+            shared = predict_shared(preds, IMG, CAM, plane=pl)
+            assert Counting.calls == (2 if flip else 1)
+            own = [p.predict(IMG, CAM, plane=pl) for p in preds]
+            assert len(shared) == len(own) == 4
+            for a, b in zip(shared, own, strict=True):
+                assert len(a) == len(b)
+                for pa, pb in zip(a, b, strict=True):
+                    assert pa.category == pb.category and pa.score == pb.score
+                    np.testing.assert_array_equal(pa.keypoints_2d, pb.keypoints_2d)
+                    np.testing.assert_array_equal(pa.translation_cv, pb.translation_cv)
+    other = Predictor(None, cfg, decode_cfg=LOW.replace(flip_test=True), backend=preds[0].backend)
+    with pytest.raises(ValueError, match="another network pass"):
+        predict_shared([Predictor(None, cfg, decode_cfg=LOW, backend=preds[0].backend), other], IMG, CAM)
+    with pytest.raises(ValueError, match="another network pass"):  # another backend
+        predict_shared([preds[0], Predictor(model, cfg, decode_cfg=LOW.replace(flip_test=True))], IMG, CAM)
+    with pytest.raises(ValueError, match="no predictors"):
+        predict_shared([], IMG, CAM)
+
+
+def test_predict_and_score_variants_refuses_uneven_variants(frames):
+    from catpose.evaluation import ObjectronEvaluator
+    from catpose.evaluation.scoring import predict_and_score_variants
+
+    with pytest.raises(ValueError, match="1 evaluators for 2 variants"):
+        predict_and_score_variants(lambda i, c, p: [[], []], 2, frames[:1], [ObjectronEvaluator()])
+    with pytest.raises(ValueError, match="returned 1 pose lists for 2 variants"):
+        predict_and_score_variants(lambda i, c, p: [[]], 2, frames[:1], [ObjectronEvaluator(), ObjectronEvaluator()])
+    runs = predict_and_score_variants(lambda i, c, p: [[], []], 2, frames[:2], [ObjectronEvaluator(), ObjectronEvaluator()])
+    assert len(runs) == 2 and all(r.num_detections == 0 and len(r.gt) == 2 for r in runs)

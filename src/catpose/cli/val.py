@@ -75,8 +75,8 @@ def run_val(args: argparse.Namespace) -> int:
     from catpose.evaluation import ObjectronEvaluator, write_jsonl, write_report
     from catpose.evaluation.formats import frame_record_from_sample
     from catpose.evaluation.report import summary_text
-    from catpose.evaluation.scoring import predict_and_score
-    from catpose.inference.predictor import Predictor
+    from catpose.evaluation.scoring import predict_and_score_variants
+    from catpose.inference.predictor import Predictor, predict_shared
     from catpose.io import staged_dir
     from catpose.structures import SYMMETRIC_CATEGORIES
 
@@ -102,14 +102,18 @@ def run_val(args: argparse.Namespace) -> int:
     results = {}
     with staged_dir(out) as stage:  # every file of the run, or none
         write_jsonl(stage / "gt.jsonl", gt)
-        for strategy, dims in variants:
-            name = strategy if dims == "predicted" else f"{strategy}+{dims}"
-            cfg = default.replace(strategy=strategy, dims_mode=dims, hm_threshold=threshold)
-            predictor = Predictor(None, base.info, decode_cfg=cfg, backend=base.backend)
-            run = predict_and_score(
-                predictor, frames, ObjectronEvaluator(symmetric=symmetric), use_plane=not args.no_plane,
-                gt=gt, progress=lambda f, name=name: tqdm(f, desc=f"predict [{name}]", unit="frame"),
-            )
+        # every variant decodes the same network pass (one pass per frame, not one per variant)
+        names = [strategy if dims == "predicted" else f"{strategy}+{dims}" for strategy, dims in variants]
+        predictors = [Predictor(None, base.info, backend=base.backend,
+                                decode_cfg=default.replace(strategy=strategy, dims_mode=dims, hm_threshold=threshold))
+                      for strategy, dims in variants]
+        desc = f"predict [{', '.join(names)}]" if len(names) <= 2 else f"predict [{len(names)} variants]"
+        runs = predict_and_score_variants(
+            lambda image, camera, plane: predict_shared(predictors, image, camera, plane=plane), len(predictors),
+            frames, [ObjectronEvaluator(symmetric=symmetric) for _ in predictors], use_plane=not args.no_plane,
+            gt=gt, progress=lambda f: tqdm(f, desc=desc, unit="frame"),
+        )
+        for name, run in zip(names, runs, strict=True):
             write_jsonl(stage / f"pred_{name}.jsonl", run.predictions)
             write_report(run.result, stage / name, "ranked")
             results[name] = run.result

@@ -75,17 +75,49 @@ def predict_and_score(
     Returns:
         The records, the poses and the result (frames processed in order).
     """
-    ev = evaluator if evaluator is not None else ObjectronEvaluator()
+    def one(image, camera, plane):
+        return [predictor.predict(image, camera, plane=plane)]
+
+    return predict_and_score_variants(one, 1, samples, [evaluator or ObjectronEvaluator()], use_plane=use_plane,
+                                      gt=gt, progress=progress)[0]
+
+
+def predict_and_score_variants(
+    predict: Callable[[object, Camera, Plane | None], Sequence[list[ObjectPose]]],
+    num_variants: int,
+    samples: Sequence[Sample],
+    evaluators: Sequence[ObjectronEvaluator],
+    *,
+    use_plane: bool = True,
+    gt: Sequence[FrameRecord] | None = None,
+    progress: Callable[[Iterable[Sample]], Iterable[Sample]] | None = None,
+) -> list[ScoredRun]:
+    """:func:`predict_and_score` of several estimators in one pass over the frames.
+
+    ``predict(image, camera, plane)`` returns the poses of each of the ``num_variants``
+    estimators (e.g. ``catpose.inference.predict_shared``: decoding variants of one network
+    pass); variant ``k`` is scored by ``evaluators[k]`` (each reset first). Returns one
+    :class:`ScoredRun` per variant, in order.
+    """
+    if len(evaluators) != num_variants:
+        raise ValueError(f"predict_and_score: {len(evaluators)} evaluators for {num_variants} variants")
     gt = list(gt) if gt is not None else [frame_record_from_sample(s) for s in samples]
     if len(gt) != len(samples):
         raise ValueError(f"predict_and_score: {len(gt)} ground-truth records for {len(samples)} frames")
     frames = progress(samples) if progress is not None else samples
-    preds, poses = [], []
+    preds: list[list[FrameRecord]] = [[] for _ in range(num_variants)]
+    poses: list[list[list[ObjectPose]]] = [[] for _ in range(num_variants)]
     for sample in frames:
-        found = predictor.predict(sample.image, sample.camera, plane=sample.plane if use_plane else None)
-        poses.append(found)
-        preds.append(frame_record_from_poses(sample, found))
-    ev.reset()
-    for g, p in zip(gt, preds, strict=True):
-        ev.process(g, p)
-    return ScoredRun(gt, preds, poses, ev.evaluate())
+        found = predict(sample.image, sample.camera, sample.plane if use_plane else None)
+        if len(found) != num_variants:
+            raise ValueError(f"predict_and_score: predict returned {len(found)} pose lists for {num_variants} variants")
+        for k, f in enumerate(found):
+            poses[k].append(f)
+            preds[k].append(frame_record_from_poses(sample, f))
+    runs = []
+    for k, ev in enumerate(evaluators):
+        ev.reset()
+        for g, p in zip(gt, preds[k], strict=True):
+            ev.process(g, p)
+        runs.append(ScoredRun(gt, preds[k], poses[k], ev.evaluate()))
+    return runs

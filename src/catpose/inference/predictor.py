@@ -15,7 +15,7 @@ from __future__ import annotations
 import logging
 import tempfile
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
@@ -398,6 +398,44 @@ class Predictor:
 
 
 DECODE_FILE = "decode.yaml"
+
+
+def predict_shared(
+    predictors: Sequence[Predictor],
+    image_rgb: np.ndarray,
+    camera: Camera,
+    object_height: float | None = None,
+    plane: Plane | None = None,
+) -> list[list[ObjectPose]]:
+    """Every predictor's :meth:`Predictor.predict` of one image from **one** network pass.
+
+    For predictors that differ only in how they decode (keypoint strategy, dimensions,
+    thresholds, corner spread, upright fit ...): they must share the backend, the model's input
+    size and normalisation, and ``decode_cfg.flip_test`` (which changes the network outputs).
+    Decoding reads the head maps without changing them, so each result equals that predictor's
+    own ``predict`` (tested), at the cost of one network pass instead of ``len(predictors)``.
+
+    Returns:
+        One list of poses per predictor, in order.
+    """
+    if not predictors:
+        raise ValueError("predict_shared: no predictors")
+    first = predictors[0]
+    for i, p in enumerate(predictors[1:], start=1):
+        same = (p.backend is first.backend and p.info.input_size == first.info.input_size
+                and p.info.mean == first.info.mean and p.info.std == first.info.std
+                and p.decode_cfg.flip_test == first.decode_cfg.flip_test)
+        if not same:
+            raise ValueError(f"predict_shared: predictor {i} runs another network pass than predictor 0 "
+                             "(expected the same backend, input size, normalisation and flip_test)")
+    first._check_input(image_rgb, camera, object_height, plane)
+    prep = first.preprocess(image_rgb, camera)
+    outputs = first.network_outputs(prep.x)
+    out = []
+    for p in predictors:
+        dets, corrs = p.decode_outputs(outputs, prep.affine)
+        out.append(p.poses_from_correspondences(dets, corrs, camera, object_height, plane))
+    return out
 
 
 def decoded_upright(
