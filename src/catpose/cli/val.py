@@ -5,7 +5,9 @@ protocol does), writes ``gt.jsonl`` and one ``pred_<variant>.jsonl`` per decodin
 evaluator's full report per variant (Markdown/CSV/JSON tables, per-frame errors, AP curves), and
 prints the seed's table. With several ``--strategy`` values (or ``all``) and/or ``--dims``
 values it also prints the ablation table (AP @ 0.5 3D IoU per category per variant), like the
-seed's decoding-strategy and dimension-strategy ablations.
+seed's decoding-strategy and dimension-strategy ablations. The variants decode the same network
+pass of each frame (:func:`catpose.inference.predictor.predict_shared`): the network runs once
+per frame however many variants are scored.
 
 Example::
 
