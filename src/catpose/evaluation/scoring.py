@@ -78,8 +78,8 @@ def predict_and_score(
     def one(image, camera, plane):
         return [predictor.predict(image, camera, plane=plane)]
 
-    return predict_and_score_variants(one, 1, samples, [evaluator or ObjectronEvaluator()], use_plane=use_plane,
-                                      gt=gt, progress=progress)[0]
+    ev = evaluator if evaluator is not None else ObjectronEvaluator()
+    return predict_and_score_variants(one, 1, samples, [ev], use_plane=use_plane, gt=gt, progress=progress)[0]
 
 
 def predict_and_score_variants(
