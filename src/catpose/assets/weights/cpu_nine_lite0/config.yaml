@@ -1,11 +1,10 @@
-name: nine_s24_D
+name: nine_s27_F
 data:
   train:
-  - data/synth9p_a/train
-  - data/synth9p_b/train
-  - data/synth9p_c/train
-  - data/synth9s_a/train
-  - data/synth9s_b/train
+  - data/synth9t_a/train
+  - data/synth9t_b/train
+  - data/synth9t_c/train
+  - data/synth9t_d/train
   val:
   - data/synth9r/val
   max_objects: 10
@@ -23,6 +22,7 @@ data:
   noise: 0.0
   workers: 1
   val_max_frames: 270
+  frames: encoded
 model:
   categories:
   - bike
@@ -70,7 +70,7 @@ train:
   max_steps: 0
   time_budget_min: 45.0
   optimizer: adamw
-  lr: 0.0005
+  lr: 0.0001
   weight_decay: 0.0001
   schedule: cosine
   lr_steps:
@@ -96,10 +96,9 @@ train:
     hp_offset: 1.0
     hps: 1.0
     scale: 1.0
-  init_from: /work/runsrc24c/catpose/assets/weights/cpu_nine_lite0/best.pt
+  init_from: /work/runsrc27b/catpose/assets/weights/cpu_nine_lite0/best.pt
   ema_decay: 0.995
-  trainable:
-  - heads.scale
+  trainable: []
   scale_loss: l1
 eval:
   every_min: 0.0

@@ -8,7 +8,9 @@
 # the stage rules of docs/results.md in order, and then the session-21 rule "Boxes standing on the
 # ground plane" (upright). They override the decode section of the checkpoint's config
 # (catpose.inference.predictor.beside_decode). The previous default's options (stage 13) are in
-# git, revision 63df99d.
+# git, revision 63df99d. Kept for stage 17 (session 25, two class thresholds raised) and stage 18
+# (session 27: rule 10's from-scratch table, +0.0027, and rule 11's other keypoint strategies did
+# not clear the 0.005 bar on stage 17's val predictions).
 #
 # cross_category_nms (stage 1): one detection per object where two categories fire on it.
 cross_category_nms: true
