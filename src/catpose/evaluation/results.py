@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import logging
 import math
+import numbers
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any, Literal
@@ -680,7 +681,7 @@ def above_score(
     """
     per_category = dict(per_category or {})
     for name, t in (("min_score", min_score), *((f"per_category[{k!r}]", v) for k, v in per_category.items())):
-        if not isinstance(t, (int, float)) or not math.isfinite(t):
+        if not isinstance(t, numbers.Real) or not math.isfinite(t):  # numpy scalars too, as before
             raise ValueError(f"{name}: expected a finite number, got {t!r}")
 
     def at(cat: str) -> float:
