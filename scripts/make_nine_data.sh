@@ -6,7 +6,7 @@
 # and catpose photoreal keep what a folder already holds (finished shards, rendered frames), so
 # running this again resumes an interrupted run.
 #
-#   scripts/make_nine_data.sh [synth] [synth13] [synth15] [synth16] [synth18] [photoreal] [trk] [evalsets]
+#   scripts/make_nine_data.sh [synth] [synth13] [synth15] [synth16] [synth18] [synth22] [photoreal] [trk] [evalsets]
 #   (default: synth photoreal)
 #
 # synth13: stage 13's training sets synth9p_{a,b,c} (rendered at the model's 192x256, half of the
@@ -16,6 +16,8 @@
 # later stage; rule 4 of session 24 and after train on them).
 # synth18: four sets made as synth16's but rendered at 240x320 (the photoreal frames' size; seeds
 # 18-21, synth9t_{a,b,c,d}) for session 26's rule 8 (a stage trained at the input 256x320).
+# synth22: four more sets made as synth18's, new seeds 22-25 (synth9u_{a,b,c,d}), for session 28's rule 13
+# (a second fine-tune on new instances).
 #
 # evalsets: only what scoring the default needs, on a new machine: synth9r (its val and test splits; the
 # training sets synth9r_b..f are not made) and the photoreal check photoreal9 and val pool photoreal9_val16, the two
@@ -28,7 +30,7 @@ WORKERS=${WORKERS:-2}
 CATPOSE=${CATPOSE:-catpose}
 parts=("$@"); [[ ${#parts[@]} -gt 0 ]] || parts=(synth photoreal)
 for part in "${parts[@]}"; do  # refuse a bad part before any work
-    case $part in synth|synth13|synth15|synth16|synth18|photoreal|trk|evalsets) ;; *) echo "unknown part '$part' (expected synth, synth13, synth15, synth16, synth18, photoreal, trk or evalsets)" >&2; exit 2 ;; esac
+    case $part in synth|synth13|synth15|synth16|synth18|synth22|photoreal|trk|evalsets) ;; *) echo "unknown part '$part' (expected synth, synth13, synth15, synth16, synth18, synth22, photoreal, trk or evalsets)" >&2; exit 2 ;; esac
 done
 synth() {  # synth OUT SEED [extra args]
     local out=$1 seed=$2; shift 2
@@ -71,6 +73,10 @@ for part in "${parts[@]}"; do
     synth18)
         for spec in a:18 b:19 c:20 d:21; do
             SIZE=240,320 synth "data/synth9t_${spec%%:*}" "${spec##*:}" --split 1,0,0
+        done ;;
+    synth22)
+        for spec in a:22 b:23 c:24 d:25; do
+            SIZE=240,320 synth "data/synth9u_${spec%%:*}" "${spec##*:}" --split 1,0,0
         done ;;
     photoreal)
         # photoreal9_val8 (the val pool of stages 10-14) is photoreal9_val's seed with 8 videos per

@@ -182,6 +182,20 @@ def test_make_nine_data_issues_the_documented_commands_and_refuses_an_unknown_pa
     assert ev[0] == lines[0] and sorted(ev[1:]) == sorted(
         line for line in lines if arg(line, "--out") in ("data/photoreal9", "data/photoreal9_val16"))
     calls.unlink()
+    # the later training parts: new seeds each, none shared with any other set
+    r = subprocess.run(["bash", script, "synth16", "synth18", "synth22"], capture_output=True, text=True, timeout=60,
+                       env=env, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    later = calls.read_text().splitlines()
+    assert [(arg(line, "--out"), arg(line, "--seed")) for line in later] == [
+        ("data/synth9s_a", "16"), ("data/synth9s_b", "17"),
+        ("data/synth9t_a", "18"), ("data/synth9t_b", "19"), ("data/synth9t_c", "20"), ("data/synth9t_d", "21"),
+        ("data/synth9u_a", "22"), ("data/synth9u_b", "23"), ("data/synth9u_c", "24"), ("data/synth9u_d", "25")]
+    assert all(arg(line, "--size") == "240,320" and "--split 1,0,0" in line for line in later[2:])
+    train_seeds = [arg(line, "--seed") for line in lines + later
+                   if line.startswith("synth") and arg(line, "--out") not in ("data/synth9r", "data/trk9")]
+    assert len(set(train_seeds)) == len(train_seeds) and "0" not in train_seeds  # 0: the val/test sets' seed
+    calls.unlink()
     failing = tmp_path / "failing-catpose"  # a lane that fails fails the script
     failing.write_text('#!/usr/bin/env bash\n[[ "$*" != *photoreal9_val16* ]]\n')
     failing.chmod(0o755)
