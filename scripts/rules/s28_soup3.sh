@@ -2,7 +2,8 @@
 # Session 28, rule 14 (docs/results.md): U = the uniform soup of D (stage 17), F (rule 12's fine-tune) and F2 (rule
 # 13's, scripts/rules/s28_fine.sh), on both val sets at one threshold 0.1, read at the bundled decode.yaml, with the
 # paired bootstrap against S (the default, stage 18; rule 12's val runs). SRC: a frozen copy of src and scripts.
-# D17: stage 17's weights (the bundled best.pt of session 26's commit). Resumable.
+# D17: stage 17's weights (the bundled best.pt before stage 18: git show 2f5975a:src/catpose/assets/weights/
+# cpu_nine_lite0/best.pt). Resumable.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 SRC=${SRC:-/work/runsrc28}
