@@ -262,9 +262,11 @@ def test_predict_and_score_variants_refuses_uneven_variants(frames):
     from catpose.evaluation import ObjectronEvaluator
     from catpose.evaluation.scoring import predict_and_score_variants
 
-    with pytest.raises(ValueError, match="1 evaluators for 2 variants"):
-        predict_and_score_variants(lambda i, c, p: [[], []], 2, frames[:1], [ObjectronEvaluator()])
+    with pytest.raises(ValueError, match="returned 2 pose lists for 1 variants"):
+        predict_and_score_variants(lambda i, c, p: [[], []], frames[:1], [ObjectronEvaluator()])
     with pytest.raises(ValueError, match="returned 1 pose lists for 2 variants"):
-        predict_and_score_variants(lambda i, c, p: [[]], 2, frames[:1], [ObjectronEvaluator(), ObjectronEvaluator()])
-    runs = predict_and_score_variants(lambda i, c, p: [[], []], 2, frames[:2], [ObjectronEvaluator(), ObjectronEvaluator()])
+        predict_and_score_variants(lambda i, c, p: [[]], frames[:1], [ObjectronEvaluator(), ObjectronEvaluator()])
+    with pytest.raises(ValueError, match="no evaluators"):
+        predict_and_score_variants(lambda i, c, p: [], frames[:1], [])
+    runs = predict_and_score_variants(lambda i, c, p: [[], []], frames[:2], [ObjectronEvaluator(), ObjectronEvaluator()])
     assert len(runs) == 2 and all(r.num_detections == 0 and len(r.gt) == 2 for r in runs)

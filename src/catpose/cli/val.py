@@ -111,7 +111,7 @@ def run_val(args: argparse.Namespace) -> int:
                       for strategy, dims in variants]
         desc = f"predict [{', '.join(names)}]" if len(names) <= 2 else f"predict [{len(names)} variants]"
         runs = predict_and_score_variants(
-            lambda image, camera, plane: predict_shared(predictors, image, camera, plane=plane), len(predictors),
+            lambda image, camera, plane: predict_shared(predictors, image, camera, plane=plane),
             frames, [ObjectronEvaluator(symmetric=symmetric) for _ in predictors], use_plane=not args.no_plane,
             gt=gt, progress=lambda f: tqdm(f, desc=desc, unit="frame"),
         )

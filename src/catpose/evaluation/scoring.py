@@ -79,12 +79,11 @@ def predict_and_score(
         return [predictor.predict(image, camera, plane=plane)]
 
     ev = evaluator if evaluator is not None else ObjectronEvaluator()
-    return predict_and_score_variants(one, 1, samples, [ev], use_plane=use_plane, gt=gt, progress=progress)[0]
+    return predict_and_score_variants(one, samples, [ev], use_plane=use_plane, gt=gt, progress=progress)[0]
 
 
 def predict_and_score_variants(
     predict: Callable[[object, Camera, Plane | None], Sequence[list[ObjectPose]]],
-    num_variants: int,
     samples: Sequence[Sample],
     evaluators: Sequence[ObjectronEvaluator],
     *,
@@ -94,13 +93,14 @@ def predict_and_score_variants(
 ) -> list[ScoredRun]:
     """:func:`predict_and_score` of several estimators in one pass over the frames.
 
-    ``predict(image, camera, plane)`` returns the poses of each of the ``num_variants``
-    estimators (e.g. ``catpose.inference.predict_shared``: decoding variants of one network
+    ``predict(image, camera, plane)`` returns the poses of each estimator, one list per entry of
+    ``evaluators`` (e.g. ``catpose.inference.predict_shared``: decoding variants of one network
     pass); variant ``k`` is scored by ``evaluators[k]`` (each reset first). Returns one
     :class:`ScoredRun` per variant, in order.
     """
-    if len(evaluators) != num_variants:
-        raise ValueError(f"predict_and_score: {len(evaluators)} evaluators for {num_variants} variants")
+    num_variants = len(evaluators)
+    if num_variants == 0:
+        raise ValueError("predict_and_score: no evaluators (one per variant expected)")
     gt = list(gt) if gt is not None else [frame_record_from_sample(s) for s in samples]
     if len(gt) != len(samples):
         raise ValueError(f"predict_and_score: {len(gt)} ground-truth records for {len(samples)} frames")
