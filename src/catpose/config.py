@@ -310,6 +310,13 @@ class DecodeConfig:
             (a keypoint far off pulls the box less).
         upright_yaw_starts: the upright fit starts from the free pose's yaw and, for k > 1, from
             it plus every multiple of 360°/k, keeping the lowest cost.
+        zoom_fill: 0 = off; > 0: every detection whose corners span less of the network input than
+            this fraction (at the letterbox scale) is decoded once more from a crop of the image
+            zoomed on it so that they span this fraction (:meth:`Predictor.zoom_refine
+            <catpose.inference.predictor.Predictor.zoom_refine>`): its corners and dims come from
+            the crop, its score and class stay (the detections and their scores do not change).
+        zoom_max: the crop's zoom is at most this multiple of the letterbox scale.
+        zoom_min: a detection the crop would zoom by less than this is not decoded again.
     """
 
     max_objects: int = 100
@@ -336,6 +343,9 @@ class DecodeConfig:
     upright_tolerance: float = 0.05
     upright_robust: float = 0.0
     upright_yaw_starts: int = 1
+    zoom_fill: float = 0.0
+    zoom_max: float = 3.0
+    zoom_min: float = 1.25
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "corner_spread", _check_class_table(self.corner_spread, "corner_spread", SPREAD_RANGE))
@@ -365,6 +375,11 @@ class DecodeConfig:
             raise ValueError(f"DecodeConfig.sample_window: expected >= 0, got {self.sample_window}")
         if self.min_points < 4:
             raise ValueError(f"DecodeConfig.min_points: PnP needs at least 4 points, got {self.min_points}")
+        if not 0.0 <= self.zoom_fill <= 1.0:
+            raise ValueError(f"DecodeConfig.zoom_fill: expected a fraction in [0, 1] (0 = off), got {self.zoom_fill}")
+        for name in ("zoom_max", "zoom_min"):
+            if not getattr(self, name) >= 1.0:
+                raise ValueError(f"DecodeConfig.{name}: expected a zoom factor >= 1, got {getattr(self, name)}")
 
     def replace(self, **changes: Any) -> DecodeConfig:
         """A copy with some fields changed (unknown names rejected with a suggestion)."""

@@ -2,7 +2,8 @@
 
 Stages (each timed by :meth:`Predictor.predict_timed`): ``preprocess`` (letterbox to the network
 input, normalise), ``network`` (PyTorch or onnxruntime), ``decode`` (NMS, top-K, keypoint
-strategy) and ``pnp`` (pose per detection, metric scale).
+strategy), ``zoom`` (``decode.zoom_fill``: small detections decoded again from a zoomed crop; 0
+when off) and ``pnp`` (pose per detection, metric scale).
 
 Example:
     >>> predictor = Predictor.from_checkpoint("runs/train/cup/best.pt")          # doctest: +SKIP
@@ -12,6 +13,7 @@ Example:
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import tempfile
 import time
@@ -44,7 +46,11 @@ from catpose.structures import SUBCLASSES, ObjectPose, Plane, class_category
 
 log = logging.getLogger(__name__)
 
-STAGES = ("preprocess", "network", "decode", "pnp")
+STAGES = ("preprocess", "network", "decode", "zoom", "pnp")
+
+#: ``decode.zoom_fill``: centre-score threshold of the crop's detections, how many are kept, and how
+#: far (a fraction of the detection's 2D size) the crop's detection may lie from the original.
+ZOOM_THRESHOLD, ZOOM_TOPK, ZOOM_MATCH = 0.05, 10, 0.25
 
 
 class Backend(Protocol):
@@ -234,9 +240,11 @@ class Predictor:
         t2 = time.perf_counter()
         dets, corrs = self.decode_outputs(outputs, prep.affine)
         t3 = time.perf_counter()
-        poses = self.poses_from_correspondences(dets, corrs, camera, object_height, plane)
+        dets, corrs = self.zoom_refine(image_rgb, dets, corrs, prep.affine)
         t4 = time.perf_counter()
-        times.update(preprocess=t1 - t0, network=t2 - t1, decode=t3 - t2, pnp=t4 - t3)
+        poses = self.poses_from_correspondences(dets, corrs, camera, object_height, plane)
+        t5 = time.perf_counter()
+        times.update(preprocess=t1 - t0, network=t2 - t1, decode=t3 - t2, zoom=t4 - t3, pnp=t5 - t4)
         return poses, times
 
     def network_outputs(self, x: np.ndarray) -> dict[str, torch.Tensor]:
@@ -251,11 +259,71 @@ class Predictor:
         """Letterbox ``image_rgb`` to the network input and normalise it ``(img/255 − mean)/std``,
         with the same :mod:`catpose.geometry.image` functions training's augmentation uses."""
         h, w = image_rgb.shape[:2]
-        affine = letterbox_affine((w, h), self.info.input_size)
+        return self.warp_input(image_rgb, letterbox_affine((w, h), self.info.input_size))
+
+    def warp_input(self, image_rgb: np.ndarray, affine: np.ndarray) -> _Prepared:
+        """``image_rgb`` warped by ``affine`` (2, 3: image px → network input px) and normalised."""
         warped = warp_image(np.ascontiguousarray(image_rgb), affine, self.info.input_size)
         x = normalize_image(warped, self.info.mean, self.info.std)
         x = np.ascontiguousarray(x.transpose(2, 0, 1)[None])
         return _Prepared(x, np.asarray(affine, dtype=np.float64))
+
+    def zoom_refine(
+        self, image_rgb: np.ndarray, dets: Detections, corrs: list[Correspondences], affine: np.ndarray
+    ) -> tuple[Detections, list[Correspondences]]:
+        """``decode.zoom_fill``: each small detection's corners and dims decoded again from a crop.
+
+        For detection ``i`` with corners (``corrs[i].keypoints_2d``, image px) spanning less than
+        ``zoom_fill / zoom_min`` of the network input at the letterbox scale, the image is warped
+        about the corners' 2D box centre at ``min(zoom_fill / span, zoom_max)`` times the letterbox
+        scale (:func:`zoom_affine`), run through the network (with the flip test if on) and
+        decoded at a low threshold (``ZOOM_THRESHOLD``, no class table); the crop's detection of the
+        same category group nearest to detection ``i``'s centre, within ``ZOOM_MATCH`` of its 2D
+        size, gives its correspondences (the crop's corner-spread factor as for any detection) and
+        its dims. Scores, classes and the number of detections are unchanged (so are the false
+        positives at any threshold); where no crop detection matches, detection ``i`` is kept.
+
+        Args:
+            image_rgb: (H, W, 3) uint8 the detections are of.
+            dets: the image's detections (output px of ``affine``).
+            corrs: their correspondences, image px.
+            affine: (2, 3) image px → network input px of ``dets``.
+
+        Returns:
+            ``(dets, corrs)`` with the refined detections' dims and correspondences replaced (the
+            arguments themselves when none is).
+        """
+        cfg = self.decode_cfg
+        if cfg.zoom_fill <= 0 or len(dets) == 0:
+            return dets, corrs
+        h, w = image_rgb.shape[:2]
+        stride = self.info.output_stride
+        crop_cfg = cfg.replace(hm_threshold=ZOOM_THRESHOLD, class_threshold={}, max_objects=ZOOM_TOPK)
+        groups = self.info.channel_groups or tuple(range(len(self.info.categories)))
+        dims = None if dets.dims is None else dets.dims.copy()
+        out = list(corrs)
+        refined = 0
+        for i, corr in enumerate(corrs):
+            crop = zoom_affine(corr.keypoints_2d, (w, h), self.info.input_size, cfg)
+            if crop is None:
+                continue
+            x = self.warp_input(image_rgb, crop).x
+            cd = decode(self.network_outputs(x), crop_cfg, self.info.channel_groups)[0]
+            if len(cd) == 0:
+                continue
+            centre = output_to_image(dets.centers[i], affine, stride)
+            found = output_to_image(cd.centers, crop, stride)
+            same = np.array([groups[int(c)] == groups[int(dets.categories[i])] for c in cd.categories])
+            dist = np.where(same, np.linalg.norm(found - centre, axis=1), np.inf)
+            j = int(np.argmin(dist))
+            if not dist[j] <= ZOOM_MATCH * keypoint_size(corr.keypoints_2d):
+                continue
+            out[i] = select_keypoints(cd, j, cfg, self.spread_factor(int(cd.categories[j]))).mapped(
+                lambda p, a=crop: output_to_image(p, a, stride))
+            if dims is not None and cd.dims is not None:
+                dims[i] = cd.dims[j]
+            refined += 1
+        return (dataclasses.replace(dets, dims=dims), out) if refined else (dets, corrs)
 
     def decode_outputs(
         self, outputs: Mapping[str, torch.Tensor], affine: np.ndarray
@@ -413,7 +481,8 @@ def predict_shared(
     thresholds, corner spread, upright fit ...): they must share the backend, the model's input
     size and normalisation, and ``decode_cfg.flip_test`` (which changes the network outputs).
     Decoding reads the head maps without changing them, so each result equals that predictor's
-    own ``predict`` (tested), at the cost of one network pass instead of ``len(predictors)``.
+    own ``predict`` (tested), at the cost of one network pass instead of ``len(predictors)``
+    (plus, for a predictor with ``decode.zoom_fill``, its own passes of the zoomed crops).
 
     Returns:
         One list of poses per predictor, in order.
@@ -434,6 +503,7 @@ def predict_shared(
     out = []
     for p in predictors:
         dets, corrs = p.decode_outputs(outputs, prep.affine)
+        dets, corrs = p.zoom_refine(image_rgb, dets, corrs, prep.affine)
         out.append(p.poses_from_correspondences(dets, corrs, camera, object_height, plane))
     return out
 
@@ -457,6 +527,34 @@ def decoded_upright(
     robust = cfg.upright_robust * size if cfg.upright_robust > 0 and size > 0 else None
     return upright_fit(free, points_2d, corner_ids, camera, plane, cfg.upright_tolerance * size,
                        robust, cfg.upright_yaw_starts)
+
+
+def zoom_affine(
+    keypoints_2d: np.ndarray, image_size: tuple[int, int], input_size: tuple[int, int], cfg: DecodeConfig
+) -> np.ndarray | None:
+    """The (2, 3) image px → network input px map of ``decode.zoom_fill``'s crop of one detection.
+
+    The detection's span is the larger of its corners' 2D box width / input width and height /
+    input height at the letterbox scale ``k0``; the crop is centred on that box at ``k0 · g``
+    with ``g = min(zoom_fill / span, zoom_max)``. None when ``g < zoom_min`` (the detection is
+    large enough already) or the corners are not finite.
+
+    Args:
+        keypoints_2d: (8, 2) corners, image px.
+        image_size: (w, h) of the image; input_size: (W, H) of the network input.
+    """
+    k = np.asarray(keypoints_2d, dtype=np.float64)
+    if not np.isfinite(k).all():
+        return None
+    (w, h), (W, H) = image_size, input_size
+    k0 = min(W / w, H / h)
+    lo, hi = k.min(axis=0), k.max(axis=0)
+    span = max((hi[0] - lo[0]) * k0 / W, (hi[1] - lo[1]) * k0 / H, 1e-6)
+    gain = min(cfg.zoom_fill / span, cfg.zoom_max)
+    if gain < cfg.zoom_min:
+        return None
+    cx, cy = (lo + hi) / 2.0
+    return letterbox_affine((w, h), (W, H), scale=1.0 / gain, center=(float(cx), float(cy)))
 
 
 def beside_decode(path: Path, saved: DecodeConfig) -> DecodeConfig:
