@@ -21,6 +21,8 @@ predictions down to ``T`` (``catpose val --threshold`` at or below it, e.g. 0.1;
     python scripts/class_margin.py runs/s27_thr src/catpose/assets/weights/cpu_nine_lite0/decode.yaml \
         --base 0.25 --limit 0.04 --out runs/s27_thr/decode_base025.yaml
 
+``--sets A,B`` reads other subfolders of ``RUN`` than ``syn`` and ``photo`` (e.g. ``--sets hr``).
+
 ``--given NEW.yaml`` instead scores ``RUN`` with the ``class_threshold`` of ``NEW.yaml`` (thresholds
 fitted on other runs, e.g. val's applied to the test predictions), fitting nothing:
 
@@ -57,6 +59,8 @@ def main(argv=None) -> int:
     p.add_argument("--write", type=Path, metavar="DIR",
                    help="also write DIR/{syn,photo}/STRATEGY/per_frame.jsonl: the runs with the resulting "
                         "thresholds applied (for catpose eval --compare)")
+    p.add_argument("--sets", default=",".join(cc.SETS),
+                   help="comma list of the RUN subfolders to read (catpose val runs) [%(default)s]")
     p.add_argument("--base", type=float, help="fit from scratch: hm_threshold := BASE, the current table ignored")
     a = p.parse_args(argv)
     try:
@@ -72,7 +76,10 @@ def main(argv=None) -> int:
         given = yaml.safe_load(a.given.read_text()) if a.given else None
         if given is not None and not isinstance(given, dict):
             raise ValueError(f"{a.given}: expected a decode.yaml mapping")
-        pfs = {s: a.run / s / a.strategy / "per_frame.jsonl" for s in cc.SETS}
+        sets = [s for s in a.sets.split(",") if s]
+        if not sets:
+            raise ValueError("--sets: expected a comma list of run subfolders")
+        pfs = {s: a.run / s / a.strategy / "per_frame.jsonl" for s in sets}
         missing = [str(f) for f in pfs.values() if not f.is_file()]
         if missing:
             raise FileNotFoundError(f"no catpose val predictions: {', '.join(missing)}")

@@ -6,7 +6,7 @@
 # and catpose photoreal keep what a folder already holds (finished shards, rendered frames), so
 # running this again resumes an interrupted run.
 #
-#   scripts/make_nine_data.sh [synth] [synth13] [synth15] [synth16] [synth18] [synth22] [photoreal] [trk] [evalsets]
+#   scripts/make_nine_data.sh [synth] [synth13] [synth15] [synth16] [synth18] [synth22] [photoreal] [trk] [evalsets] [hires]
 #   (default: synth photoreal)
 #
 # synth13: stage 13's training sets synth9p_{a,b,c} (rendered at the model's 192x256, half of the
@@ -19,6 +19,8 @@
 # synth22: four more sets made as synth18's, new seeds 22-25 (synth9u_{a,b,c,d}), for session 28's rule 13
 # (a second fine-tune on new instances).
 #
+# hires: synth9r made again at Objectron's 480x640 (seed 0, the same split; data/synth9r_hr) for session 29's rule
+# 17: val and test pools at the resolution of real phone frames (its train split is never used).
 # evalsets: only what scoring the default needs, on a new machine: synth9r (its val and test splits; the
 # training sets synth9r_b..f are not made) and the photoreal check photoreal9 and val pool photoreal9_val16, the two
 # rendered side by side in one thread each (the same frames as the photoreal part makes; ~50 min on 2 cores).
@@ -30,7 +32,7 @@ WORKERS=${WORKERS:-2}
 CATPOSE=${CATPOSE:-catpose}
 parts=("$@"); [[ ${#parts[@]} -gt 0 ]] || parts=(synth photoreal)
 for part in "${parts[@]}"; do  # refuse a bad part before any work
-    case $part in synth|synth13|synth15|synth16|synth18|synth22|photoreal|trk|evalsets) ;; *) echo "unknown part '$part' (expected synth, synth13, synth15, synth16, synth18, synth22, photoreal, trk or evalsets)" >&2; exit 2 ;; esac
+    case $part in synth|synth13|synth15|synth16|synth18|synth22|photoreal|trk|evalsets|hires) ;; *) echo "unknown part '$part' (expected synth, synth13, synth15, synth16, synth18, synth22, photoreal, trk, evalsets or hires)" >&2; exit 2 ;; esac
 done
 synth() {  # synth OUT SEED [extra args]
     local out=$1 seed=$2; shift 2
@@ -48,6 +50,8 @@ for part in "${parts[@]}"; do
         photoreal photoreal9 0 4 & check=$!
         photoreal photoreal9_val16 1 16 & pool=$!
         wait $check; wait $pool ;;  # a failed lane fails the script
+    hires)
+        SIZE=480,640 synth data/synth9r_hr 0 ;;
     synth)
         synth data/synth9r 0
         synth data/synth9r_b 1 --split 1,0,0

@@ -196,6 +196,13 @@ def test_make_nine_data_issues_the_documented_commands_and_refuses_an_unknown_pa
                    if line.startswith("synth") and arg(line, "--out") not in ("data/synth9r", "data/trk9")]
     assert len(set(train_seeds)) == len(train_seeds) and "0" not in train_seeds  # 0: the val/test sets' seed
     calls.unlink()
+    # hires: synth9r's command (seed, split, objects) at Objectron's 480x640, into its own folder
+    r = subprocess.run(["bash", script, "hires"], capture_output=True, text=True, timeout=60, env=env, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    (hires,) = calls.read_text().splitlines()
+    assert arg(hires, "--out") == "data/synth9r_hr" and arg(hires, "--size") == "480,640"
+    assert hires.replace("data/synth9r_hr", "data/synth9r").replace("480,640", "144,192") == lines[0]
+    calls.unlink()
     failing = tmp_path / "failing-catpose"  # a lane that fails fails the script
     failing.write_text('#!/usr/bin/env bash\n[[ "$*" != *photoreal9_val16* ]]\n')
     failing.chmod(0o755)
@@ -272,6 +279,10 @@ def test_class_margin_only_raises_thresholds(tmp_path, capsys):
     for extra in ([], ["--out", str(tmp_path / "new.yaml"), "--given", str(decode)]):
         assert cm.main([str(tmp_path), str(decode), *extra]) == 1
         assert "exactly one of --out (fit) and --given (score)" in capsys.readouterr().err
+    assert cm.main([str(tmp_path), str(decode), "--given", str(decode), "--sets", "hr"]) == 1
+    assert f"{tmp_path}/hr/disp_heatmap/per_frame.jsonl" in capsys.readouterr().err
+    assert cm.main([str(tmp_path), str(decode), "--given", str(decode), "--sets", ","]) == 1
+    assert "--sets: expected" in capsys.readouterr().err
 
 
 def test_apply_stage_rule_refuses_missing_inputs_before_any_work(tmp_path):

@@ -317,6 +317,9 @@ class DecodeConfig:
             the crop, its score and class stay (the detections and their scores do not change).
         zoom_max: the crop's zoom is at most this multiple of the letterbox scale.
         zoom_min: a detection the crop would zoom by less than this is not decoded again.
+        zoom_max_scale: 0 = no limit; > 0: the crop shows at most this many network-input pixels
+            per image pixel (1 = never magnify the image beyond its own pixels: a low-resolution
+            frame, already enlarged by the letterbox, gets no crop).
     """
 
     max_objects: int = 100
@@ -346,6 +349,7 @@ class DecodeConfig:
     zoom_fill: float = 0.0
     zoom_max: float = 3.0
     zoom_min: float = 1.25
+    zoom_max_scale: float = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "corner_spread", _check_class_table(self.corner_spread, "corner_spread", SPREAD_RANGE))
@@ -377,6 +381,8 @@ class DecodeConfig:
             raise ValueError(f"DecodeConfig.min_points: PnP needs at least 4 points, got {self.min_points}")
         if not 0.0 <= self.zoom_fill <= 1.0:
             raise ValueError(f"DecodeConfig.zoom_fill: expected a fraction in [0, 1] (0 = off), got {self.zoom_fill}")
+        if not self.zoom_max_scale >= 0.0:
+            raise ValueError(f"DecodeConfig.zoom_max_scale: expected >= 0 (0 = no limit), got {self.zoom_max_scale}")
         for name in ("zoom_max", "zoom_min"):
             if not getattr(self, name) >= 1.0:
                 raise ValueError(f"DecodeConfig.{name}: expected a zoom factor >= 1, got {getattr(self, name)}")

@@ -93,6 +93,16 @@ def test_zoom_affine_centres_and_scales_the_crop():
     big = object_points((160.0, 120.0), (100.0, 60.0))[1:]  # span 0.5: gain 1 < zoom_min
     assert zoom_affine(big, (W, H), (128, 96), cfg) is None
     assert zoom_affine(np.full((8, 2), np.nan), (W, H), (128, 96), cfg) is None
+    # zoom_max_scale: at most that many input px per image px (here 1.0 / 0.4 = 2.5 > 2.4: no effect; 0.8: 2.0)
+    assert zoom_affine(corners, (W, H), (128, 96), cfg.replace(zoom_fill=0.3, zoom_max_scale=1.0))[0, 0] == \
+        pytest.approx(k0 * 2.4)
+    assert zoom_affine(corners, (W, H), (128, 96), cfg.replace(zoom_max_scale=0.8))[0, 0] == pytest.approx(0.8)
+    assert zoom_affine(corners, (W, H), (128, 96), cfg.replace(zoom_max_scale=0.45)) is None  # gain 1.125
+    small = corners / 3.0  # a 107 x 80 image: letterbox scale 1.2, already beyond 1.0
+    assert zoom_affine(small, (107, 80), (128, 96), cfg.replace(zoom_max_scale=1.0)) is None
+    assert zoom_affine(small, (107, 80), (128, 96), cfg) is not None
+    with pytest.raises(ValueError, match="zoom_max_scale"):
+        DecodeConfig(zoom_max_scale=-1.0)
     with pytest.raises(ValueError, match="zoom_fill"):
         DecodeConfig(zoom_fill=1.5)
     with pytest.raises(ValueError, match="zoom_max"):
@@ -146,3 +156,16 @@ def test_zoom_refine_off_large_or_unmatched_keeps_the_detection():
 def test_predict_with_zoom_times_the_stage():
     poses, times = predictor(0.5, DotBackend()).predict_timed(painted(object_points())[0], CAM)
     assert len(poses) == 1 and times["zoom"] > 0
+
+
+def test_zoom_refine_moves_the_centre_to_the_crops():
+    """The refined detection's sub-pixel centre is the crop's, in the letterboxed pass's output px."""
+    from catpose.inference.predictor import image_to_output, output_to_image
+
+    image, truth = painted(object_points((151.0, 109.0)))
+    pred = predictor(0.5, DotBackend())
+    prep = pred.preprocess(image, CAM)
+    dets, corrs, (zdets, _) = detect(pred, image)
+    np.testing.assert_allclose(output_to_image(zdets.centers[0], prep.affine, 4), truth[0], atol=0.5)
+    np.testing.assert_allclose(image_to_output(output_to_image(dets.centers, prep.affine, 4), prep.affine, 4),
+                               dets.centers)

@@ -113,7 +113,7 @@ def fit_corner_spread(
     """Per-class corner-spread factors of ``predictor`` on annotated ``samples`` (see the module).
 
     The predictor's own ``corner_spread`` is ignored (the fit measures the uncorrected corners);
-    its other decode options (threshold, strategy, flip test) are used as they are.
+    its other decode options (threshold, strategy, flip test, zoomed crops) are used as they are.
 
     Args:
         predictor: the estimator to calibrate.
@@ -131,6 +131,7 @@ def fit_corner_spread(
         frames += 1
         prep = plain.preprocess(s.image, s.camera)
         dets, corrs = plain.decode_outputs(plain.network_outputs(prep.x), prep.affine)
+        dets, corrs = plain.zoom_refine(s.image, dets, corrs, prep.affine)
         size = (s.image.shape[1], s.image.shape[0])
         for i, corr in enumerate(corrs):
             cls = plain.info.categories[int(dets.categories[i])]

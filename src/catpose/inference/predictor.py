@@ -279,9 +279,10 @@ class Predictor:
         scale (:func:`zoom_affine`), run through the network (with the flip test if on) and
         decoded at a low threshold (``ZOOM_THRESHOLD``, no class table); the crop's detection of the
         same category group nearest to detection ``i``'s centre, within ``ZOOM_MATCH`` of its 2D
-        size, gives its correspondences (the crop's corner-spread factor as for any detection) and
-        its dims. Scores, classes and the number of detections are unchanged (so are the false
-        positives at any threshold); where no crop detection matches, detection ``i`` is kept.
+        size, gives its correspondences (the crop's corner-spread factor as for any detection), its
+        dims and its sub-pixel centre (mapped into ``dets``' output px). Scores, classes and the
+        number of detections are unchanged (so are the false positives at any threshold); where no
+        crop detection matches, detection ``i`` is kept.
 
         Args:
             image_rgb: (H, W, 3) uint8 the detections are of.
@@ -301,6 +302,7 @@ class Predictor:
         crop_cfg = cfg.replace(hm_threshold=ZOOM_THRESHOLD, class_threshold={}, max_objects=ZOOM_TOPK)
         groups = self.info.channel_groups or tuple(range(len(self.info.categories)))
         dims = None if dets.dims is None else dets.dims.copy()
+        centers = dets.centers.copy()
         out = list(corrs)
         refined = 0
         for i, corr in enumerate(corrs):
@@ -322,8 +324,9 @@ class Predictor:
                 lambda p, a=crop: output_to_image(p, a, stride))
             if dims is not None and cd.dims is not None:
                 dims[i] = cd.dims[j]
+            centers[i] = image_to_output(found[j], affine, stride)
             refined += 1
-        return (dataclasses.replace(dets, dims=dims), out) if refined else (dets, corrs)
+        return (dataclasses.replace(dets, dims=dims, centers=centers), out) if refined else (dets, corrs)
 
     def decode_outputs(
         self, outputs: Mapping[str, torch.Tensor], affine: np.ndarray
@@ -536,8 +539,9 @@ def zoom_affine(
 
     The detection's span is the larger of its corners' 2D box width / input width and height /
     input height at the letterbox scale ``k0``; the crop is centred on that box at ``k0 · g``
-    with ``g = min(zoom_fill / span, zoom_max)``. None when ``g < zoom_min`` (the detection is
-    large enough already) or the corners are not finite.
+    with ``g = min(zoom_fill / span, zoom_max, zoom_max_scale / k0)`` (the last only when
+    ``zoom_max_scale > 0``). None when ``g < zoom_min`` (the detection is large enough already, or
+    the image has no pixels to spare) or the corners are not finite.
 
     Args:
         keypoints_2d: (8, 2) corners, image px.
@@ -551,6 +555,8 @@ def zoom_affine(
     lo, hi = k.min(axis=0), k.max(axis=0)
     span = max((hi[0] - lo[0]) * k0 / W, (hi[1] - lo[1]) * k0 / H, 1e-6)
     gain = min(cfg.zoom_fill / span, cfg.zoom_max)
+    if cfg.zoom_max_scale > 0:
+        gain = min(gain, cfg.zoom_max_scale / k0)
     if gain < cfg.zoom_min:
         return None
     cx, cy = (lo + hi) / 2.0
@@ -609,6 +615,12 @@ def sanitize_dims(dims: np.ndarray, floor: float = 1e-3) -> np.ndarray:
     """Relative dims from the ``scale`` head, clamped positive and renormalised to height 1."""
     d = np.maximum(np.asarray(dims, dtype=np.float64).reshape(3), floor)
     return d / d[1]
+
+
+def image_to_output(points: np.ndarray, affine: np.ndarray, stride: float) -> np.ndarray:
+    """Pixels of the original image (..., 2) → output-map pixels (the inverse of :func:`output_to_image`)."""
+    A = np.asarray(affine, dtype=np.float64)
+    return (np.asarray(points, dtype=np.float64) @ A[:, :2].T + A[:, 2]) / stride
 
 
 def output_to_image(points: np.ndarray, affine: np.ndarray, stride: float) -> np.ndarray:
