@@ -379,6 +379,9 @@ class DecodeConfig:
             raise ValueError(f"DecodeConfig.sample_window: expected >= 0, got {self.sample_window}")
         if self.min_points < 4:
             raise ValueError(f"DecodeConfig.min_points: PnP needs at least 4 points, got {self.min_points}")
+        self._check_zoom()
+
+    def _check_zoom(self) -> None:
         if not 0.0 <= self.zoom_fill <= 1.0:
             raise ValueError(f"DecodeConfig.zoom_fill: expected a fraction in [0, 1] (0 = off), got {self.zoom_fill}")
         if not self.zoom_max_scale >= 0.0:

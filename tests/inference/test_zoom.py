@@ -169,3 +169,21 @@ def test_zoom_refine_moves_the_centre_to_the_crops():
     np.testing.assert_allclose(output_to_image(zdets.centers[0], prep.affine, 4), truth[0], atol=0.5)
     np.testing.assert_allclose(image_to_output(output_to_image(dets.centers, prep.affine, 4), prep.affine, 4),
                                dets.centers)
+
+
+def test_the_tracker_measures_single_frame_detections_from_the_crop():
+    """With smoothing off the tracker's pose of a detection is the predictor's own, crop included."""
+    from catpose.tracking.tracker import Tracker, TrackerConfig
+
+    image, _ = painted(object_points())
+    got = {}
+    for zoom in (0.0, 0.5):
+        pred = predictor(zoom, DotBackend(quantum=1.0))
+        (want,) = pred.predict(image, CAM)
+        backend = pred.backend
+        (tracked,) = Tracker(pred, TrackerConfig(smoothing="none")).update(image, CAM)
+        assert len(backend.inputs) == (2 if zoom == 0 else 4)  # predict, then the tracker: each 1 + 1 crop
+        np.testing.assert_allclose(tracked.pose.keypoints_2d, want.keypoints_2d, atol=1e-6)
+        assert tracked.pose.score == want.score
+        got[zoom] = want.keypoints_2d
+    assert np.abs(got[0.5] - got[0.0]).max() > 0.5  # the crop changed the corners

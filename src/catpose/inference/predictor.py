@@ -78,6 +78,23 @@ class TorchBackend:
         return {k: v.float().cpu() for k, v in out.items()}
 
 
+@dataclass(frozen=True, eq=False)
+class ZoomView:
+    """One detection seen again in a zoomed crop (:meth:`Predictor.zoom_view`).
+
+    Attributes:
+        outputs: the crop's head maps (batch size 1).
+        detections: the crop's detections, output px of the crop.
+        index: the detection's match among them.
+        affine: (2, 3) image px → network input px of the crop.
+    """
+
+    outputs: dict[str, torch.Tensor]
+    detections: Detections
+    index: int
+    affine: np.ndarray
+
+
 @dataclass(frozen=True)
 class _Prepared:
     x: np.ndarray  # (1, 3, H, W) float32
@@ -297,36 +314,63 @@ class Predictor:
         cfg = self.decode_cfg
         if cfg.zoom_fill <= 0 or len(dets) == 0:
             return dets, corrs
-        h, w = image_rgb.shape[:2]
         stride = self.info.output_stride
-        crop_cfg = cfg.replace(hm_threshold=ZOOM_THRESHOLD, class_threshold={}, max_objects=ZOOM_TOPK)
-        groups = self.info.channel_groups or tuple(range(len(self.info.categories)))
         dims = None if dets.dims is None else dets.dims.copy()
         centers = dets.centers.copy()
         out = list(corrs)
         refined = 0
         for i, corr in enumerate(corrs):
-            crop = zoom_affine(corr.keypoints_2d, (w, h), self.info.input_size, cfg)
-            if crop is None:
+            view = self.zoom_view(image_rgb, dets, i, corr.keypoints_2d, affine)
+            if view is None:
                 continue
-            x = self.warp_input(image_rgb, crop).x
-            cd = decode(self.network_outputs(x), crop_cfg, self.info.channel_groups)[0]
-            if len(cd) == 0:
-                continue
-            centre = output_to_image(dets.centers[i], affine, stride)
-            found = output_to_image(cd.centers, crop, stride)
-            same = np.array([groups[int(c)] == groups[int(dets.categories[i])] for c in cd.categories])
-            dist = np.where(same, np.linalg.norm(found - centre, axis=1), np.inf)
-            j = int(np.argmin(dist))
-            if not dist[j] <= ZOOM_MATCH * keypoint_size(corr.keypoints_2d):
-                continue
+            cd, j, crop = view.detections, view.index, view.affine
             out[i] = select_keypoints(cd, j, cfg, self.spread_factor(int(cd.categories[j]))).mapped(
                 lambda p, a=crop: output_to_image(p, a, stride))
             if dims is not None and cd.dims is not None:
                 dims[i] = cd.dims[j]
-            centers[i] = image_to_output(found[j], affine, stride)
+            centers[i] = image_to_output(output_to_image(cd.centers[j], crop, stride), affine, stride)
             refined += 1
         return (dataclasses.replace(dets, dims=dims, centers=centers), out) if refined else (dets, corrs)
+
+    def zoom_view(
+        self, image_rgb: np.ndarray, dets: Detections, i: int, keypoints_2d: np.ndarray, affine: np.ndarray
+    ) -> ZoomView | None:
+        """Detection ``i`` of ``dets`` seen again in ``decode.zoom_fill``'s crop (see :meth:`zoom_refine`).
+
+        Args:
+            image_rgb: (H, W, 3) uint8 the detections are of.
+            dets: the image's detections (output px of ``affine``).
+            i: which detection.
+            keypoints_2d: (8, 2) its corners, image px (they set the crop).
+            affine: (2, 3) image px → network input px of ``dets``.
+
+        Returns:
+            The crop's head maps, its detections, the index of detection ``i``'s match among them and
+            the crop's affine; None when the option is off, the detection is not cropped
+            (:func:`zoom_affine`) or no crop detection matches.
+        """
+        cfg = self.decode_cfg
+        if cfg.zoom_fill <= 0:
+            return None
+        h, w = image_rgb.shape[:2]
+        crop = zoom_affine(keypoints_2d, (w, h), self.info.input_size, cfg)
+        if crop is None:
+            return None
+        stride = self.info.output_stride
+        outputs = self.network_outputs(self.warp_input(image_rgb, crop).x)
+        crop_cfg = cfg.replace(hm_threshold=ZOOM_THRESHOLD, class_threshold={}, max_objects=ZOOM_TOPK)
+        cd = decode(outputs, crop_cfg, self.info.channel_groups)[0]
+        if len(cd) == 0:
+            return None
+        groups = self.info.channel_groups or tuple(range(len(self.info.categories)))
+        centre = output_to_image(dets.centers[i], affine, stride)
+        found = output_to_image(cd.centers, crop, stride)
+        same = np.array([groups[int(c)] == groups[int(dets.categories[i])] for c in cd.categories])
+        dist = np.where(same, np.linalg.norm(found - centre, axis=1), np.inf)
+        j = int(np.argmin(dist))
+        if not dist[j] <= ZOOM_MATCH * keypoint_size(keypoints_2d):
+            return None
+        return ZoomView(outputs, cd, j, crop)
 
     def decode_outputs(
         self, outputs: Mapping[str, torch.Tensor], affine: np.ndarray

@@ -428,13 +428,13 @@ class Tracker:
             due = cfg.redetect_every > 0 and self.frame_index % cfg.redetect_every == 0
             if due:
                 single = self._measure(self._single_frame_outputs(prep, sampler), prep.affine, camera,
-                                       "single_frame", object_height, plane)
+                                       "single_frame", object_height, plane, image_rgb=image_rgb)
                 if cfg.reanchor != "off":
                     meas = self._reanchored(meas, single, cfg.reanchor)
                 meas += self._unexplained(single, meas)
         else:
             meas = self._measure(self.predictor.network_outputs(prep.x), prep.affine, camera, "single_frame",
-                                 object_height, plane)
+                                 object_height, plane, image_rgb=image_rgb)
         for tr in self._tracks.values():
             tr.kalman.predict()
             tr.scale.predict()
@@ -568,13 +568,43 @@ class Tracker:
         return t[0, :, y, x].double().numpy()
 
     def _measure(self, outputs, affine, camera, source, object_height, plane,
-                 sampler: Callable | None = None) -> list[Measurement]:
-        cfg = self.config
+                 sampler: Callable | None = None, image_rgb: np.ndarray | None = None) -> list[Measurement]:
+        """The measurements of one network pass's detections; with ``image_rgb`` and the estimator's
+        ``decode.zoom_fill``, each single-frame detection measured from its zoomed crop
+        (:meth:`~catpose.inference.predictor.Predictor.zoom_view`; its score and class kept), as the
+        predictor's :meth:`~catpose.inference.predictor.Predictor.zoom_refine` does."""
         pred = self.predictor
         dcfg = pred.decode_cfg
         dets = decode(outputs, dcfg, pred.info.channel_groups,
                       point_heads=getattr(sampler, "at", None), thresholds=pred.channel_thresholds())[0]
         stride = pred.info.output_stride  # the model info is the one source of the stride
+        zoom = source == "single_frame" and image_rgb is not None and dcfg.zoom_fill > 0
+        result = []
+        for i in range(len(dets)):
+            # the corner-spread factors were fitted for the estimator's maps, not the cue network's
+            spread = pred.spread_factor(int(dets.categories[i])) if source == "single_frame" else 1.0
+            view = (outputs, dets, i, affine, sampler, spread)
+            if zoom:
+                corners = select_keypoints(dets, i, dcfg, spread).keypoints_2d
+                z = pred.zoom_view(image_rgb, dets, i, output_to_image(corners, affine, stride), affine)
+                if z is not None:
+                    one = dataclasses.replace(_take(z.detections, z.index), scores=dets.scores[i:i + 1],
+                                              categories=dets.categories[i:i + 1])
+                    view = (z.outputs, one, 0, z.affine, None,
+                            pred.spread_factor(int(z.detections.categories[z.index])))
+            m = self._measurement(*view, camera, source, object_height, plane)
+            if m is not None:
+                result.append(m)
+        return result
+
+    def _measurement(self, outputs, dets: Detections, i: int, affine, sampler: Callable | None, spread: float,
+                     camera, source, object_height, plane) -> Measurement | None:
+        """Detection ``i`` of ``dets`` (output px of ``affine``, head maps ``outputs``) as a measurement;
+        None when the raw pose it needs has no solution."""
+        cfg = self.config
+        pred = self.predictor
+        dcfg = pred.decode_cfg
+        stride = pred.info.output_stride
         inv = np.linalg.inv(np.vstack([np.asarray(affine, dtype=np.float64), [0.0, 0.0, 1.0]]))
         lin = inv[:2, :2]
         px_per_out = stride * math.sqrt(abs(np.linalg.det(lin)))  # image px per output px
@@ -582,54 +612,45 @@ class Tracker:
         def to_img(p):
             return output_to_image(p, affine, stride)
 
-        result = []
-        for i in range(len(dets)):
-            # the corner-spread factors were fitted for the estimator's maps, not the cue network's
-            spread = pred.spread_factor(int(dets.categories[i])) if source == "single_frame" else 1.0
-            disp = to_img(spread_points(dets.keypoints_disp[i], dets.centers[i], spread))
-            if dets.corner_peaks is not None:
-                match = match_heatmap_keypoints(dets.keypoints_disp[i], dets.boxes[i], dets.corner_peaks, dcfg)
-                hm = to_img(spread_points(match.points, dets.centers[i], spread))
-            else:
-                hm = np.full((8, 2), np.nan)
-            s = corners_size(disp)
-            xy = dets.centers_int[i]
-            lv = self._gather(outputs, "hps_logvar", xy, 16, sampler)
-            if lv is not None:
-                var_d = np.exp(lv).reshape(8, 2) * px_per_out**2
-            else:
-                var_d = np.full((8, 2), max(cfg.disp_sigma_rel * s, cfg.sigma_min_px) ** 2)
-            lv = self._gather(outputs, "hm_hp_logvar", xy, 16, sampler)
-            if lv is not None:
-                var_h = np.exp(lv).reshape(8, 2) * px_per_out**2
-            else:
-                var_h = np.full((8, 2), max(cfg.heatmap_sigma_rel * s, cfg.sigma_min_px) ** 2)
-            corners, var = fuse_inverse_variance(disp, var_d, hm, var_h)
-            if dets.dims is not None:
-                dims = sanitize_dims(dets.dims[i])
-            else:
-                dims = np.ones(3)
-            lv = self._gather(outputs, "scale_logvar", xy, 3, sampler)
-            dims_var = np.exp(lv) if lv is not None else np.full(3, cfg.kalman.scale_meas_var)
-            off = self._gather(outputs, "tracking", xy, 2, sampler)
-            offset = None if off is None else off @ lin.T * stride
-            channel = int(dets.categories[i])
-            cls = pred.info.categories[channel]
-            raw = None
-            if cfg.smoothing != "kalman" or cfg.measurement == "reprojected":
-                corr = select_keypoints(dets, i, dcfg, spread).mapped(to_img)
-                poses = pred.poses_from_correspondences(_take(dets, i), [corr], camera, object_height, plane)
-                if not poses:
-                    continue
-                raw = poses[0]
-                if cfg.measurement == "reprojected":
-                    corners, dims = np.asarray(raw.keypoints_2d[1:], dtype=np.float64), raw.dims
-            result.append(Measurement(
-                class_category(cls), cls if cls in SUBCLASSES else None, float(dets.scores[i]),
-                corners, var, dims, dims_var, _box_center(corners), corners_size(corners), offset,
-                raw, source,
-            ))
-        return result
+        disp = to_img(spread_points(dets.keypoints_disp[i], dets.centers[i], spread))
+        if dets.corner_peaks is not None:
+            match = match_heatmap_keypoints(dets.keypoints_disp[i], dets.boxes[i], dets.corner_peaks, dcfg)
+            hm = to_img(spread_points(match.points, dets.centers[i], spread))
+        else:
+            hm = np.full((8, 2), np.nan)
+        s = corners_size(disp)
+        xy = dets.centers_int[i]
+        lv = self._gather(outputs, "hps_logvar", xy, 16, sampler)
+        if lv is not None:
+            var_d = np.exp(lv).reshape(8, 2) * px_per_out**2
+        else:
+            var_d = np.full((8, 2), max(cfg.disp_sigma_rel * s, cfg.sigma_min_px) ** 2)
+        lv = self._gather(outputs, "hm_hp_logvar", xy, 16, sampler)
+        if lv is not None:
+            var_h = np.exp(lv).reshape(8, 2) * px_per_out**2
+        else:
+            var_h = np.full((8, 2), max(cfg.heatmap_sigma_rel * s, cfg.sigma_min_px) ** 2)
+        corners, var = fuse_inverse_variance(disp, var_d, hm, var_h)
+        dims = sanitize_dims(dets.dims[i]) if dets.dims is not None else np.ones(3)
+        lv = self._gather(outputs, "scale_logvar", xy, 3, sampler)
+        dims_var = np.exp(lv) if lv is not None else np.full(3, cfg.kalman.scale_meas_var)
+        off = self._gather(outputs, "tracking", xy, 2, sampler)
+        offset = None if off is None else off @ lin.T * stride
+        cls = pred.info.categories[int(dets.categories[i])]
+        raw = None
+        if cfg.smoothing != "kalman" or cfg.measurement == "reprojected":
+            corr = select_keypoints(dets, i, dcfg, spread).mapped(to_img)
+            poses = pred.poses_from_correspondences(_take(dets, i), [corr], camera, object_height, plane)
+            if not poses:
+                return None
+            raw = poses[0]
+            if cfg.measurement == "reprojected":
+                corners, dims = np.asarray(raw.keypoints_2d[1:], dtype=np.float64), raw.dims
+        return Measurement(
+            class_category(cls), cls if cls in SUBCLASSES else None, float(dets.scores[i]),
+            corners, var, dims, dims_var, _box_center(corners), corners_size(corners), offset,
+            raw, source,
+        )
 
     def _pose(self, tr: _Track, score: float, camera, object_height, plane) -> ObjectPose | None:
         dcfg = self.predictor.decode_cfg
