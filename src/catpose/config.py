@@ -320,6 +320,9 @@ class DecodeConfig:
         zoom_max_scale: 0 = no limit; > 0: the crop shows at most this many network-input pixels
             per image pixel (1 = never magnify the image beyond its own pixels: a low-resolution
             frame, already enlarged by the letterbox, gets no crop).
+        zoom_class_fill: per model class or category, a ``zoom_fill`` that replaces the global one
+            for its detections (0 = no crop for that class; a category's value applies to its
+            sub-classes unless they have their own).
     """
 
     max_objects: int = 100
@@ -350,6 +353,7 @@ class DecodeConfig:
     zoom_max: float = 3.0
     zoom_min: float = 1.25
     zoom_max_scale: float = 0.0
+    zoom_class_fill: dict[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "corner_spread", _check_class_table(self.corner_spread, "corner_spread", SPREAD_RANGE))
@@ -382,6 +386,8 @@ class DecodeConfig:
         self._check_zoom()
 
     def _check_zoom(self) -> None:
+        object.__setattr__(self, "zoom_class_fill",
+                           _check_class_table(self.zoom_class_fill, "zoom_class_fill", (0.0, 1.0)))
         if not 0.0 <= self.zoom_fill <= 1.0:
             raise ValueError(f"DecodeConfig.zoom_fill: expected a fraction in [0, 1] (0 = off), got {self.zoom_fill}")
         if not self.zoom_max_scale >= 0.0:

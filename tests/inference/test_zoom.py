@@ -187,3 +187,28 @@ def test_the_tracker_measures_single_frame_detections_from_the_crop():
         assert tracked.pose.score == want.score
         got[zoom] = want.keypoints_2d
     assert np.abs(got[0.5] - got[0.0]).max() > 0.5  # the crop changed the corners
+
+
+def test_zoom_class_fill_sets_the_crop_per_class():
+    """``zoom_class_fill``: a class's own fill (0 = no crop), its category's for a sub-class, else the global."""
+    image, _ = painted(object_points())
+    for table, crops in (({}, True), ({"cup": 0.0}, False), ({"shoe": 0.0}, True), ({"mug": 0.0}, True)):
+        backend = DotBackend()
+        pred = Predictor(None, INFO, backend=backend, decode_cfg=DecodeConfig(
+            strategy="displacement", zoom_fill=0.5, zoom_class_fill=table))
+        detect(pred, image)
+        assert len(backend.inputs) == (2 if crops else 1), table
+    backend = DotBackend()  # the global option off, one class on
+    pred = Predictor(None, INFO, backend=backend, decode_cfg=DecodeConfig(strategy="displacement",
+                                                                          zoom_class_fill={"cup": 0.5}))
+    assert pred.zoom_fill(0) == 0.5 and pred.zoom_fill(1) == 0.0
+    detect(pred, image)
+    assert len(backend.inputs) == 2
+    mug = ModelInfo(input_size=(128, 96), categories=("mug", "shoe"), mean=(0.5,) * 3, std=(0.5,) * 3,
+                    heads=INFO.heads)
+    assert Predictor(None, mug, backend=backend, decode_cfg=DecodeConfig(
+        strategy="displacement", zoom_fill=0.4, zoom_class_fill={"cup": 0.0})).zoom_fill(0) == 0.0  # its category's
+    with pytest.raises(ValueError, match="zoom_class_fill: unknown class 'chiar'"):
+        DecodeConfig(zoom_class_fill={"chiar": 0.0})
+    with pytest.raises(ValueError, match=r"zoom_class_fill.cup: expected a value in \[0.0, 1.0\]"):
+        DecodeConfig(zoom_class_fill={"cup": 2.0})

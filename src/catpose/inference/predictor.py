@@ -312,7 +312,7 @@ class Predictor:
             arguments themselves when none is).
         """
         cfg = self.decode_cfg
-        if cfg.zoom_fill <= 0 or len(dets) == 0:
+        if (cfg.zoom_fill <= 0 and not any(v > 0 for v in cfg.zoom_class_fill.values())) or len(dets) == 0:
             return dets, corrs
         stride = self.info.output_stride
         dims = None if dets.dims is None else dets.dims.copy()
@@ -350,10 +350,11 @@ class Predictor:
             (:func:`zoom_affine`) or no crop detection matches.
         """
         cfg = self.decode_cfg
-        if cfg.zoom_fill <= 0:
+        fill = self.zoom_fill(int(dets.categories[i]))
+        if fill <= 0:
             return None
         h, w = image_rgb.shape[:2]
-        crop = zoom_affine(keypoints_2d, (w, h), self.info.input_size, cfg)
+        crop = zoom_affine(keypoints_2d, (w, h), self.info.input_size, cfg, fill)
         if crop is None:
             return None
         stride = self.info.output_stride
@@ -399,6 +400,16 @@ class Predictor:
             return None
         default = self.decode_cfg.hm_threshold
         return tuple(float(table.get(c, table.get(class_category(c), default))) for c in self.info.categories)
+
+    def zoom_fill(self, channel: int) -> float:
+        """``decode_cfg.zoom_fill`` for the class of centre-heatmap ``channel`` (``zoom_class_fill``: the
+        class's own, else its category's, else the global one)."""
+        cfg = self.decode_cfg
+        table = cfg.zoom_class_fill
+        if not table:
+            return cfg.zoom_fill
+        cls = self.info.categories[channel]
+        return float(table.get(cls, table.get(class_category(cls), cfg.zoom_fill)))
 
     def spread_factor(self, channel: int) -> float:
         """``decode_cfg.corner_spread``'s factor for the class of centre-heatmap ``channel``."""
@@ -577,7 +588,8 @@ def decoded_upright(
 
 
 def zoom_affine(
-    keypoints_2d: np.ndarray, image_size: tuple[int, int], input_size: tuple[int, int], cfg: DecodeConfig
+    keypoints_2d: np.ndarray, image_size: tuple[int, int], input_size: tuple[int, int], cfg: DecodeConfig,
+    fill: float | None = None,
 ) -> np.ndarray | None:
     """The (2, 3) image px → network input px map of ``decode.zoom_fill``'s crop of one detection.
 
@@ -590,6 +602,7 @@ def zoom_affine(
     Args:
         keypoints_2d: (8, 2) corners, image px.
         image_size: (w, h) of the image; input_size: (W, H) of the network input.
+        fill: the detection's class's ``zoom_fill`` (:meth:`Predictor.zoom_fill`); None: ``cfg.zoom_fill``.
     """
     k = np.asarray(keypoints_2d, dtype=np.float64)
     if not np.isfinite(k).all():
@@ -598,7 +611,7 @@ def zoom_affine(
     k0 = min(W / w, H / h)
     lo, hi = k.min(axis=0), k.max(axis=0)
     span = max((hi[0] - lo[0]) * k0 / W, (hi[1] - lo[1]) * k0 / H, 1e-6)
-    gain = min(cfg.zoom_fill / span, cfg.zoom_max)
+    gain = min((cfg.zoom_fill if fill is None else fill) / span, cfg.zoom_max)
     if cfg.zoom_max_scale > 0:
         gain = min(gain, cfg.zoom_max_scale / k0)
     if gain < cfg.zoom_min:

@@ -578,13 +578,13 @@ class Tracker:
         dets = decode(outputs, dcfg, pred.info.channel_groups,
                       point_heads=getattr(sampler, "at", None), thresholds=pred.channel_thresholds())[0]
         stride = pred.info.output_stride  # the model info is the one source of the stride
-        zoom = source == "single_frame" and image_rgb is not None and dcfg.zoom_fill > 0
+        zoom = source == "single_frame" and image_rgb is not None
         result = []
         for i in range(len(dets)):
             # the corner-spread factors were fitted for the estimator's maps, not the cue network's
             spread = pred.spread_factor(int(dets.categories[i])) if source == "single_frame" else 1.0
             view = (outputs, dets, i, affine, sampler, spread)
-            if zoom:
+            if zoom and pred.zoom_fill(int(dets.categories[i])) > 0:
                 corners = select_keypoints(dets, i, dcfg, spread).keypoints_2d
                 z = pred.zoom_view(image_rgb, dets, i, output_to_image(corners, affine, stride), affine)
                 if z is not None:
