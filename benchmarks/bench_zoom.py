@@ -4,9 +4,10 @@
     .venv/bin/python benchmarks/bench_zoom.py [--data data/synth9r_hr/val] [--frames 20] [--threads 2] [--quick]
 
 Frames: ``--data`` (any Objectron-format folder; its first frames, every category), else the
-fixture frames at 480x640. Printed per frame size: the median network and whole-frame time of
-each decoding and the mean number of network passes per frame (1 + crops, each doubled by the flip
-test), so the cost of a crop is read beside how many there were.
+fixture frames at 480x640. Printed per frame size: the mean network, zoom and whole-frame time of
+the bundled decoding (with its zoomed crops) and of the same without them, and the mean number of
+network passes per frame (1 + crops, each doubled by the flip test), so the cost of a crop is read
+beside how many there were (means, not medians: most frames have no crop).
 """
 
 from __future__ import annotations
@@ -19,7 +20,8 @@ import torch
 
 from catpose.inference.predictor import Predictor
 
-ZOOM = {"zoom_fill": 0.4, "zoom_max": 2.0, "zoom_min": 1.25, "zoom_max_scale": 1.0}
+#: The bundled decode.yaml's zoom options off (rule 16-18's S).
+NO_ZOOM = {"zoom_fill": 0.0, "zoom_class_fill": {}}
 
 
 class Counting:
@@ -53,7 +55,7 @@ def main() -> None:
     n = 6 if args.quick else args.frames
     torch.set_num_threads(args.threads)
     preds = {}
-    for name, changes in (("bundled", {}), ("+ zoom (rule 17's Z2)", ZOOM)):
+    for name, changes in (("bundled, zoom off", NO_ZOOM), ("bundled (zoom_fill 0.4)", {})):
         p = Predictor.pretrained()
         p.decode_cfg = p.decode_cfg.replace(**changes)
         p.backend = Counting(p.backend)
@@ -72,9 +74,9 @@ def main() -> None:
     print("|---|---:|---:|---:|---:|")
     for name, t in times.items():
         t = t[2:]  # warm-up
-        net = statistics.median(x["network"] for x in t) * 1e3
-        zoom = statistics.median(x["zoom"] for x in t) * 1e3
-        tot = statistics.median(sum(x.values()) for x in t) * 1e3
+        net = statistics.mean(x["network"] for x in t) * 1e3
+        zoom = statistics.mean(x["zoom"] for x in t) * 1e3
+        tot = statistics.mean(sum(x.values()) for x in t) * 1e3
         print(f"| {name} | {statistics.mean(passes[name]):.2f} | {net:.1f} | {zoom:.1f} | {tot:.1f} |")
 
 

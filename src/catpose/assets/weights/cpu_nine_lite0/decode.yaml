@@ -70,3 +70,22 @@ upright_tolerance: 0.05
 #   RY both:                          synthetic val 0.3137, photoreal val 0.5019; mean 0.4078
 # R - U1, paired bootstrap over videos: +0.0145 [+0.0057, +0.0222] (photoreal val +0.0256).
 upright_robust: 0.05
+# zoom (session 29, rules 16-18, docs/results.md "Session 29"): each detection whose corners span
+# less than 0.4 / 1.25 of the network input is decoded again from a crop of the frame zoomed on it
+# (to a span of 0.4, at most 2x the letterbox scale and at most one input pixel per frame pixel:
+# 144x192 frames get no crop, 240x320 at most 1.25x, Objectron's 480x640 up to 2x); its corners,
+# dims and centre from the crop, its score and class kept. No crop for chairs (they lost under it on
+# both synthetic val pools). Chosen on val (the third pool: synth9r's val scenes rendered at 480x640,
+# scripts/make_nine_data.sh hires), read exactly from the val runs of rule 17 (runs/s29_zoom2):
+#   bundled options above:            synthetic val 0.3261, photoreal val16 0.5309, 480x640 val 0.3595; mean 0.4055
+#   Z2 (zoom, every class):           synthetic val 0.3261, photoreal val16 0.5344, 480x640 val 0.3664; mean 0.4090
+#   Z3 (zoom, no crop for chairs):    synthetic val 0.3261, photoreal val16 0.5344, 480x640 val 0.3773; mean 0.4126
+# Z3 - bundled, paired bootstrap over videos: +0.0071 [+0.0023, +0.0124]. Then the test sets once
+# (scripts/rules/s29_test.sh): in-domain 0.3551 -> 0.3551 (no crop), in-domain at 480x640 0.3765 ->
+# 0.3942 (+0.0177 [+0.0020, +0.0327]), photoreal check 0.4998 -> 0.5195 (+0.0196 [-0.0249, +0.0593]).
+zoom_fill: 0.4
+zoom_max: 2.0
+zoom_min: 1.25
+zoom_max_scale: 1.0
+zoom_class_fill:
+  chair: 0.0
