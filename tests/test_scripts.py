@@ -350,3 +350,36 @@ def test_class_margin_base_fits_the_table_from_scratch(tmp_path, capsys):
     for bad in (["--base", "0.6", "--out", str(new)], ["--base", "0.25", "--given", str(new)]):
         assert cm.main([str(tmp_path / "run"), str(decode), *bad]) == 1
         assert "--base" in capsys.readouterr().err
+
+
+def test_s29_compose_takes_the_listed_categories_from_the_first_run(tmp_path, capsys):
+    """scripts/rules/s29_compose.py: the records of ``--take`` from A, the rest from B; refused when the census
+    (the scores) differ or the runs hold other frames."""
+    import importlib.util
+
+    from catpose.evaluation.report import read_per_frame_file, write_per_frame
+    from catpose.evaluation.results import FrameCensus, FrameEvaluation, PredictionErrors
+
+    path = Path(__file__).resolve().parents[1] / "scripts" / "rules" / "s29_compose.py"
+    spec = importlib.util.spec_from_file_location("s29_compose", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+
+    def run(name, iou, census_score=0.4, frames=("chair", "cup")):
+        recs = tuple(FrameEvaluation(f"{c}/v0", 0, c, 1, (PredictionErrors(0.9, 0, iou),), (0,)) for c in frames)
+        census = tuple(FrameCensus(f"{c}/v0", 0, (c,), {"shoe": (census_score,)}) for c in frames)
+        out = tmp_path / name / "per_frame.jsonl"
+        out.parent.mkdir(parents=True, exist_ok=True)
+        write_per_frame(recs, out, census)
+        return str(out)
+
+    a, b = run("a", 0.3), run("b", 0.7)
+    out = tmp_path / "c" / "per_frame.jsonl"
+    assert mod.main([a, b, "--take", "chair", "--out", str(out)]) == 0
+    frames, census = read_per_frame_file(out)
+    assert {f.category: f.predictions[0].iou3d for f in frames} == {"chair": 0.3, "cup": 0.7}
+    assert len(census) == 2
+    assert mod.main([a, run("d", 0.7, census_score=0.5), "--take", "chair", "--out", str(out)]) == 1
+    assert "frame census" in capsys.readouterr().err
+    assert mod.main([a, run("e", 0.7, frames=("cup",)), "--take", "chair", "--out", str(out)]) == 1
+    assert "different (frame, category) records" in capsys.readouterr().err
