@@ -317,3 +317,27 @@ def test_threshold_is_one_threshold_for_every_class(tmp_path, tiny_checkpoint, t
     assert counts["table"] == 0 and counts["one"] > 0, counts
     assert main(["predict", str(src), "--weights", str(ckpt), "--intrinsics", INTR, "--threshold", "1.5",
                  "--out", str(tmp_path / "bad")]) == 2
+
+
+@pytest.mark.parametrize("command", ["predict", "track"])
+def test_decode_overrides_reach_predict_and_track(tmp_path, tiny_checkpoint, monkeypatch, command, capsys):
+    """``--decode KEY=VALUE`` on predict and track (as on val): the predictor decodes with the changed field;
+    an unknown field is a one-line error naming it."""
+    from catpose.inference.predictor import Predictor
+
+    seen = []
+    real = Predictor.from_checkpoint.__func__
+
+    def spy(cls, *a, **k):
+        p = real(cls, *a, **k)
+        seen.append(p.decode_cfg)
+        return p
+
+    monkeypatch.setattr(Predictor, "from_checkpoint", classmethod(spy))
+    src = _write_images(tmp_path / "imgs", 1)
+    args = [command, str(src), "--weights", str(tiny_checkpoint), "--intrinsics", INTR, "--threshold", "0.2",
+            "--decode", "zoom_fill=0.4", "--decode", "zoom_class_fill={cup: 0}", "--out", str(tmp_path / "o")]
+    assert main(args) == 0
+    assert seen[0].zoom_fill == 0.4 and seen[0].zoom_class_fill == {"cup": 0.0} and seen[0].hm_threshold == 0.2
+    assert main([*args[:-2], "--decode", "zoom_fil=0.4", "--out", str(tmp_path / "bad")]) == 2
+    assert "zoom_fil" in capsys.readouterr().err

@@ -183,8 +183,8 @@ def add_decode_arguments(parser) -> None:
                              "catpose.config.DecodeConfig)")
 
 
-def decode_overrides(cfg, items: list[str]):
-    """``--decode key=value`` items applied to a DecodeConfig (values parsed as YAML)."""
+def decode_changes(items: list[str]) -> dict:
+    """``--decode key=value`` items as a mapping of decode fields (values parsed as YAML)."""
     import yaml
 
     changes = {}
@@ -196,5 +196,11 @@ def decode_overrides(cfg, items: list[str]):
             changes[key.strip()] = yaml.safe_load(value)
         except yaml.YAMLError as exc:
             raise CatposeError(f"--decode {item!r}: not a YAML value ({exc})") from None
+    return changes
+
+
+def decode_overrides(cfg, items: list[str]):
+    """``--decode key=value`` items applied to a DecodeConfig (:func:`decode_changes`)."""
+    changes = decode_changes(items)
     return cfg.replace(**changes) if changes else cfg
 

@@ -32,14 +32,15 @@ import numpy as np
 
 from catpose.cli import CatposeError
 from catpose.cli._args import (
+    add_decode_arguments,
     add_threads_argument,
-    add_threshold_argument,
     add_weights_argument,
     apply_threads,
     check_count,
     check_device,
     check_in_file,
     check_out_dir,
+    decode_changes,
     threshold_changes,
 )
 
@@ -137,7 +138,7 @@ def register(subparsers) -> None:
     p.add_argument("--pnp", default=None,
                    help="PnP solver: iterative, epnp, sqpnp (default: the checkpoint's decode.pnp_method)")
     p.add_argument("--lifting", action="store_true", help="keypoint lifting (ignore the dims head)")
-    add_threshold_argument(p)
+    add_decode_arguments(p)
     p.add_argument("--sequence-id", help="sequence_id written to the JSONL (default: source name)")
     p.add_argument("--max-frames", type=int, default=0, help="stop after this many frames (0 = all)")
     p.add_argument("--no-overlays", action="store_true", help="do not write overlay images")
@@ -339,6 +340,7 @@ def run(args: argparse.Namespace) -> int:
     given = {"strategy": args.strategy, "pnp_method": args.pnp, "dims_mode": "lifting" if args.lifting else None}
     changes = {k: v for k, v in given.items() if v is not None}  # over the checkpoint's decode section
     changes |= threshold_changes(args.threshold)
+    changes |= decode_changes(args.decode)
     predictor = Predictor.from_checkpoint(args.weights, backend=args.backend, device=device,
                                           decode_cfg=changes)
     seq = args.sequence_id or args.source.stem

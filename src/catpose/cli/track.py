@@ -32,10 +32,11 @@ import numpy as np
 
 from catpose.cli import CatposeError
 from catpose.cli._args import (
+    add_decode_arguments,
     add_threads_argument,
-    add_threshold_argument,
     add_weights_argument,
     apply_threads,
+    decode_changes,
     threshold_changes,
 )
 
@@ -84,7 +85,7 @@ def register(subparsers) -> None:
     p.add_argument("--association", choices=("greedy", "hungarian"), default="greedy", help="matching (default greedy)")
     p.add_argument("--max-missed", type=int, default=5, help="frames a track survives unmatched (default 5)")
     p.add_argument("--coasting", action="store_true", help="also output unmatched tracks at their predicted pose")
-    add_threshold_argument(p)
+    add_decode_arguments(p)
     p.add_argument("--backend", choices=("torch", "onnx"), default="torch",
                    help="network runtime: torch (default) or onnx (needed for .onnx weights)")
     p.add_argument("--device", default="cpu", help="cpu or cuda (default cpu)")
@@ -261,6 +262,7 @@ def run(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     rr_writer = RerunWriter(out / "tracks.rrd") if args.rerun else None
     changes = threshold_changes(args.threshold)  # over the checkpoint's decode section
+    changes |= decode_changes(args.decode)
     predictor = Predictor.from_checkpoint(args.weights, backend=args.backend, device=args.device,
                                           decode_cfg=changes)
     hold = {} if args.upright_hold is None else {"upright_hold": args.upright_hold}
