@@ -212,3 +212,17 @@ def test_zoom_class_fill_sets_the_crop_per_class():
         DecodeConfig(zoom_class_fill={"chiar": 0.0})
     with pytest.raises(ValueError, match=r"zoom_class_fill.cup: expected a value in \[0.0, 1.0\]"):
         DecodeConfig(zoom_class_fill={"cup": 2.0})
+
+
+def test_predict_shared_with_a_zooming_predictor_equals_its_own_predict():
+    from catpose.inference.predictor import predict_shared
+
+    image, _ = painted(object_points())
+    backend = DotBackend(quantum=1.0)
+    preds = [predictor(z, backend) for z in (0.0, 0.5)]
+    shared = predict_shared(preds, image, CAM)
+    assert len(backend.inputs) == 2  # one pass for both, plus the zooming predictor's crop
+    for p, got in zip(preds, shared, strict=True):
+        (want,) = p.predict(image, CAM)
+        np.testing.assert_array_equal(got[0].keypoints_2d, want.keypoints_2d)
+    assert np.abs(shared[0][0].keypoints_2d - shared[1][0].keypoints_2d).max() > 0.5
