@@ -320,6 +320,8 @@ class DecodeConfig:
         zoom_max_scale: 0 = no limit; > 0: the crop shows at most this many network-input pixels
             per image pixel (1 = never magnify the image beyond its own pixels: a low-resolution
             frame, already enlarged by the letterbox, gets no crop).
+        zoom_flip: the crops run with the flip test too when ``flip_test`` is on (false: one
+            network pass per crop instead of two).
         zoom_class_fill: per model class or category, a ``zoom_fill`` that replaces the global one
             for its detections (0 = no crop for that class; a category's value applies to its
             sub-classes unless they have their own).
@@ -353,13 +355,14 @@ class DecodeConfig:
     zoom_max: float = 3.0
     zoom_min: float = 1.25
     zoom_max_scale: float = 0.0
+    zoom_flip: bool = True
     zoom_class_fill: dict[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "corner_spread", _check_class_table(self.corner_spread, "corner_spread", SPREAD_RANGE))
         object.__setattr__(self, "class_threshold",
                            _check_class_table(self.class_threshold, "class_threshold", (0.0, 1.0), open_high=True))
-        for name in ("cross_category_nms", "flip_test", "upright"):
+        for name in ("cross_category_nms", "flip_test", "upright", "zoom_flip"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"DecodeConfig.{name}: expected true or false, got {getattr(self, name)!r}")
         _check_choice("strategy", self.strategy, KEYPOINT_STRATEGIES)

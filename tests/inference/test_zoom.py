@@ -226,3 +226,19 @@ def test_predict_shared_with_a_zooming_predictor_equals_its_own_predict():
         (want,) = p.predict(image, CAM)
         np.testing.assert_array_equal(got[0].keypoints_2d, want.keypoints_2d)
     assert np.abs(shared[0][0].keypoints_2d - shared[1][0].keypoints_2d).max() > 0.5
+
+
+def test_zoom_flip_false_runs_each_crop_once():
+    """With the flip test on, a crop costs two passes (the crop and its mirror), one with ``zoom_flip: false``."""
+    from catpose.inference.flip import mirror_input
+
+    image, _ = painted(object_points())
+    for zoom_flip, calls in ((True, 4), (False, 3)):
+        backend = DotBackend()
+        cfg = DecodeConfig(strategy="displacement", zoom_fill=0.5, flip_test=True, zoom_flip=zoom_flip)
+        Predictor(None, INFO, decode_cfg=cfg, backend=backend).predict(image, CAM)
+        assert len(backend.inputs) == calls  # the letterboxed input and its mirror, then the crop (and its mirror)
+        assert np.array_equal(backend.inputs[1], mirror_input(backend.inputs[0]))
+        assert np.array_equal(backend.inputs[-1], mirror_input(backend.inputs[-2])) == zoom_flip
+    with pytest.raises(ValueError, match="zoom_flip: expected true or false"):
+        DecodeConfig(zoom_flip="no")

@@ -293,7 +293,8 @@ class Predictor:
         For detection ``i`` with corners (``corrs[i].keypoints_2d``, image px) spanning less than
         ``zoom_fill / zoom_min`` of the network input at the letterbox scale, the image is warped
         about the corners' 2D box centre at ``min(zoom_fill / span, zoom_max)`` times the letterbox
-        scale (:func:`zoom_affine`), run through the network (with the flip test if on) and
+        scale (:func:`zoom_affine`), run through the network (with the flip test if on, unless
+        ``zoom_flip`` is false) and
         decoded at a low threshold (``ZOOM_THRESHOLD``, no class table); the crop's detection of the
         same category group nearest to detection ``i``'s centre, within ``ZOOM_MATCH`` of its 2D
         size, gives its correspondences (the crop's corner-spread factor as for any detection), its
@@ -358,7 +359,8 @@ class Predictor:
         if crop is None:
             return None
         stride = self.info.output_stride
-        outputs = self.network_outputs(self.warp_input(image_rgb, crop).x)
+        x = self.warp_input(image_rgb, crop).x
+        outputs = self.network_outputs(x) if cfg.zoom_flip else self.backend(x)
         crop_cfg = cfg.replace(hm_threshold=ZOOM_THRESHOLD, class_threshold={}, max_objects=ZOOM_TOPK)
         cd = decode(outputs, crop_cfg, self.info.channel_groups)[0]
         if len(cd) == 0:
