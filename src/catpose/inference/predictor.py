@@ -313,8 +313,6 @@ class Predictor:
             arguments themselves when none is).
         """
         cfg = self.decode_cfg
-        if (cfg.zoom_fill <= 0 and not any(v > 0 for v in cfg.zoom_class_fill.values())) or len(dets) == 0:
-            return dets, corrs
         stride = self.info.output_stride
         dims = None if dets.dims is None else dets.dims.copy()
         centers = dets.centers.copy()
