@@ -50,6 +50,14 @@ def test_predict_metric_scale_sources(predictor):
     assert {p.scale_source for p in on_plane} <= {"ground_plane", "none"}
 
 
+def test_a_degenerate_box_is_dropped_not_reported(predictor, monkeypatch):
+    import catpose.inference.predictor as module
+
+    n = len(predictor.predict(IMG, CAM))
+    monkeypatch.setattr(module, "metric_scale", lambda kp, h=None, plane=None: (0.0, "object_height"))
+    assert n >= 1 and predictor.predict(IMG, CAM) == []  # scale 0 everywhere: no box is written
+
+
 def test_from_checkpoint_matches_in_memory_model(predictor, tiny_checkpoint):
     loaded = Predictor.from_checkpoint(tiny_checkpoint, decode_cfg=LOW)
     a, b = predictor.predict(IMG, CAM), loaded.predict(IMG, CAM)

@@ -157,4 +157,23 @@ def test_more_yaw_starts_find_the_box_from_a_free_pose_half_a_turn_off():
     one = solve_upright(uv, IDS, dims, CAM, plane, wrong)
     four = solve_upright(uv, IDS, dims, CAM, plane, wrong, yaw_starts=4)
     assert four.reprojection_error_px < 1e-3 and _rot_err_deg(four.rotation_cv, box.rotation) < 1e-2
-    assert one.reprojection_error_px > 10.0  # one start: stuck in the wrong basin
+    # one start: stuck in the wrong basin, where the box shrinks toward a point (refused as collapsed)
+    assert one is None
+
+
+def test_an_upright_fit_that_collapses_to_a_point_is_refused():
+    # A false book detection of a 480x640 val frame (session 30): keypoints bunched in ~40 px, a free
+    # pose 8 px across; unguarded, the fit shrank the box to a point (1e-13 px, metric scale 0).
+    pts = np.array([[210.55, 268.86], [205.81, 275.86], [209.96, 257.29], [205.11, 265.25],
+                    [211.08, 269.94], [198.06, 277.75], [211.77, 257.15], [197.63, 265.84],
+                    [207.50, 278.14], [205.39, 265.39], [238.62, 280.67], [238.62, 280.67],
+                    [225.68, 279.10], [205.39, 265.39], [238.62, 280.67], [238.62, 280.67]])
+    ids = np.tile(np.arange(1, 9), 2)
+    dims = np.array([7.5136, 1.0, 10.6656])
+    cam = Camera(480.4614, 480.4614, 240.2316, 330.8763, 480, 640)
+    plane = Plane(np.array([0.0016, 0.0344, -1.6128]), np.array([-0.9461, -0.0697, 0.3164]))
+    R = np.array([[0.0345, 0.2501, -0.9676], [-0.0322, 0.968, 0.249], [0.9989, 0.0226, 0.0415]])
+    R = Rotation.from_matrix(R).as_matrix()  # re-orthonormalised after rounding
+    free = PoseSolution(R, np.array([-35.5684, -85.0573, 691.669]), dims, 14.97, 16, "iterative")
+    assert solve_upright(pts, ids, dims, cam, plane, free) is None
+    assert upright_or_free(free, pts, ids, cam, plane, tolerance_px=2.0) is free

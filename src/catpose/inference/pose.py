@@ -30,6 +30,9 @@ MIN_POINTS_ITERATIVE = 6
 MIN_POINTS_LIFTING = 6
 #: Corners per random hypothesis of the ``sampling`` solver.
 SAMPLING_SUBSET = 5
+#: An upright fit whose projected keypoints span less than this fraction of the observed ones' has
+#: collapsed (a box shrunk toward a point near keypoints bunched in a few pixels): it is refused.
+MIN_UPRIGHT_SPAN = 0.25
 
 
 @dataclass(frozen=True, eq=False)
@@ -402,7 +405,8 @@ def solve_upright(
 
     Returns:
         The upright pose in height-1 units (``method`` ``"upright"``), or None when the fit
-        fails or puts the box behind the camera. Its ``reprojection_error_px`` is the mean
+        fails, puts the box behind the camera or collapses (its projection spans less than
+        :data:`MIN_UPRIGHT_SPAN` of the keypoints' span). Its ``reprojection_error_px`` is the mean
         pixel error whatever the loss.
     """
     pts, ids = _check_inputs(points_2d, corner_ids)
@@ -452,6 +456,11 @@ def solve_upright(
     t_rel = t / s
     err = reprojection_errors(R, t_rel, obj, pts, camera)
     if not np.all(np.isfinite(err)):  # a keypoint behind the camera
+        return None
+    fitted = camera.project((obj @ R.T) * s + t)
+    if keypoint_size(fitted) < MIN_UPRIGHT_SPAN * keypoint_size(pts):
+        log.debug("upright fit collapsed: %.3g px span for keypoints spanning %.3g px",
+                  keypoint_size(fitted), keypoint_size(pts))
         return None
     return PoseSolution(R, t_rel, dims.copy(), float(np.mean(err)), int(pts.shape[0]), "upright")
 

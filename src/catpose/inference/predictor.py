@@ -450,6 +450,9 @@ class Predictor:
             scale = sol.dims * factor
             t = sol.translation_cv * factor
             kp3 = sol.keypoints_3d_cv * factor
+            if not (np.all(np.isfinite(kp3)) and np.all(np.isfinite(scale)) and np.all(scale > 0)):
+                log.debug("detection %d (score %.3f): degenerate box (scale %s)", i, dets.scores[i], scale)
+                continue
             channel = int(dets.categories[i])
             if channel >= len(self.info.categories):
                 raise ValueError(f"predictor: the network's centre heatmap has more channels than the "
