@@ -247,10 +247,12 @@ def eval_metric_names(model: ModelConfig) -> tuple[str, ...]:
 KeypointStrategy = Literal["displacement", "heatmap", "disp_heatmap", "distance", "sampling"]
 PnPMethod = Literal["iterative", "epnp", "sqpnp"]
 DimsMode = Literal["predicted", "lifting"]
+BoxFit = Literal["none", "scale", "axes"]
 
 KEYPOINT_STRATEGIES: tuple[str, ...] = ("displacement", "heatmap", "disp_heatmap", "distance", "sampling")
 PNP_METHODS: tuple[str, ...] = ("iterative", "epnp", "sqpnp")
 DIMS_MODES: tuple[str, ...] = ("predicted", "lifting")
+BOX_FITS: tuple[str, ...] = ("none", "scale", "axes")
 
 
 @dataclass(frozen=True)
@@ -272,6 +274,14 @@ class DecodeConfig:
             whether a heatmap keypoint belongs to a detection.
         max_hp_distance: a heatmap keypoint must lie within ``max_hp_distance · max(box w, h)``
             of the displacement keypoint.
+        box_fit: how the 8 displacement keypoints are placed against the detection's 2D box (the
+            ``reg`` centre and the ``wh`` head's size) before heatmap matching:
+            ``none`` = as decoded; ``scale`` = moved so their 2D box is centred on it and scaled
+            about that centre by one factor, the ratio of the two boxes' half-perimeters;
+            ``axes`` = centred and scaled per image axis so their 2D box is the detection's
+            (:func:`catpose.inference.keypoints.fit_to_box`). The ``wh`` head regresses the
+            corners' 2D extent, which no corner ordering makes ambiguous; the corners of an
+            object whose orientation is ambiguous collapse toward the centre.
         distance_sigma: ``distance`` strategy: σ of the Gaussian distance weight, as a fraction of
             ``max(box w, h)``.
         num_samples: ``sampling`` strategy: number of sampled corner hypotheses.
@@ -334,6 +344,7 @@ class DecodeConfig:
     nms_kernel: int = 3
     strategy: KeypointStrategy = "disp_heatmap"
     box_margin: float = 0.1
+    box_fit: BoxFit = "none"
     max_hp_distance: float = 0.5
     distance_sigma: float = 0.1
     num_samples: int = 32
@@ -366,6 +377,7 @@ class DecodeConfig:
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"DecodeConfig.{name}: expected true or false, got {getattr(self, name)!r}")
         _check_choice("strategy", self.strategy, KEYPOINT_STRATEGIES)
+        _check_choice("box_fit", self.box_fit, BOX_FITS)
         _check_choice("pnp_method", self.pnp_method, PNP_METHODS)
         _check_choice("dims_mode", self.dims_mode, DIMS_MODES)
         for name in ("max_objects", "hp_topk", "num_samples", "upright_yaw_starts"):

@@ -7,7 +7,7 @@ import pytest
 
 from catpose.config import DecodeConfig
 from catpose.inference.decode import decode
-from catpose.inference.keypoints import match_heatmap_keypoints, select_keypoints
+from catpose.inference.keypoints import fit_to_box, match_heatmap_keypoints, select_keypoints
 from tests.inference.helpers import empty_maps, put_corner_peak, put_object
 
 # corners of a 12x12 box around the centre (20, 20) (output px, relative to the centre)
@@ -98,3 +98,43 @@ def test_match_respects_box_margin():
         dets.keypoints_disp[0], dets.boxes[0], dets.corner_peaks, DecodeConfig(box_margin=0.0)
     )
     assert not m.found[0]
+
+
+def _collapsed_dets(wh=(24, 12), peaks=()):
+    """KPS pulled to a third of their offsets (a collapsed detection) with a wh box of ``wh``."""
+    maps = empty_maps(h=48, w=48)
+    put_object(maps, CX, CY, 0.9, KPS / 3.0, wh=wh)
+    for corner, x, y, s in peaks:
+        put_corner_peak(maps, corner, x, y, s)
+    (dets,) = decode(maps, DecodeConfig())
+    return dets
+
+
+def test_fit_to_box_axes_makes_the_keypoints_box_the_detections():
+    pts = fit_to_box(KPS / 3.0 + [3.0, -1.0], np.array([20.0, 20.0]), np.array([24.0, 12.0]), "axes")
+    np.testing.assert_allclose(pts.min(axis=0), [8, 14])
+    np.testing.assert_allclose(pts.max(axis=0), [32, 26])
+    np.testing.assert_allclose(pts[4] - 20.0, [-8, -4])  # inner points keep their place in the box
+
+
+def test_fit_to_box_scale_keeps_the_aspect_and_none_changes_nothing():
+    pts = fit_to_box(KPS / 3.0, np.zeros(2), np.array([24.0, 12.0]), "scale")  # (w + h) / (4 + 4)
+    np.testing.assert_allclose(pts, KPS / 3.0 * 4.5)
+    np.testing.assert_array_equal(fit_to_box(KPS, np.zeros(2), np.array([1.0, 1.0]), "none"), KPS)
+    one_point = fit_to_box(np.zeros((8, 2)), np.ones(2), np.array([4.0, 4.0]), "axes")
+    assert np.all(np.isfinite(one_point))  # a zero extent is floored, never divided by
+    with pytest.raises(ValueError, match="mode"):
+        fit_to_box(KPS, np.zeros(2), np.ones(2), "box")
+
+
+def test_box_fit_places_the_displacement_keypoints_before_heatmap_matching():
+    # the true corner 1 is at (8, 14) in the wh box; its heatmap peak is too far from the collapsed
+    # displacement keypoint (16, 18) to match unless the keypoints are first fitted to the box
+    dets = _collapsed_dets(peaks=[(1, 8, 14, 0.8)])
+    plain = select_keypoints(dets, 0, DecodeConfig(strategy="heatmap", max_hp_distance=0.2))
+    fitted = select_keypoints(dets, 0, DecodeConfig(strategy="heatmap", max_hp_distance=0.2, box_fit="axes"))
+    np.testing.assert_allclose(plain.points_2d[0], KPS[0] / 3.0 + [CX, CY])
+    np.testing.assert_allclose(fitted.points_2d[0], [8, 14])
+    np.testing.assert_allclose(fitted.points_2d[1], [8, 26])  # unmatched: the fitted keypoint
+    with pytest.raises(ValueError, match="box_fit"):
+        DecodeConfig(box_fit="axis")

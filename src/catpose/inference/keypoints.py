@@ -23,6 +23,9 @@ Strategies (``DecodeConfig.strategy``):
 
 The heatmap strategies need the ``hm_hp`` head; asking for them without it raises.
 
+With ``DecodeConfig.box_fit`` the displacement keypoints are first placed against the
+detection's 2D box (:func:`fit_to_box`), before heatmap peaks are matched to them.
+
 Every strategy's points can then be spread about the detection's centre by a per-class factor
 (``DecodeConfig.corner_spread``, :func:`spread_points`): the decoded corners of a trained model are
 pulled toward the centre (docs/results.md, "Where the AP goes"), which the ground-plane scale turns
@@ -44,6 +47,8 @@ CORNER_IDS = np.arange(1, NUM_CORNERS + 1)
 
 #: Weight of a displacement candidate in the ``sampling`` strategy.
 DISPLACEMENT_WEIGHT = 0.5
+#: :func:`fit_to_box` treats a side of the keypoints' 2D box as at least this long (output px).
+MIN_EXTENT_PX = 0.5
 
 
 @dataclass(frozen=True, eq=False)
@@ -155,8 +160,29 @@ def select_keypoints(dets: Detections, index: int, cfg: DecodeConfig, spread: fl
     return corr.mapped(lambda p: spread_points(p, centre, spread))
 
 
+def fit_to_box(points: np.ndarray, centre: np.ndarray, size: np.ndarray, mode: str) -> np.ndarray:
+    """(8, 2) keypoints placed against a 2D box (``DecodeConfig.box_fit``), any pixel frame.
+
+    The points' own 2D box (midpoint ``m``, extent ``e``, each side at least
+    :data:`MIN_EXTENT_PX`) is moved onto ``centre`` (2,) and scaled to ``size`` (2,) = (w, h):
+    ``mode="axes"``: ``p' = centre + (p − m) · size / e`` per axis (the points' box becomes the
+    given one); ``"scale"``: one factor ``(w + h) / (e_x + e_y)`` for both axes (the
+    arrangement's aspect kept); ``"none"``: the points unchanged.
+    """
+    points = np.asarray(points, dtype=np.float64)
+    if mode == "none":
+        return points
+    if mode not in ("scale", "axes"):
+        raise ValueError(f"fit_to_box: mode must be 'none', 'scale' or 'axes', got {mode!r}")
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    mid, extent = (lo + hi) / 2.0, np.maximum(hi - lo, MIN_EXTENT_PX)
+    size = np.maximum(np.asarray(size, dtype=np.float64), 0.0)
+    factor = size / extent if mode == "axes" else np.full(2, size.sum() / extent.sum())
+    return np.asarray(centre, dtype=np.float64) + (points - mid) * factor
+
+
 def _select(dets: Detections, index: int, cfg: DecodeConfig) -> Correspondences:
-    disp = dets.keypoints_disp[index]
+    disp = fit_to_box(dets.keypoints_disp[index], dets.centers[index], dets.sizes[index], cfg.box_fit)
     strategy = cfg.strategy
     if strategy == "displacement":
         return Correspondences(disp.copy(), CORNER_IDS.copy(), np.ones(NUM_CORNERS), disp.copy(), strategy)
