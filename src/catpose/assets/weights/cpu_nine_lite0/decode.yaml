@@ -41,17 +41,31 @@ class_threshold:
 # file's other options by catpose calibrate-spread on data/synth9r/train:
 #   off: synthetic val 0.2417 (FP 0.0259), photoreal val 0.4164 (FP 0.0127); mean 0.3290
 #   on:  synthetic val 0.2894 (FP 0.0259), photoreal val 0.4622 (FP 0.0127); mean 0.3758
-corner_spread:
-  bike: 1.1359
-  book: 1.751
-  bottle: 1.0095
-  camera: 1.1059
-  cereal_box: 1.0037
-  chair: 1.098
-  cup: 1.0325
-  laptop: 1.0277
-  mug: 1.3152
-  shoe: 1.0562
+corner_spread:  # refitted in session 30 under box_fit: axes (below); the stage-18 factors were
+  # bike 1.1359, book 1.751, bottle 1.0095, camera 1.1059, cereal_box 1.0037, chair 1.098, cup 1.0325,
+  # laptop 1.0277, mug 1.3152, shoe 1.0562 (fitted on the corners as decoded, without box_fit)
+  bike: 1.053
+  book: 1.0197
+  bottle: 0.9533
+  camera: 1.0351
+  cereal_box: 0.9729
+  chair: 1.0506
+  cup: 0.9357
+  laptop: 1.026
+  mug: 0.9423
+  shoe: 1.0363
+# box_fit (session 30, rule 21, docs/results.md "Session 30"): the 8 displacement corners are moved and
+# scaled per image axis so their 2D box is the detection's (the reg centre and the wh head's size) before
+# heatmap peaks are matched to them; the corner-spread factors above were refitted under it (catpose
+# calibrate-spread --data data/synth9r/train --every 10, crops off). The wh head regresses the corners'
+# 2D extent, which no corner order makes ambiguous; the corners of an object whose orientation the
+# network is unsure of (a lying book's spine side) collapse toward the centre. Chosen on val
+# (scripts/rules/s30_boxfit.sh, read at the thresholds above):
+#   bundled options before (Z3):  synthetic val 0.3261, photoreal val16 0.5344, 480x640 val 0.3773; mean 0.4126
+#   Wa  box_fit axes:             synthetic val 0.3611, photoreal val16 0.5597, 480x640 val 0.4127; mean 0.4445
+#   Ws  box_fit scale:            synthetic val 0.3457, photoreal val16 0.5538, 480x640 val 0.3955; mean 0.4317
+# Wa - Z3, paired bootstrap over videos: +0.0319 [+0.0166, +0.0446].
+box_fit: axes
 # upright (session 21): with a ground plane (Objectron input, --plane), each box is fitted
 # standing on it — yaw, footprint and size — and keeps its free PnP pose when that explains the
 # keypoints better by more than upright_tolerance x its 2D size. All the options above, plus:
