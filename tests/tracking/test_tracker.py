@@ -320,10 +320,13 @@ def test_the_upright_decode_option_reaches_the_tracker_poses():
     from catpose.geometry.camera import cv_to_gl
     from catpose.structures import Plane
 
-    shoe = _sample(0).objects[1]
     R = Rotation.from_euler("xyz", (200, 30, 0), degrees=True).as_matrix()  # up (+y) toward the camera
     cup = ObjectAnnotation.from_pose("cup", R, np.array([-0.3, 0.05, 2.0]), np.array([0.3, 0.35, 0.3]), CAM,
                                      object_id=0)
+    # a shoe tipped 30° off the plane's normal: standing upright it explains its keypoints ~7 px worse
+    tipped = R @ Rotation.from_euler("z", 30, degrees=True).as_matrix()
+    shoe = ObjectAnnotation.from_pose("shoe", tipped, np.array([0.35, 0.0, 2.3]), np.array([0.3, 0.3, 0.6]), CAM,
+                                      object_id=1)
     gt = Sample(np.zeros((128, 160, 3), np.uint8), CAM, (cup, shoe), frame_id=0)
     bottom = cup.translation_cv - 0.5 * cup.scale[1] * cup.rotation_cv[:, 1]
     plane = Plane(cv_to_gl(bottom), cv_to_gl(cup.rotation_cv[:, 1]))
