@@ -31,7 +31,8 @@ MIN_POINTS_LIFTING = 6
 #: Corners per random hypothesis of the ``sampling`` solver.
 SAMPLING_SUBSET = 5
 #: An upright fit whose projected keypoints span less than this fraction of the observed ones' has
-#: collapsed (a box shrunk toward a point near keypoints bunched in a few pixels): it is refused.
+#: collapsed (the box shrunk toward a point: seen for a false detection's scattered keypoints and for
+#: a start in the wrong yaw basin): it is refused.
 MIN_UPRIGHT_SPAN = 0.25
 
 
