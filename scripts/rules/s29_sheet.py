@@ -1,7 +1,7 @@
 """Sessions 29–30 (docs/results.md): the pictures docs/images/zoom_s29.jpg and boxfit_s30.jpg — on the 480x640 val
 pool, the first frame of each category (every 7th of its first 600) whose box a decoding option moves by 4 px or
 more, cut around the object: ground truth green, the bundled decoding without the option blue, with it red. Val
-frames only.
+frames only. Each picture was made with the bundle of its session (zoom_s29.jpg before the box fit was bundled).
 
     .venv/bin/python scripts/rules/s29_sheet.py                 # the zoomed crop: runs/s29_zoom_tiles.png
     .venv/bin/python scripts/rules/s29_sheet.py --option box_fit  # the box fit: runs/s30_boxfit_tiles.png
