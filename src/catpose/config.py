@@ -61,6 +61,12 @@ class DataConfig:
             shared index (V = the largest fold; a cup and a cereal box of one image then turn
             together: the cup's best turn fixes the box's). The loss still picks one variant
             per image, now from every combination.
+        box_objects: with ``box_symmetry`` and ``independent_variants``, how many box-group
+            objects of one image (books, cereal boxes, in annotation order) turn independently:
+            the box group's axis then has 2^N variants, one bit per object (objects beyond the
+            N-th share the last bit). 1 = every box of an image turns together (a book and a
+            cereal box of one image share the 180° choice, so one of them may be held to the
+            wrong corner order and learn an average of both).
         flip: probability of a horizontal flip (corner pairs swapped).
         scale_min / scale_max: random zoom of the letterboxed crop (1 = fit the frame).
         shift: random crop-centre shift as a fraction of the frame size.
@@ -86,6 +92,7 @@ class DataConfig:
     chair_symmetry: bool = False
     box_symmetry: bool = False
     independent_variants: bool = False
+    box_objects: int = 1
     flip: float = 0.5
     scale_min: float = 0.6
     scale_max: float = 1.3
@@ -616,6 +623,11 @@ def _data_problems(d: DataConfig) -> list[tuple[str, str]]:
         out.append(("scale_min", f"expected 0 < scale_min <= scale_max, got {d.scale_min}, {d.scale_max}"))
     if d.max_objects < 1:
         out.append(("max_objects", f"expected >= 1, got {d.max_objects}"))
+    if int(d.box_objects) != d.box_objects or not 1 <= d.box_objects <= 4:
+        out.append(("box_objects", f"expected an integer in 1..4, got {d.box_objects}"))
+    elif d.box_objects > 1 and not (d.box_symmetry and d.independent_variants):
+        out.append(("box_objects", f"{d.box_objects} needs box_symmetry and independent_variants (one "
+                                   "variant axis per symmetry group)"))
     if not 0 <= d.blur <= 1:
         out.append(("blur", f"expected a probability in [0, 1], got {d.blur}"))
     if not 0 <= d.noise <= 1:

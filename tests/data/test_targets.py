@@ -291,3 +291,31 @@ def test_independent_variant_targets():
         np.testing.assert_allclose(t["hps_v"][v, 0], t["hps"][0], atol=1e-6)
         assert not np.allclose(t["hps_v"][12 + v, 0], t["hps"][0])
         np.testing.assert_allclose(t["hps_v"][12 + v, 0], t["hps_v"][12, 0], atol=1e-6)
+
+
+def test_box_objects_give_each_box_of_an_image_its_own_turn():
+    """data.box_objects 2: two boxes of one image turn independently (4 variants on the box axis)."""
+    cfg = _cfg(("cup", "book", "cereal_box"), box_symmetry=True, independent_variants=True, box_objects=2)
+    assert num_variants(cfg) == 48  # 12 round x 2^2 box
+    frames = make_fixture_samples(1, 1, seed=0, size=(120, 160), categories=["cup"])
+    book = dataclasses.replace(frames[0].objects[0], category="book", symmetric=False)
+    turns = {tuple(round(variant_turn(book, v, cfg, rank), 9) for rank in (0, 1, 2)) for v in range(48)}
+    assert turns == {(0.0, 0.0, 0.0), (round(np.pi, 9), 0.0, 0.0), (0.0, round(np.pi, 9), round(np.pi, 9)),
+                     (round(np.pi, 9), round(np.pi, 9), round(np.pi, 9))}  # a third box shares the second's bit
+    assert variant_turn(book, 12, cfg, 0) == pytest.approx(np.pi) and variant_turn(book, 12, cfg, 1) == 0
+    # the targets: the first box turns in v // 12 odd, the second in v // 12 >= 2
+    two = make_fixture_samples(1, 2, seed=3, size=(120, 160), categories=["cereal_box", "book"])
+    s = Augmenter(cfg.data, SIZE, train=False)(two[0])
+    t = build_targets(s, cfg)
+    assert t["mask"].sum() == 2 and t["hps_v"].shape[0] == 48
+    for v in range(48):
+        for k, turned in ((0, (v // 12) % 2 == 1), (1, v // 24 == 1)):
+            same = np.allclose(t["hps_v"][v, k], t["hps"][k], atol=1e-6)
+            assert same != turned, (v, k)
+
+
+def test_box_objects_is_validated():
+    with pytest.raises(ValueError, match="box_objects"):
+        _cfg(("book",), box_symmetry=True, box_objects=2)  # needs independent_variants
+    with pytest.raises(ValueError, match="box_objects"):
+        _cfg(("book",), box_symmetry=True, independent_variants=True, box_objects=0)

@@ -155,3 +155,27 @@ def test_relative_scale_loss_weighs_proportions_alike_and_ignores_padding():
     assert float(head_terms(out, t, scale_loss="relative")["scale"]) == pytest.approx(float(rel))
     with pytest.raises(ValueError, match="scale_loss"):
         head_terms(out, t, scale_loss="log")
+
+
+def test_box_objects_let_two_boxes_of_one_image_take_different_turns():
+    """A prediction with the first box turned and the second not: matched exactly with
+    data.box_objects 2 (variant 1 of 4); with the boxes tied (box_objects 1) no variant matches it."""
+    def batch(box_objects):
+        cfg = config_from_dict({"model": {"categories": ["book", "cereal_box"], "input_size": [96, 128]},
+                                "data": {"box_symmetry": True, "independent_variants": True,
+                                         "box_objects": box_objects}})
+        frames = make_fixture_samples(2, 2, seed=3, size=(120, 160), categories=["cereal_box", "book"])
+        aug = Augmenter(cfg.data, (96, 128), train=False)
+        ts = [build_targets(aug(f), cfg) for f in frames]
+        return cfg, {k: torch.from_numpy(np.stack([t[k] for t in ts])) for k in ts[0]}
+
+    cfg, t = batch(2)
+    assert t["hps_v"].shape[1] == 4 and (t["mask"].sum(dim=1) == 2).all()
+    out = _perfect_outputs(t, variant=1)  # box 0 turned by 180°, box 1 as annotated
+    _, best = select_variants(out, t, cfg.train.loss_weights)
+    assert best.tolist() == [1, 1]
+    assert centerpose_loss(out, t, cfg.train.loss_weights)[1]["hps"] < 1e-4
+    cfg1, t1 = batch(1)
+    assert t1["hps_v"].shape[1] == 2
+    torch.testing.assert_close(t1["hps_v"][:, 1], t["hps_v"][:, 3])  # tied: both boxes turned
+    assert centerpose_loss(out, t1, cfg1.train.loss_weights)[1]["hps"] > 0.3

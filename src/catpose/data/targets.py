@@ -33,7 +33,8 @@ uses angle ``2π (v mod n) / n``), with the variant as a new **leading** axis, t
 applied to every symmetric object of the image (non-symmetric objects repeat variant 0). With
 ``data.independent_variants`` V is the product of the active groups' folds and each group turns
 by its own digit of ``v`` (:func:`variant_turn`), so objects of different groups in one image
-are not tied to one turn::
+are not tied to one turn; with ``data.box_objects`` N > 1 the box group's digit has one bit per
+box object (2^N variants on its axis), so two books of one image are not tied either::
 
     hps_v (V, K, 16)  hps_mask_v (V, K, 16)  hp_ind_v (V, K, 8) int64
     hp_offset_v (V, K, 8, 2)  hp_mask_v (V, K, 8)  hm_hp_v (V, 8, h, w) float16 (exact peaks 1)
@@ -118,8 +119,9 @@ def symmetry_groups(cfg: ExperimentConfig) -> dict[str, int]:
     """The active symmetry groups of the experiment, in variant-axis order: name → n-fold.
 
     "round" (bottles, cups: ``data.symmetry_variants``), "chair" (4, ``data.chair_symmetry``),
-    "box" (books, cereal boxes: 2, ``data.box_symmetry``); a group is active when the option is
-    on, n > 1 and one of its categories is trained.
+    "box" (books, cereal boxes: 2, ``data.box_symmetry``; 2^N with ``data.box_objects`` N: one
+    bit per box object); a group is active when the option is on, n > 1 and one of its
+    categories is trained.
     """
     cats = cfg.model.categories
     groups: dict[str, int] = {}
@@ -128,7 +130,7 @@ def symmetry_groups(cfg: ExperimentConfig) -> dict[str, int]:
     if cfg.data.chair_symmetry and "chair" in cats:
         groups["chair"] = 4
     if cfg.data.box_symmetry and any(c in BOX_CATEGORIES for c in cats):
-        groups["box"] = 2
+        groups["box"] = 2 ** int(cfg.data.box_objects)
     return groups
 
 
@@ -141,20 +143,23 @@ def num_variants(cfg: ExperimentConfig) -> int:
     return math.prod(folds) if cfg.data.independent_variants else max(folds)
 
 
-def variant_turn(obj: ObjectAnnotation, v: int, cfg: ExperimentConfig) -> float:
+def variant_turn(obj: ObjectAnnotation, v: int, cfg: ExperimentConfig, rank: int = 0) -> float:
     """The angle (rad, about the object's own y) of ``obj`` in variant ``v`` of its image.
 
     Coupled layout: ``2π (v mod n) / n`` for every symmetric object (so a cup and a cereal box
     of one image share the index). Independent layout (``data.independent_variants``): ``v`` is
     a mixed-radix number with one digit per active group (:func:`symmetry_groups` order, first
     group fastest), and the object turns by its own group's digit — every combination of turns
-    of the image's objects of different groups is one of the V variants.
+    of the image's objects of different groups is one of the V variants. With
+    ``data.box_objects`` N > 1 the box group's digit has N bits and the box object of ``rank``
+    r (0-based, among the image's box-group objects) turns by 180° times bit min(r, N − 1).
     """
-    return _turn(_object_group(obj, cfg), v, symmetry_groups(cfg), cfg.data.independent_variants)
+    return _turn(_object_group(obj, cfg), v, symmetry_groups(cfg), cfg.data.independent_variants, rank)
 
 
-def _turn(group: str | None, v: int, groups: dict[str, int], independent: bool) -> float:
-    """:func:`variant_turn` from the object's group and the experiment's active groups."""
+def _turn(group: str | None, v: int, groups: dict[str, int], independent: bool, rank: int = 0) -> float:
+    """:func:`variant_turn` from the object's group, the experiment's active groups and the
+    object's rank among its image's box-group objects."""
     if group not in groups:
         return 0.0
     n = groups[group]
@@ -164,7 +169,11 @@ def _turn(group: str | None, v: int, groups: dict[str, int], independent: bool) 
             if name == group:
                 break
             stride *= fold
-    return 2 * math.pi * ((v // stride) % n) / n
+    digit = (v // stride) % n
+    if group == "box" and n > 2:  # data.box_objects: one bit per box object
+        bits = n.bit_length() - 1
+        return math.pi * ((digit >> min(rank, bits - 1)) & 1)
+    return 2 * math.pi * digit / n
 
 
 def _corners_px(obj: ObjectAnnotation, sample: Sample, angle: float, stride: int) -> np.ndarray | None:
@@ -190,7 +199,7 @@ def to_half_keep_peaks(a: np.ndarray) -> np.ndarray:
 def _corner_variants(vt: dict[str, np.ndarray], k: int, obj: ObjectAnnotation, sample: Sample,
                      corners: np.ndarray, ci: np.ndarray, radius: int, group: str | None,
                      groups: dict[str, int], cfg: ExperimentConfig,
-                     common: np.ndarray | None) -> np.ndarray | None:
+                     common: np.ndarray | None, rank: int = 0) -> np.ndarray | None:
     """Fill object ``k``'s corner targets of every variant in ``vt`` (the ``*_v`` arrays) and draw
     its corner Gaussians; returns ``common``, the (8, h, w) map of the Gaussians all V variants
     share (created on first use), which :func:`build_targets` merges into each variant."""
@@ -200,7 +209,7 @@ def _corner_variants(vt: dict[str, np.ndarray], k: int, obj: ObjectAnnotation, s
     # in all V variants (non-symmetric) draws its corner Gaussians once, into ``common``.
     by_angle: dict[float, list[int]] = {}
     for v in range(V):
-        by_angle.setdefault(_turn(group, v, groups, cfg.data.independent_variants), []).append(v)
+        by_angle.setdefault(_turn(group, v, groups, cfg.data.independent_variants, rank), []).append(v)
     for angle, vs in by_angle.items():
         kp = corners
         if angle != 0.0:
@@ -263,6 +272,7 @@ def build_targets(sample: Sample, cfg: ExperimentConfig) -> dict[str, np.ndarray
     }
     common: np.ndarray | None = None  # (8, h, w) corner Gaussians that every variant has
     k = 0
+    boxes = 0  # box-group objects given targets so far: the next one's rank (data.box_objects)
     for obj in sample.objects:
         if k >= K:
             break
@@ -293,7 +303,8 @@ def build_targets(sample: Sample, cfg: ExperimentConfig) -> dict[str, np.ndarray
         t["scale"][k] = obj.scale / obj.scale[1]
         group = _object_group(obj, cfg)
         t["sym"][k] = float(V > 1 and group in groups)
-        common = _corner_variants(vt, k, obj, sample, corners, ci, radius, group, groups, cfg, common)
+        common = _corner_variants(vt, k, obj, sample, corners, ci, radius, group, groups, cfg, common, boxes)
+        boxes += group == "box"
         k += 1
     if common is not None:
         np.maximum(vt["hm_hp_v"], common[None], out=vt["hm_hp_v"])
