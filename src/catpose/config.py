@@ -623,7 +623,7 @@ def _data_problems(d: DataConfig) -> list[tuple[str, str]]:
         out.append(("scale_min", f"expected 0 < scale_min <= scale_max, got {d.scale_min}, {d.scale_max}"))
     if d.max_objects < 1:
         out.append(("max_objects", f"expected >= 1, got {d.max_objects}"))
-    if int(d.box_objects) != d.box_objects or not 1 <= d.box_objects <= 4:
+    if not 1 <= d.box_objects <= 4:  # an integer already (the field's type is checked first)
         out.append(("box_objects", f"expected an integer in 1..4, got {d.box_objects}"))
     elif d.box_objects > 1 and not (d.box_symmetry and d.independent_variants):
         out.append(("box_objects", f"{d.box_objects} needs box_symmetry and independent_variants (one "

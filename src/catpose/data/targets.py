@@ -170,9 +170,8 @@ def _turn(group: str | None, v: int, groups: dict[str, int], independent: bool, 
                 break
             stride *= fold
     digit = (v // stride) % n
-    if group == "box" and n > 2:  # data.box_objects: one bit per box object
-        bits = n.bit_length() - 1
-        return math.pi * ((digit >> min(rank, bits - 1)) & 1)
+    if group == "box":  # n = 2^N (data.box_objects N): bit min(rank, N - 1) turns the object by 180°
+        return math.pi * ((digit >> min(rank, n.bit_length() - 2)) & 1)
     return 2 * math.pi * digit / n
 
 
