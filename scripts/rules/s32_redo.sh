@@ -16,9 +16,9 @@ B=$SRC/catpose/assets/weights/cpu_nine_lite0
 GIVEN=$B/decode.yaml STRATEGY=disp_heatmap
 run=runs/nine_s32_G
 mkdir -p $O data
-# the photoreal val pool renders in its own lane from the start, niced below the training
+# the photoreal val pool renders in its own lane from the start (one thread, beside everything else)
 rm -f $O/val16.rc
-{ rc=0; nice -n 10 catpose photoreal --out data/photoreal9_val16 --categories all --videos-per-category 16 --frames 8 \
+{ rc=0; catpose photoreal --out data/photoreal9_val16 --categories all --videos-per-category 16 --frames 8 \
     --size 240,320 --samples 4 --seed 1 --threads 1 > $O/ph_val16.log 2>&1 || rc=$?; echo $rc > $O/val16.rc; } &
 syn() {  # syn OUT SEED SIZE [extra]
     local out=$1 seed=$2 size=$3; shift 3
@@ -26,6 +26,7 @@ syn() {  # syn OUT SEED SIZE [extra]
         --workers 2 --out "$out" --seed "$seed" "$@" >> $O/synth.log 2>&1
 }
 for spec in a:22 b:23 c:24 d:25; do syn "data/synth9u_${spec%%:*}" "${spec##*:}" 240,320 --split 1,0,0; done
+syn data/synth9r 0 144,192  # its val split is also the training's own val (data.val)
 sets='[data/synth9u_a/train,data/synth9u_b/train,data/synth9u_c/train,data/synth9u_d/train]'
 if [[ ! -e $run/model.pt ]]; then
     resume=(); [[ -e $run/last.pt ]] && resume=(--resume)
@@ -34,7 +35,6 @@ if [[ ! -e $run/model.pt ]]; then
         train.time_budget_min=0 train.max_steps=1381 'train.snapshot_min=[]' eval.every_min=0 train.lr=1e-4 \
         train.warmup_steps=50 data.box_objects=2 >> $O/train_G.log 2>&1
 fi
-syn data/synth9r 0 144,192
 syn data/synth9r_hr 0 480,640
 mkdir -p $O/G $O/SG $O/Wa
 cp $run/model.pt $O/G/model.pt
