@@ -36,11 +36,10 @@ if [[ ! -e $run/model.pt ]]; then
         train.warmup_steps=50 data.box_objects=2 >> $O/train_G.log 2>&1
 fi
 syn data/synth9r_hr 0 480,640
-mkdir -p $O/G $O/SG $O/Wa
+mkdir -p $O/G $O/Wa
 cp $run/model.pt $O/G/model.pt
 cp $B/best.pt $O/Wa/model.pt
-[[ -e $O/SG/model.pt ]] || catpose average $B/best.pt $run/model.pt --out $O/SG/model.pt > $O/SG.log 2>&1
-for m in G SG Wa; do cp $GIVEN $O/$m/decode.yaml; done
+for m in G Wa; do cp $GIVEN $O/$m/decode.yaml; done
 export OMP_NUM_THREADS=1
 val() {  # val MODEL POOL DATA
     [[ -e $O/$1/$2/$STRATEGY/metrics.md ]] || catpose val --weights $O/$1/model.pt --data $3 --threads 1 \
@@ -51,17 +50,18 @@ photo() {  # photo MODEL: once the pool is rendered
     [[ $(cat $O/val16.rc) == 0 ]] || { echo "photoreal val16 render failed: $O/ph_val16.log" >&2; return 1; }
     val $1 photo data/photoreal9_val16/test
 }
-{ val G hr data/synth9r_hr/val; val G syn data/synth9r/val; photo G; val Wa syn data/synth9r/val; } & a=$!
-{ val SG hr data/synth9r_hr/val; val SG syn data/synth9r/val; photo SG; photo Wa; } & b=$!
+# SG is not read this session (time: see docs/results.md "Session 32"); two lanes: G's 480x640 val, and the rest
+val G hr data/synth9r_hr/val & a=$!
+{ val G syn data/synth9r/val; val Wa syn data/synth9r/val; photo G; photo Wa; } & b=$!
 wait $a; wait $b
 CM="python $SRC/scripts/class_margin.py"
-for m in G SG; do
+for m in G; do
     $CM $O/$m $GIVEN --given $GIVEN --strategy $STRATEGY --sets syn,photo,hr --write $O/read/$m | tee $O/$m.txt
 done
 $CM $O/Wa $GIVEN --given $GIVEN --strategy $STRATEGY --sets syn,photo --write $O/read/Wa | tee $O/Wa.txt
 pf() { echo $O/read/$1/$2/$STRATEGY/per_frame.jsonl; }
-catpose eval --compare $(pf Wa syn) $(pf G syn) $(pf SG syn) --compare $(pf Wa photo) $(pf G photo) $(pf SG photo) \
-    --names Wa,G,SG --set-names "synthetic val,photoreal val16" --out $O/boot > $O/boot.log 2>&1
+catpose eval --compare $(pf Wa syn) $(pf G syn) --compare $(pf Wa photo) $(pf G photo) \
+    --names Wa,G --set-names "synthetic val,photoreal val16" --out $O/boot > $O/boot.log 2>&1
 head -14 $O/boot/bootstrap.md
 grep -h "Maximum resident\|Elapsed (wall" $O/train_G.log || true
 echo DONE
