@@ -4,9 +4,11 @@
 # again (scripts/make_nine_data.sh's commands and seeds: synth22 for training, synth9r and hires for val, the photoreal
 # val pool photoreal9_val16), trains G again exactly as scripts/rules/s30_boxobj.sh but for a fixed 1,381 steps (the
 # step count of session 31's 45 training minutes; cosine by step, so the schedule no longer depends on how busy the
-# machine is while the val pool renders beside it), averages SG, and reads G and SG on the three val pools at the
-# bundled decode.yaml, with the default (Wa) re-read on the re-rendered photoreal pool and on synthetic val for the
-# paired bootstrap. The controls F2 and S2 (session 28's runs) are gone and not trained again. Resumable.
+# machine is while the val pool renders beside it), and reads G on the three val pools at the bundled decode.yaml,
+# with the default (Wa) re-read on the re-rendered photoreal pool and on synthetic val for the paired bootstrap. The
+# soup SG is not read (time); the controls F2 and S2 (session 28's runs) are gone and not trained again. Resumable.
+# As run in session 32, the render lane was stopped (SIGSTOP) during most of the training and let go after it: the
+# two together slowed the training to a third of its speed.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 SRC=${SRC:-/work/runsrc32}
