@@ -57,9 +57,7 @@ val G hr data/synth9r_hr/val & a=$!
 { val G syn data/synth9r/val; val Wa syn data/synth9r/val; photo G; photo Wa; } & b=$!
 wait $a; wait $b
 CM="python $SRC/scripts/class_margin.py"
-for m in G; do
-    $CM $O/$m $GIVEN --given $GIVEN --strategy $STRATEGY --sets syn,photo,hr --write $O/read/$m | tee $O/$m.txt
-done
+$CM $O/G $GIVEN --given $GIVEN --strategy $STRATEGY --sets syn,photo,hr --write $O/read/G | tee $O/G.txt
 $CM $O/Wa $GIVEN --given $GIVEN --strategy $STRATEGY --sets syn,photo --write $O/read/Wa | tee $O/Wa.txt
 pf() { echo $O/read/$1/$2/$STRATEGY/per_frame.jsonl; }
 catpose eval --compare $(pf Wa syn) $(pf G syn) --compare $(pf Wa photo) $(pf G photo) \
